@@ -1,0 +1,180 @@
+//! The one error type of the crate: a settings value that cannot make a working controller.
+
+use core::fmt;
+
+/// What is wrong with a settings parameter. The `Display` text says what would be right.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum Problem {
+    /// The value is NaN or infinite; every parameter must be finite.
+    NotFinite,
+    /// The value must be strictly positive (> 0).
+    NotPositive,
+    /// The value must be non-negative (>= 0).
+    Negative,
+    /// The value must be non-zero.
+    Zero,
+    /// A required parameter was not given.
+    Missing,
+    /// A frequency at or above the Nyquist frequency `1 / (2 Ts)`, in Hz.
+    AboveNyquist {
+        /// The Nyquist frequency for this sample time (Hz).
+        nyquist_hz: f64,
+    },
+    /// A rate so large that one explicit-Euler step of length `Ts` would overshoot zero:
+    /// `Ts * rate` must be at most 1.
+    TooFastForSampleTime {
+        /// The largest admissible value of the rate (1/s) at this sample time.
+        max: f64,
+    },
+    /// The value must lie in the closed interval `[lo, hi]`.
+    OutOfRange {
+        /// The lowest admissible value.
+        lo: f64,
+        /// The highest admissible value.
+        hi: f64,
+    },
+    /// The value must be strictly greater than another parameter's.
+    NotAbove {
+        /// The other parameter's name.
+        other: &'static str,
+        /// The other parameter's value.
+        bound: f64,
+    },
+    /// The value must not exceed another parameter's.
+    Above {
+        /// The other parameter's name.
+        other: &'static str,
+        /// The other parameter's value.
+        bound: f64,
+    },
+}
+
+/// A settings parameter that cannot make a working controller: which one, its value, and why.
+///
+/// Returned by every `build()` in this crate; a built controller never panics on its settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ConfigError {
+    /// The parameter's name as it appears in the settings struct (and in scenario files).
+    pub parameter: &'static str,
+    /// For vector parameters (`l`, `lambda`, `w0`): the element at fault.
+    pub index: Option<usize>,
+    /// The offending value (NaN when the parameter is missing).
+    pub found: f64,
+    /// What is wrong, and so what would be right.
+    pub problem: Problem,
+}
+
+impl ConfigError {
+    pub(crate) fn new(parameter: &'static str, found: f64, problem: Problem) -> Self {
+        Self {
+            parameter,
+            index: None,
+            found,
+            problem,
+        }
+    }
+
+    pub(crate) fn at(mut self, index: usize) -> Self {
+        self.index = Some(index);
+        self
+    }
+}
+
+impl fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "`{}", self.parameter)?;
+        if let Some(i) = self.index {
+            write!(f, "[{i}]")?;
+        }
+        if self.problem == Problem::Missing {
+            return write!(f, "` is required but was not given");
+        }
+        write!(f, "` = {}: ", self.found)?;
+        match self.problem {
+            Problem::NotFinite => write!(f, "must be a finite number"),
+            Problem::NotPositive => write!(f, "must be > 0"),
+            Problem::Negative => write!(f, "must be >= 0"),
+            Problem::Zero => write!(f, "must be non-zero"),
+            Problem::Missing => Ok(()),
+            Problem::AboveNyquist { nyquist_hz } => write!(
+                f,
+                "must be below the Nyquist frequency 1/(2 ts) = {nyquist_hz} Hz"
+            ),
+            Problem::TooFastForSampleTime { max } => write!(
+                f,
+                "is too fast for the sample time: ts * value must be <= 1, so at most {max}"
+            ),
+            Problem::OutOfRange { lo, hi } => write!(f, "must lie in [{lo}, {hi}]"),
+            Problem::NotAbove { other, bound } => {
+                write!(f, "must be greater than `{other}` = {bound}")
+            }
+            Problem::Above { other, bound } => {
+                write!(f, "must not exceed `{other}` = {bound}")
+            }
+        }
+    }
+}
+
+impl core::error::Error for ConfigError {}
+
+/// Checks on one scalar parameter, each returning the error that names it.
+pub(crate) mod check {
+    use super::{ConfigError, Problem};
+    use crate::real::{Real, to_f64};
+
+    pub(crate) fn finite<T: Real>(name: &'static str, x: T) -> Result<T, ConfigError> {
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(ConfigError::new(name, to_f64(x), Problem::NotFinite))
+        }
+    }
+
+    pub(crate) fn positive<T: Real>(name: &'static str, x: T) -> Result<T, ConfigError> {
+        finite(name, x)?;
+        if x > T::zero() {
+            Ok(x)
+        } else {
+            Err(ConfigError::new(name, to_f64(x), Problem::NotPositive))
+        }
+    }
+
+    pub(crate) fn non_negative<T: Real>(name: &'static str, x: T) -> Result<T, ConfigError> {
+        finite(name, x)?;
+        if x >= T::zero() {
+            Ok(x)
+        } else {
+            Err(ConfigError::new(name, to_f64(x), Problem::Negative))
+        }
+    }
+
+    pub(crate) fn non_zero<T: Real>(name: &'static str, x: T) -> Result<T, ConfigError> {
+        finite(name, x)?;
+        if x != T::zero() {
+            Ok(x)
+        } else {
+            Err(ConfigError::new(name, to_f64(x), Problem::Zero))
+        }
+    }
+
+    /// A decay rate applied by explicit Euler: `0 <= rate` and `ts * rate <= 1`.
+    pub(crate) fn euler_rate<T: Real>(
+        name: &'static str,
+        rate: T,
+        ts: T,
+    ) -> Result<T, ConfigError> {
+        non_negative(name, rate)?;
+        if ts * rate <= T::one() {
+            Ok(rate)
+        } else {
+            Err(ConfigError::new(
+                name,
+                to_f64(rate),
+                Problem::TooFastForSampleTime {
+                    max: 1.0 / to_f64(ts),
+                },
+            ))
+        }
+    }
+}

@@ -1,0 +1,308 @@
+//! The PID baseline: output limits, anti-windup, derivative of the measurement through a filter,
+//! and an optional model feed-forward.
+
+use crate::controller::{Controller, Flags, Measurement, Reference, Telemetry};
+use crate::error::{ConfigError, Problem, check};
+use crate::law::NominalModel;
+use crate::limits::{Clamp, FaultAction};
+use crate::real::{Real, all_finite, c, to_f64};
+use crate::velocity::{Differentiator, DifferentiatorState, VelocitySource};
+
+/// Settings of the PID baseline.
+///
+/// With the error `e = x_d - x` (mm; the PID convention, so that positive gains drive a plant with
+/// `b0 > 0` towards the reference):
+///
+/// ```text
+/// u = kp e  +  I_k  +  kd (c x_d' - v)  +  u_ff
+/// I_k  = I_(k-1) + ki Ts e_k                   (the integral is stored as its contribution in V,
+///                                               so a gain change causes no jump)
+/// u_ff = (x_d'' + a1 x_d' + a0 x_d) / b0       (with a feed-forward model; 0 without)
+/// ```
+///
+/// `v` is the measured velocity, or the derivative of the measured position through the filter
+/// of [`Differentiator`]: a derivative of the measurement, so a reference step causes no kick.
+/// The set-point weight `c` in [0, 1] adds the reference velocity (known exactly) to the
+/// derivative term; 0 by default.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(
+        deny_unknown_fields,
+        bound(
+            serialize = "T: Real + serde::Serialize",
+            deserialize = "T: Real + serde::Deserialize<'de>"
+        )
+    )
+)]
+pub struct PidConfig<T> {
+    /// Sample time `Ts` (s), > 0. Default 1e-4.
+    #[cfg_attr(feature = "serde", serde(default = "defaults::ts"))]
+    pub ts: T,
+    /// Proportional gain `kp` (V/mm), >= 0.
+    pub kp: T,
+    /// Integral gain `ki` (V/(mm s)), >= 0. Default 0.
+    #[cfg_attr(feature = "serde", serde(default = "defaults::zero"))]
+    pub ki: T,
+    /// Derivative gain `kd` (V s/mm), >= 0. Default 0.
+    #[cfg_attr(feature = "serde", serde(default = "defaults::zero"))]
+    pub kd: T,
+    /// Set-point weight `c` of the reference velocity in the derivative term, in [0, 1].
+    /// Default 0 (derivative of the measurement alone).
+    #[cfg_attr(feature = "serde", serde(default = "defaults::zero"))]
+    pub derivative_setpoint_weight: T,
+    /// Where the derivative term's velocity comes from. Default: measured.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub velocity: VelocitySource<T>,
+    /// Bound on the integral's contribution `|I| <= integral_limit` (V), > 0. Default none.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub integral_limit: Option<T>,
+    /// Nominal model for the feed-forward `u_ff`. Default none (no feed-forward).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub feedforward: Option<NominalModel<T>>,
+    /// Lower output limit `u_min` (V). Default none.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub u_min: Option<T>,
+    /// Upper output limit `u_max` (V), > `u_min`. Default none.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub u_max: Option<T>,
+    /// What a step outputs on a non-finite input. Default: zero.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub fault: FaultAction,
+}
+
+#[cfg(feature = "serde")]
+mod defaults {
+    use crate::real::{Real, c};
+
+    pub(super) fn ts<T: Real>() -> T {
+        c(1e-4)
+    }
+    pub(super) fn zero<T: Real>() -> T {
+        T::zero()
+    }
+}
+
+impl<T: Real> PidConfig<T> {
+    /// A PID with gains `kp` (V/mm), `ki` (V/(mm s)), `kd` (V s/mm) at `Ts = 1e-4` s, measured
+    /// velocity, no limits, no feed-forward.
+    pub fn new(kp: T, ki: T, kd: T) -> Self {
+        Self {
+            ts: c(1e-4),
+            kp,
+            ki,
+            kd,
+            derivative_setpoint_weight: T::zero(),
+            velocity: VelocitySource::Measured,
+            integral_limit: None,
+            feedforward: None,
+            u_min: None,
+            u_max: None,
+            fault: FaultAction::Zero,
+        }
+    }
+
+    /// Validates every parameter.
+    ///
+    /// # Errors
+    /// A [`ConfigError`] naming the first parameter that is not finite or out of range.
+    pub fn build(&self) -> Result<Pid<T>, ConfigError> {
+        let ts = check::positive("ts", self.ts)?;
+        check::non_negative("kp", self.kp)?;
+        check::non_negative("ki", self.ki)?;
+        check::non_negative("kd", self.kd)?;
+        let weight = check::finite(
+            "derivative_setpoint_weight",
+            self.derivative_setpoint_weight,
+        )?;
+        if weight < T::zero() || weight > T::one() {
+            return Err(ConfigError::new(
+                "derivative_setpoint_weight",
+                to_f64(weight),
+                Problem::OutOfRange { lo: 0.0, hi: 1.0 },
+            ));
+        }
+        let integral_limit = match self.integral_limit {
+            Some(limit) => check::positive("integral_limit", limit)?,
+            None => c(f64::INFINITY),
+        };
+        let feedforward = match self.feedforward {
+            Some(model) => {
+                model.validate()?;
+                Some((model, T::one() / model.b0))
+            }
+            None => None,
+        };
+        let differentiator = match self.velocity {
+            VelocitySource::Measured => None,
+            VelocitySource::Estimated { cutoff_hz } => Some(Differentiator::new(cutoff_hz, ts)?),
+        };
+        Ok(Pid {
+            config: *self,
+            ki_ts: self.ki * ts,
+            integral_limit,
+            feedforward,
+            differentiator,
+            clamp: Clamp::new(self.u_min, self.u_max)?,
+        })
+    }
+}
+
+/// The PID baseline, built from [`PidConfig`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pid<T> {
+    config: PidConfig<T>,
+    /// `ki Ts` (V/mm).
+    ki_ts: T,
+    /// `|I| <= integral_limit` (V), infinite when none.
+    integral_limit: T,
+    /// The feed-forward model and its `1 / b0`.
+    feedforward: Option<(NominalModel<T>, T)>,
+    differentiator: Option<Differentiator<T>>,
+    clamp: Clamp<T>,
+}
+
+/// What [`Pid`] remembers between samples.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PidState<T> {
+    /// The integral's contribution `I` to `u` (V).
+    pub integral: T,
+    /// The derivative filter's memory (used only when the velocity is estimated).
+    pub velocity: DifferentiatorState<T>,
+    /// The last good output (V), for [`FaultAction::Hold`].
+    pub u_prev: T,
+}
+
+/// One step of [`Pid`]: `u` and its parts (V). On a fault the parts are zero.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PidOutput<T> {
+    /// The control to apply over `[t_k, t_k + Ts)` (V), inside the limits. Always finite.
+    pub u: T,
+    /// The sum of the parts before the limits (V).
+    pub u_unlimited: T,
+    /// Proportional part `kp e` (V).
+    pub p: T,
+    /// Integral part `I_k` (V).
+    pub i: T,
+    /// Derivative part `kd (c x_d' - v)` (V).
+    pub d: T,
+    /// Feed-forward part `u_ff` (V).
+    pub ff: T,
+    /// The velocity used by the derivative term (mm/s).
+    pub v: T,
+    /// Whether `v` was estimated from position.
+    pub v_estimated: bool,
+    /// What happened.
+    pub flags: Flags,
+}
+
+impl<T: Real> Pid<T> {
+    /// The settings this controller was built from.
+    pub fn config(&self) -> &PidConfig<T> {
+        &self.config
+    }
+
+    fn fault(&self, state: &PidState<T>, flag: Flags) -> PidOutput<T> {
+        let u = self.config.fault.output(state.u_prev, &self.clamp);
+        PidOutput {
+            u,
+            u_unlimited: u,
+            p: T::zero(),
+            i: T::zero(),
+            d: T::zero(),
+            ff: T::zero(),
+            v: T::zero(),
+            v_estimated: self.differentiator.is_some(),
+            flags: flag,
+        }
+    }
+}
+
+impl<T: Real> Controller<T> for Pid<T> {
+    type State = PidState<T>;
+    type Output = PidOutput<T>;
+
+    fn sample_time(&self) -> T {
+        self.config.ts
+    }
+
+    fn initial_state(&self) -> PidState<T> {
+        PidState::default()
+    }
+
+    fn step(
+        &self,
+        state: &mut PidState<T>,
+        reference: &Reference<T>,
+        measurement: &Measurement<T>,
+    ) -> PidOutput<T> {
+        let r = reference;
+        let x = measurement.x;
+        if !all_finite(&[r.x, r.v, r.a, x]) {
+            return self.fault(state, Flags::FAULT_INPUT);
+        }
+        let mut velocity_state = state.velocity;
+        let v = match (&self.differentiator, measurement.v) {
+            (Some(d), _) => d.update(&mut velocity_state, x),
+            (None, Some(v)) if v.is_finite() => v,
+            (None, _) => return self.fault(state, Flags::FAULT_INPUT),
+        };
+        let cfg = &self.config;
+        // e = x_d - x;  u = kp e + I + kd (c x_d' - v) + u_ff
+        let e = r.x - x;
+        let p = cfg.kp * e;
+        let d = cfg.kd * (cfg.derivative_setpoint_weight * r.v - v);
+        let ff = match &self.feedforward {
+            // u_ff = (x_d'' + a1 x_d' + a0 x_d) / b0
+            Some((m, inv_b0)) => (r.a + m.a1 * r.v + m.a0 * r.x) * *inv_b0,
+            None => T::zero(),
+        };
+        // I_k = I_(k-1) + ki Ts e_k, bounded by the integral limit
+        let di = self.ki_ts * e;
+        let limit = self.integral_limit;
+        let mut i = (state.integral + di).clamp(-limit, limit);
+        let mut u_unlimited = p + i + d + ff;
+        let (mut u, mut saturation) = self.clamp.apply(u_unlimited);
+        let mut flags = Flags::empty();
+        // Anti-windup: the integral moves u in the direction of di.
+        if Clamp::pushes_out(saturation, di) {
+            i = state.integral;
+            u_unlimited = p + i + d + ff;
+            (u, saturation) = self.clamp.apply(u_unlimited);
+            flags |= Flags::INTEGRAL_HELD;
+        }
+        flags |= saturation.flags();
+        if !(u_unlimited.is_finite() && velocity_state.v.is_finite()) {
+            return self.fault(state, Flags::FAULT_NUMERIC);
+        }
+        *state = PidState {
+            integral: i,
+            velocity: velocity_state,
+            u_prev: u,
+        };
+        PidOutput {
+            u,
+            u_unlimited,
+            p,
+            i,
+            d,
+            ff,
+            v,
+            v_estimated: self.differentiator.is_some(),
+            flags,
+        }
+    }
+}
+
+impl<T: Real> Telemetry<T> for PidOutput<T> {
+    fn u(&self) -> T {
+        self.u
+    }
+    fn flags(&self) -> Flags {
+        self.flags
+    }
+    fn velocity_estimate(&self) -> Option<T> {
+        self.v_estimated.then_some(self.v)
+    }
+}

@@ -1,0 +1,114 @@
+//! Where the controller's velocity comes from: measured, or estimated from position alone.
+
+use crate::error::{ConfigError, Problem, check};
+use crate::real::{Real, c, to_f64};
+
+/// How the controller obtains the velocity `x'` (mm/s) that eq. (10) and (22) use.
+///
+/// In a scenario file: `velocity = "measured"`, or
+/// `velocity = { estimated = { cutoff_hz = 300.0 } }`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(rename_all = "kebab-case", deny_unknown_fields)
+)]
+pub enum VelocitySource<T> {
+    /// The measurement carries the velocity (the paper scenario: exact).
+    #[default]
+    Measured,
+    /// Estimated from position by the filtered differentiator [`Differentiator`].
+    Estimated {
+        /// Cutoff frequency `f_c` of the differentiator's low-pass (Hz), in (0, 1/(2 Ts)).
+        cutoff_hz: T,
+    },
+}
+
+/// Which velocity feeds the friction compensation `W.Phi(v) sign(v)` and its adaptation (eq. (20)).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum FrictionVelocity {
+    /// The feedback velocity (measured or estimated), as in the paper.
+    #[default]
+    Feedback,
+    /// The reference velocity `x_d'`: the usual feed-forward choice when the feedback velocity is
+    /// noisy near reversals, where `sign(v)` would chatter.
+    Reference,
+}
+
+/// A filtered differentiator: the backward difference of position through a first-order low-pass
+/// whose pole is matched to the continuous one,
+///
+/// ```text
+/// v_k = p v_(k-1) + (1 - p) (x_k - x_(k-1)) / Ts,     p = exp(-2 pi f_c Ts)
+/// ```
+///
+/// `H(z) = (1 - p)(1 - z^-1) / (Ts (1 - p z^-1))`: unit gain on a ramp (a constant velocity is
+/// recovered exactly once the transient `p^k` has decayed), `0 < p < 1` for every admissible
+/// cutoff, so it never rings, and a lag of about `1 / (2 pi f_c)` s at low frequency.
+/// The first sample primes the filter with `v = 0` (a motor starts at rest).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Differentiator<T> {
+    /// `p = exp(-2 pi f_c Ts)`.
+    pole: T,
+    /// `(1 - p) / Ts` (1/s).
+    gain: T,
+}
+
+/// What a [`Differentiator`] remembers between samples.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DifferentiatorState<T> {
+    /// The previous position sample (mm).
+    pub x_prev: T,
+    /// The previous estimate (mm/s).
+    pub v: T,
+    /// Whether `x_prev` holds a sample yet.
+    pub primed: bool,
+}
+
+impl<T: Real> Differentiator<T> {
+    /// The differentiator for cutoff `cutoff_hz` (Hz) at sample time `ts` (s).
+    /// The cutoff must be finite, > 0 and below the Nyquist frequency `1 / (2 ts)`.
+    pub fn new(cutoff_hz: T, ts: T) -> Result<Self, ConfigError> {
+        let ts = check::positive("ts", ts)?;
+        let f = check::positive("cutoff_hz", cutoff_hz)?;
+        let nyquist = c::<T>(0.5) / ts;
+        if f >= nyquist {
+            return Err(ConfigError::new(
+                "cutoff_hz",
+                to_f64(f),
+                Problem::AboveNyquist {
+                    nyquist_hz: to_f64(nyquist),
+                },
+            ));
+        }
+        let pole = (-T::two_pi() * f * ts).exp();
+        Ok(Self {
+            pole,
+            gain: (T::one() - pole) / ts,
+        })
+    }
+
+    /// The pole `p = exp(-2 pi f_c Ts)` of the filter.
+    pub fn pole(&self) -> T {
+        self.pole
+    }
+
+    /// Feeds the position sample `x` (mm) and returns the velocity estimate (mm/s).
+    #[inline]
+    pub fn update(&self, state: &mut DifferentiatorState<T>, x: T) -> T {
+        if !state.primed {
+            *state = DifferentiatorState {
+                x_prev: x,
+                v: T::zero(),
+                primed: true,
+            };
+            return T::zero();
+        }
+        // v_k = p v_(k-1) + (1 - p) (x_k - x_(k-1)) / Ts
+        state.v = self.pole * state.v + self.gain * (x - state.x_prev);
+        state.x_prev = x;
+        state.v
+    }
+}
