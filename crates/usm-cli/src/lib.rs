@@ -1,2 +1,3 @@
 //! Scenario files, the runner, metrics and traces behind the `usm-cli` binary.
-//! Filled in by the CLI issue.
+
+pub mod metrics;
