@@ -1,0 +1,317 @@
+//! Friction models `F` of eq. (1), behind the [`Friction`] trait.
+//!
+//! `F` is an acceleration (mm/s^2): eq. (1) adds it straight to `x''`. Scenario files pick one
+//! model with [`FrictionConfig`] (`model = "none" | "stribeck" | "karnopp" | "lugre"`); a test
+//! can bring its own by implementing [`Friction`] (see the trait's example).
+//!
+//! Sign conventions (DESIGN.md §1): the physical friction opposes motion,
+//! `F = -Fmag(v) sign(v)` ([`FrictionSign::Opposing`]); the paper's eq. (2) as printed enters
+//! eq. (1) with a plus sign, `F = +Fmag(v) sign(v)` ([`FrictionSign::Paper`]). `sign(0) = 0`.
+//! Karnopp and LuGre are physical models and always oppose motion.
+
+mod karnopp;
+mod lugre;
+mod stribeck;
+
+pub use karnopp::{Karnopp, KarnoppParams};
+pub use lugre::{LuGre, LuGreParams};
+pub use stribeck::{Stribeck, StribeckParams};
+
+use crate::error::{ConfigError, non_negative};
+
+/// What a friction model returns for one evaluation.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FrictionEval {
+    /// Friction acceleration `F` (mm/s^2) entering eq. (1).
+    pub force: f64,
+    /// Rate of the model's internal state, `dz/dt` (unit of `z` per s); 0 for static models.
+    pub z_rate: f64,
+}
+
+/// A friction model: `F` of eq. (1) as a function of the velocity, an optional internal state
+/// and the sum of the other accelerations on the mover.
+///
+/// The simulator evaluates it at every integrator stage. A model has at most one scalar
+/// internal state `z` (LuGre's bristle deflection, mm), integrated with the plant; static
+/// models ignore it.
+///
+/// # Example: a friction the jump-basis network of eq. (3)-(5) represents exactly
+/// ```
+/// use usm_plant::friction::{Friction, FrictionEval, sign};
+///
+/// /// F = W* . Phi(v) sign(v), phi_i(v) = (1 - exp(-|v|))^(i-1).
+/// struct JumpBasis([f64; 3]);
+///
+/// impl Friction for JumpBasis {
+///     fn eval(&self, v: f64, _z: f64, _f_ext: f64) -> FrictionEval {
+///         let p = 1.0 - (-v.abs()).exp();
+///         let f_nn = self.0[0] + self.0[1] * p + self.0[2] * p * p;
+///         FrictionEval { force: f_nn * sign(v), z_rate: 0.0 }
+///     }
+/// }
+///
+/// let f = JumpBasis([2.0, -2.68, 2.05]);
+/// assert_eq!(f.eval(0.0, 0.0, 0.0).force, 0.0);
+/// assert!(f.eval(1.0, 0.0, 0.0).force > 0.0);
+/// ```
+pub trait Friction {
+    /// Friction at velocity `v` (mm/s), internal state `z`, and `f_ext` (mm/s^2), the sum of
+    /// all other terms of eq. (1)'s right-hand side: `-a1 v - a0 x + b0 u + d`.
+    fn eval(&self, v: f64, z: f64, f_ext: f64) -> FrictionEval;
+
+    /// The internal state at rest, at the start of a run.
+    fn initial_state(&self) -> f64 {
+        0.0
+    }
+
+    /// A bound (1/s) on the magnitude of the eigenvalues that this model adds to the Jacobian
+    /// of the plant's right-hand side, for speeds `|v| <= max_speed` (mm/s). Fixed-step RK4 is
+    /// checked against it when a simulator is built (DESIGN.md §6). 0 for a model that adds no
+    /// stiffness.
+    fn stiffness(&self, max_speed: f64) -> f64 {
+        let _ = max_speed;
+        0.0
+    }
+}
+
+impl<T: Friction + ?Sized> Friction for &T {
+    fn eval(&self, v: f64, z: f64, f_ext: f64) -> FrictionEval {
+        (**self).eval(v, z, f_ext)
+    }
+    fn initial_state(&self) -> f64 {
+        (**self).initial_state()
+    }
+    fn stiffness(&self, max_speed: f64) -> f64 {
+        (**self).stiffness(max_speed)
+    }
+}
+
+impl<T: Friction + ?Sized> Friction for Box<T> {
+    fn eval(&self, v: f64, z: f64, f_ext: f64) -> FrictionEval {
+        (**self).eval(v, z, f_ext)
+    }
+    fn initial_state(&self) -> f64 {
+        (**self).initial_state()
+    }
+    fn stiffness(&self, max_speed: f64) -> f64 {
+        (**self).stiffness(max_speed)
+    }
+}
+
+/// `sign(v)` with `sign(0) = 0` (and 0 for NaN).
+pub fn sign(v: f64) -> f64 {
+    if v > 0.0 {
+        1.0
+    } else if v < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+/// Which way eq. (2)'s friction acts (DESIGN.md §1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "kebab-case")
+)]
+pub enum FrictionSign {
+    /// Physical: `F = -Fmag(v) sign(v)`, friction opposes motion (`"opposing"`).
+    #[default]
+    Opposing,
+    /// The paper's eq. (2) taken literally in eq. (1): `F = +Fmag(v) sign(v)` (`"paper"`).
+    Paper,
+}
+
+impl FrictionSign {
+    /// `-1` for [`FrictionSign::Opposing`], `+1` for [`FrictionSign::Paper`].
+    pub fn factor(self) -> f64 {
+        match self {
+            Self::Opposing => -1.0,
+            Self::Paper => 1.0,
+        }
+    }
+}
+
+/// The magnitude of eq. (2), validated:
+/// `Fmag(v) = alpha0 + alpha1 exp(-beta1 |v|) + alpha2 (1 - exp(-beta2 |v|))` (mm/s^2).
+///
+/// All coefficients are finite and `>= 0`. Paper values (IV): `alpha0 = 1, alpha1 = 1.1,
+/// alpha2 = 0.5, beta1 = 20, beta2 = 1.5`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StribeckCurve {
+    /// Coulomb level `alpha0` (mm/s^2).
+    pub alpha0: f64,
+    /// Stribeck excess `alpha1` (mm/s^2): static friction is `alpha0 + alpha1`.
+    pub alpha1: f64,
+    /// Viscous-like rise `alpha2` (mm/s^2), reached at high speed.
+    pub alpha2: f64,
+    /// Stribeck decay rate `beta1` (s/mm).
+    pub beta1: f64,
+    /// Rate of the viscous-like rise `beta2` (s/mm).
+    pub beta2: f64,
+}
+
+impl StribeckCurve {
+    /// The paper's values (section IV).
+    pub const PAPER: Self = Self {
+        alpha0: 1.0,
+        alpha1: 1.1,
+        alpha2: 0.5,
+        beta1: 20.0,
+        beta2: 1.5,
+    };
+
+    /// Validates every coefficient (finite, `>= 0`), naming it (`alpha0` .. `beta2`).
+    pub fn new(
+        alpha0: f64,
+        alpha1: f64,
+        alpha2: f64,
+        beta1: f64,
+        beta2: f64,
+    ) -> Result<Self, ConfigError> {
+        Ok(Self {
+            alpha0: non_negative("alpha0", alpha0)?,
+            alpha1: non_negative("alpha1", alpha1)?,
+            alpha2: non_negative("alpha2", alpha2)?,
+            beta1: non_negative("beta1", beta1)?,
+            beta2: non_negative("beta2", beta2)?,
+        })
+    }
+
+    /// `Fmag(v)` of eq. (2) (mm/s^2), even in `v`.
+    pub fn magnitude(&self, v: f64) -> f64 {
+        let s = v.abs();
+        // Fmag = alpha0 + alpha1 e^(-beta1 |v|) + alpha2 (1 - e^(-beta2 |v|))
+        self.alpha0 + self.alpha1 * (-self.beta1 * s).exp()
+            - self.alpha2 * (-self.beta2 * s).exp_m1()
+    }
+
+    /// Static friction `alpha0 + alpha1` (mm/s^2), `Fmag(0+)`.
+    pub fn static_level(&self) -> f64 {
+        self.alpha0 + self.alpha1
+    }
+
+    /// `max |dFmag/dv|` (1/s): the curve's slope bound, `alpha1 beta1 + alpha2 beta2`.
+    pub fn slope_bound(&self) -> f64 {
+        self.alpha1 * self.beta1 + self.alpha2 * self.beta2
+    }
+}
+
+impl Default for StribeckCurve {
+    fn default() -> Self {
+        Self::PAPER
+    }
+}
+
+/// Scenario choice of friction model, `[plant.friction]`, tagged by `model`.
+///
+/// ```toml
+/// [plant.friction]
+/// model = "stribeck"   # or "none", "karnopp", "lugre"
+/// sign = "opposing"
+/// alpha0 = 1.0
+/// ```
+#[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(tag = "model", rename_all = "kebab-case")
+)]
+pub enum FrictionConfig {
+    /// No friction, `F = 0` (`model = "none"`); the default.
+    #[default]
+    None,
+    /// Eq. (2), static, discontinuous at `v = 0` (`model = "stribeck"`).
+    Stribeck(StribeckParams),
+    /// Eq. (2) with a Karnopp stick band (`model = "karnopp"`).
+    Karnopp(KarnoppParams),
+    /// LuGre dynamic friction whose steady state is eq. (2) (`model = "lugre"`).
+    Lugre(LuGreParams),
+}
+
+impl FrictionConfig {
+    /// Validates the parameters and builds the runtime model. Errors name the parameter
+    /// relative to this section (`beta1`); [`crate::PlantParams::validate`] prefixes `friction`.
+    pub fn build(&self) -> Result<FrictionModel, ConfigError> {
+        Ok(match self {
+            Self::None => FrictionModel::None,
+            Self::Stribeck(p) => FrictionModel::Stribeck(p.build()?),
+            Self::Karnopp(p) => FrictionModel::Karnopp(p.build()?),
+            Self::Lugre(p) => FrictionModel::LuGre(p.build()?),
+        })
+    }
+
+    /// Validates without keeping the built model.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.build().map(|_| ())
+    }
+}
+
+/// A built friction model of [`FrictionConfig`], dispatched without allocation.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FrictionModel {
+    /// `F = 0`.
+    None,
+    /// See [`Stribeck`].
+    Stribeck(Stribeck),
+    /// See [`Karnopp`].
+    Karnopp(Karnopp),
+    /// See [`LuGre`].
+    LuGre(LuGre),
+}
+
+impl Friction for FrictionModel {
+    fn eval(&self, v: f64, z: f64, f_ext: f64) -> FrictionEval {
+        match self {
+            Self::None => FrictionEval::default(),
+            Self::Stribeck(m) => m.eval(v, z, f_ext),
+            Self::Karnopp(m) => m.eval(v, z, f_ext),
+            Self::LuGre(m) => m.eval(v, z, f_ext),
+        }
+    }
+
+    fn initial_state(&self) -> f64 {
+        match self {
+            Self::None => 0.0,
+            Self::Stribeck(m) => m.initial_state(),
+            Self::Karnopp(m) => m.initial_state(),
+            Self::LuGre(m) => m.initial_state(),
+        }
+    }
+
+    fn stiffness(&self, max_speed: f64) -> f64 {
+        match self {
+            Self::None => 0.0,
+            Self::Stribeck(m) => m.stiffness(max_speed),
+            Self::Karnopp(m) => m.stiffness(max_speed),
+            Self::LuGre(m) => m.stiffness(max_speed),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sign_of_zero_is_zero() {
+        assert_eq!(sign(0.0), 0.0);
+        assert_eq!(sign(-0.0), 0.0);
+        assert_eq!(sign(f64::NAN), 0.0);
+        assert_eq!(sign(1e-300), 1.0);
+        assert_eq!(sign(-2.0), -1.0);
+    }
+
+    #[test]
+    fn curve_limits() {
+        let c = StribeckCurve::PAPER;
+        assert!((c.magnitude(0.0) - 2.1).abs() < 1e-15);
+        // At high speed: alpha0 + alpha2.
+        assert!((c.magnitude(1e3) - 1.5).abs() < 1e-12);
+        // At 0.1 mm/s, by hand: 1 + 1.1 e^-2 + 0.5 (1 - e^-0.15).
+        let by_hand = 1.0 + 1.1 * (-2.0f64).exp() + 0.5 * (1.0 - (-0.15f64).exp());
+        assert!((c.magnitude(-0.1) - by_hand).abs() < 1e-15);
+    }
+}

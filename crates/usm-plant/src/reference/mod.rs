@@ -1,0 +1,147 @@
+//! Reference trajectories `x_d(t)` with exact first and second derivatives.
+//!
+//! Every reference returns `x_d` (mm), `x_d'` (mm/s) and `x_d''` (mm/s^2) in closed form (the
+//! controller of eq. (22) needs `x_d''`). Any of them can ramp in smoothly from rest with
+//! `ramp_in` (s), see [`RampIn`].
+
+mod csv;
+mod p2p;
+mod ramp;
+mod sine;
+mod triangle;
+
+use std::path::Path;
+
+pub use csv::{CsvParams, CsvTrajectory};
+pub use p2p::{PointToPoint, PointToPointParams};
+pub use ramp::RampIn;
+pub use sine::{MultiSine, MultiSineParams, Sine, SineComponent, SineParams};
+pub use triangle::{SmoothTriangle, TriangleParams};
+
+use crate::error::ConfigError;
+
+/// A reference sample at one time.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RefSample {
+    /// Desired position `x_d` (mm).
+    pub x: f64,
+    /// Desired velocity `x_d'` (mm/s).
+    pub v: f64,
+    /// Desired acceleration `x_d''` (mm/s^2).
+    pub a: f64,
+}
+
+/// A reference trajectory: `x_d`, `x_d'`, `x_d''` as functions of `t` (s).
+pub trait Reference {
+    /// The sample at time `t` (s).
+    fn sample(&self, t: f64) -> RefSample;
+}
+
+/// Scenario choice of reference, `[reference]`, tagged by `kind`; default: the paper's
+/// `x_d = sin(2 pi t)` mm.
+///
+/// ```toml
+/// [reference]
+/// kind = "sine"        # or "multi-sine", "triangle", "point-to-point", "csv"
+/// amplitude = 1.0
+/// frequency = 1.0
+/// ramp_in = 0.0
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(tag = "kind", rename_all = "kebab-case")
+)]
+pub enum ReferenceConfig {
+    /// See [`Sine`] (`kind = "sine"`).
+    Sine(SineParams),
+    /// See [`MultiSine`] (`kind = "multi-sine"`).
+    MultiSine(MultiSineParams),
+    /// See [`SmoothTriangle`] (`kind = "triangle"`).
+    Triangle(TriangleParams),
+    /// See [`PointToPoint`] (`kind = "point-to-point"`).
+    PointToPoint(PointToPointParams),
+    /// See [`CsvTrajectory`] (`kind = "csv"`).
+    Csv(CsvParams),
+}
+
+impl Default for ReferenceConfig {
+    fn default() -> Self {
+        Self::Sine(SineParams::default())
+    }
+}
+
+impl ReferenceConfig {
+    /// Validates and builds the trajectory; a CSV path is read as given (relative to the
+    /// working directory). Errors name the parameter relative to this section (`frequency`).
+    pub fn build(&self) -> Result<Trajectory, ConfigError> {
+        self.build_with_base(Path::new(""))
+    }
+
+    /// As [`ReferenceConfig::build`], with a relative CSV path taken relative to `base` (for
+    /// example the scenario file's folder).
+    pub fn build_with_base(&self, base: &Path) -> Result<Trajectory, ConfigError> {
+        let (shape, ramp_in) = match self {
+            Self::Sine(p) => (Shape::Sine(p.build()?), p.ramp_in),
+            Self::MultiSine(p) => (Shape::MultiSine(p.build()?), p.ramp_in),
+            Self::Triangle(p) => (Shape::Triangle(p.build()?), p.ramp_in),
+            Self::PointToPoint(p) => (Shape::PointToPoint(Box::new(p.build()?)), p.ramp_in),
+            Self::Csv(p) => (Shape::Csv(p.build_with_base(base)?), p.ramp_in),
+        };
+        Trajectory::new(shape, ramp_in)
+    }
+}
+
+/// The shape of a built reference, before its ramp-in.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Shape {
+    /// See [`Sine`].
+    Sine(Sine),
+    /// See [`MultiSine`].
+    MultiSine(MultiSine),
+    /// See [`SmoothTriangle`].
+    Triangle(SmoothTriangle),
+    /// See [`PointToPoint`] (boxed: it carries its seven segments).
+    PointToPoint(Box<PointToPoint>),
+    /// See [`CsvTrajectory`].
+    Csv(CsvTrajectory),
+}
+
+impl Reference for Shape {
+    fn sample(&self, t: f64) -> RefSample {
+        match self {
+            Self::Sine(r) => r.sample(t),
+            Self::MultiSine(r) => r.sample(t),
+            Self::Triangle(r) => r.sample(t),
+            Self::PointToPoint(r) => r.sample(t),
+            Self::Csv(r) => r.sample(t),
+        }
+    }
+}
+
+/// A built reference: a [`Shape`] with an optional [`RampIn`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trajectory {
+    ramp: RampIn<Shape>,
+}
+
+impl Trajectory {
+    /// `shape` ramped in over `ramp_in` seconds (`0` = no ramp; finite and `>= 0`).
+    pub fn new(shape: Shape, ramp_in: f64) -> Result<Self, ConfigError> {
+        Ok(Self {
+            ramp: RampIn::new(shape, ramp_in)?,
+        })
+    }
+
+    /// The shape before the ramp-in.
+    pub fn shape(&self) -> &Shape {
+        self.ramp.inner()
+    }
+}
+
+impl Reference for Trajectory {
+    fn sample(&self, t: f64) -> RefSample {
+        self.ramp.sample(t)
+    }
+}
