@@ -1,4 +1,8 @@
 //! Scenario files, the runner, metrics and traces behind the `usm-cli` binary.
 
 pub mod metrics;
+pub mod parse;
+pub mod report;
+pub mod runner;
+pub mod scenario;
 pub mod trace;

@@ -192,10 +192,16 @@ impl PendingFile {
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| "trace".to_owned());
         let temp = target.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-        let file = File::create(&temp).map_err(|source| TraceError::Io {
-            path: target.to_owned(),
-            source,
-        })?;
+        let file = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(true)
+            .open(&temp)
+            .map_err(|source| TraceError::Io {
+                path: target.to_owned(),
+                source,
+            })?;
         Ok((
             Self {
                 temp,
@@ -328,21 +334,109 @@ impl McapTrace {
         let McapTrace {
             writer, pending, ..
         } = self;
-        let mut inner = writer.into_inner();
-        inner.flush().map_err(|source| TraceError::Io {
+        let io = |source| TraceError::Io {
             path: pending.target.clone(),
             source,
-        })?;
-        inner
-            .get_ref()
-            .sync_all()
-            .map_err(|source| TraceError::Io {
-                path: pending.target.clone(),
-                source,
-            })?;
-        drop(inner);
+        };
+        let mut file = writer
+            .into_inner()
+            .into_inner()
+            .map_err(|e| io(e.into_error()))?;
+        canonical_summary(&mut file).map_err(io)?;
+        file.sync_all().map_err(io)?;
+        drop(file);
         pending.commit()
     }
+}
+
+/// MCAP record opcodes (the MCAP specification, "Records").
+const OP_FOOTER: u8 = 0x02;
+const OP_SCHEMA: u8 = 0x03;
+const OP_CHANNEL: u8 = 0x04;
+
+/// Puts the summary section's schema and channel records in id order, so that the same run gives
+/// the same bytes: the `mcap` writer emits them in hash-map order, which differs from process to
+/// process. Each group keeps its place and length, so every offset stays valid; the footer's
+/// summary CRC is recomputed.
+fn canonical_summary<F: std::io::Read + Write + std::io::Seek>(
+    file: &mut F,
+) -> std::io::Result<()> {
+    use std::io::SeekFrom;
+    // Footer record: opcode (1), length (8), summary_start (8), summary_offset_start (8),
+    // summary_crc (4); then the 8-byte magic.
+    const FOOTER: u64 = 1 + 8 + 8 + 8 + 4;
+    let len = file.seek(SeekFrom::End(0))?;
+    if len < FOOTER + 8 {
+        return Ok(());
+    }
+    let footer_start = len - 8 - FOOTER;
+    let mut footer = [0u8; FOOTER as usize];
+    file.seek(SeekFrom::Start(footer_start))?;
+    file.read_exact(&mut footer)?;
+    let field = |at: usize| {
+        let mut b = [0u8; 8];
+        b.copy_from_slice(&footer[at..at + 8]);
+        u64::from_le_bytes(b)
+    };
+    let summary_start = field(9);
+    if footer[0] != OP_FOOTER || summary_start == 0 || summary_start >= footer_start {
+        return Ok(());
+    }
+    let mut summary = vec![0u8; (footer_start - summary_start) as usize];
+    file.seek(SeekFrom::Start(summary_start))?;
+    file.read_exact(&mut summary)?;
+
+    // Split into records: (opcode, bytes of the whole record).
+    let mut records: Vec<(u8, &[u8])> = Vec::new();
+    let mut at = 0usize;
+    while at + 9 <= summary.len() {
+        let mut b = [0u8; 8];
+        b.copy_from_slice(&summary[at + 1..at + 9]);
+        let end = usize::try_from(u64::from_le_bytes(b))
+            .ok()
+            .and_then(|n| (at + 9).checked_add(n))
+            .filter(|&end| end <= summary.len());
+        let Some(end) = end else {
+            return Ok(()); // not a layout this function knows: leave the file as written
+        };
+        records.push((summary[at], &summary[at..end]));
+        at = end;
+    }
+    let id = |record: &[u8]| {
+        record
+            .get(9..11)
+            .map_or(0, |b| u16::from_le_bytes([b[0], b[1]]))
+    };
+    let mut ordered: Vec<u8> = Vec::with_capacity(summary.len());
+    let mut i = 0;
+    while i < records.len() {
+        let op = records[i].0;
+        let mut j = i + 1;
+        while j < records.len() && records[j].0 == op {
+            j += 1;
+        }
+        let mut group: Vec<&[u8]> = records[i..j].iter().map(|r| r.1).collect();
+        if op == OP_SCHEMA || op == OP_CHANNEL {
+            group.sort_by_key(|r| id(r));
+        }
+        for r in group {
+            ordered.extend_from_slice(r);
+        }
+        i = j;
+    }
+    ordered.extend_from_slice(&summary[at..]);
+    if ordered == summary {
+        return Ok(());
+    }
+    // The CRC covers the summary section and the footer up to its CRC field.
+    let mut crc = crc32fast::Hasher::new();
+    crc.update(&ordered);
+    crc.update(&footer[..FOOTER as usize - 4]);
+    file.seek(SeekFrom::Start(summary_start))?;
+    file.write_all(&ordered)?;
+    file.seek(SeekFrom::Start(footer_start + FOOTER - 4))?;
+    file.write_all(&crc.finalize().to_le_bytes())?;
+    file.flush()
 }
 
 /// A CSV trace being written: the columns of [`StepRecord`] that the run has, `w` as

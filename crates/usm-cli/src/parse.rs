@@ -1,0 +1,457 @@
+//! Reading a scenario from bytes: TOML or JSON, `--set` overrides, and errors that say where
+//! (file, line, column, key path), what was found and what was expected.
+
+use std::fmt;
+use std::ops::Range;
+
+use crate::scenario::{MAX_NODES, Scenario};
+
+/// A scenario file's format.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// TOML (`.toml`).
+    Toml,
+    /// JSON (`.json`).
+    Json,
+}
+
+impl Format {
+    /// The format a file name's extension names: `.json` is JSON, anything else TOML.
+    pub fn from_path(path: &std::path::Path) -> Self {
+        match path.extension().and_then(|e| e.to_str()) {
+            Some(e) if e.eq_ignore_ascii_case("json") => Format::Json,
+            _ => Format::Toml,
+        }
+    }
+}
+
+/// A scenario that cannot be read or cannot be run: where, and what is wrong.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ScenarioError {
+    /// The file, as the user named it (none for bytes that came from elsewhere).
+    pub file: Option<String>,
+    /// 1-based line, where the format gives one.
+    pub line: Option<usize>,
+    /// 1-based column, where the format gives one.
+    pub column: Option<usize>,
+    /// The key path of the offending value, e.g. `controller.ismc-nn.k1`.
+    pub path: Option<String>,
+    /// What was found and what was expected.
+    pub message: String,
+}
+
+impl ScenarioError {
+    /// An error at key `path` with `message`, position unknown.
+    pub fn at_path(path: impl Into<String>, message: impl Into<String>) -> Self {
+        Self {
+            file: None,
+            line: None,
+            column: None,
+            path: Some(path.into()),
+            message: message.into(),
+        }
+    }
+
+    fn message(message: impl Into<String>) -> Self {
+        Self {
+            file: None,
+            line: None,
+            column: None,
+            path: None,
+            message: message.into(),
+        }
+    }
+
+    /// Sets the file name.
+    pub fn in_file(mut self, file: impl Into<String>) -> Self {
+        self.file = Some(file.into());
+        self
+    }
+}
+
+impl fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let mut wrote = false;
+        if let Some(file) = &self.file {
+            write!(f, "{file}")?;
+            if let Some(line) = self.line {
+                write!(f, ":{line}")?;
+                if let Some(column) = self.column {
+                    write!(f, ":{column}")?;
+                }
+            }
+            wrote = true;
+        }
+        if let Some(path) = &self.path {
+            if wrote {
+                write!(f, ": ")?;
+            }
+            write!(f, "`{path}`")?;
+            wrote = true;
+        }
+        if wrote {
+            write!(f, ": ")?;
+        }
+        write!(f, "{}", self.message)
+    }
+}
+
+impl std::error::Error for ScenarioError {}
+
+/// One `--set key.path=value` override. The value is read as a TOML value (`12`, `1e-4`,
+/// `"sine"`, `[1, 2, 3]`, `true`); anything that is not one is taken as a string.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Override {
+    /// The key path, split at dots.
+    pub path: Vec<String>,
+    /// The value.
+    pub value: toml::Value,
+}
+
+impl std::str::FromStr for Override {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (key, raw) = s
+            .split_once('=')
+            .ok_or_else(|| format!("`{s}`: expected key.path=value"))?;
+        let path: Vec<String> = key.trim().split('.').map(|p| p.trim().to_owned()).collect();
+        if path.iter().any(String::is_empty) {
+            return Err(format!("`{key}`: a key path is names separated by dots"));
+        }
+        let raw = raw.trim();
+        let value = toml::from_str::<toml::Table>(&format!("v = {raw}"))
+            .ok()
+            .and_then(|mut t| t.remove("v"))
+            .unwrap_or_else(|| toml::Value::String(raw.to_owned()));
+        Ok(Self { path, value })
+    }
+}
+
+/// Something to do with a scenario of whatever node count its file asks for.
+pub trait WithScenario {
+    /// What it returns.
+    type Output;
+    /// Called with the parsed scenario.
+    fn call<const N: usize>(self, scenario: Scenario<N>, source: &Source) -> Self::Output;
+}
+
+/// The text a scenario was parsed from, for locating errors found after parsing.
+#[derive(Clone, Debug)]
+pub struct Source {
+    text: String,
+    format: Format,
+    /// Whether `text` was regenerated after `--set` overrides (its positions are not the file's).
+    regenerated: bool,
+}
+
+impl Source {
+    /// Locates a key path in the file: an error at `path` with `message`, with the line and
+    /// column of the value when the format allows.
+    pub fn error_at(&self, path: &str, message: impl Into<String>) -> ScenarioError {
+        let mut err = ScenarioError::at_path(path, message);
+        if self.format == Format::Toml
+            && !self.regenerated
+            && let Some(span) = toml_span(&self.text, path)
+        {
+            let (line, column) = line_column(&self.text, span.start);
+            err.line = Some(line);
+            err.column = Some(column);
+        }
+        err
+    }
+}
+
+/// Parses a scenario from `bytes` in `format`, applies `overrides`, and calls `visitor` with
+/// it. Errors name the key path and, where the format allows, the line and column.
+pub fn parse<V: WithScenario>(
+    bytes: &[u8],
+    format: Format,
+    overrides: &[Override],
+    visitor: V,
+) -> Result<V::Output, ScenarioError> {
+    let text = std::str::from_utf8(bytes).map_err(|e| {
+        let start = e.valid_up_to();
+        let prefix = String::from_utf8_lossy(&bytes[..start]);
+        let (line, column) = line_column(&prefix, start);
+        ScenarioError {
+            line: Some(line),
+            column: Some(column),
+            ..ScenarioError::message("the file is not UTF-8 text")
+        }
+    })?;
+    let (text, nodes, regenerated) = match format {
+        Format::Toml => prepare_toml(text, overrides)?,
+        Format::Json => prepare_json(text, overrides)?,
+    };
+    let source = Source {
+        text,
+        format,
+        regenerated,
+    };
+    macro_rules! dispatch {
+        ($($n:literal)*) => {
+            match nodes {
+                $($n => Ok(visitor.call::<$n>(deserialize::<$n>(&source)?, &source)),)*
+                _ => Err(source.error_at(
+                    "controller.ismc-nn.l",
+                    format!("found {nodes} nodes, expected 1 to {MAX_NODES} (one rate per node)"),
+                )),
+            }
+        };
+    }
+    dispatch!(1 2 3 4 5 6 7 8)
+}
+
+/// The node count a document asks for: the length of `controller.ismc-nn.l`, or 3 when absent
+/// (the deserializer then says what is missing).
+fn node_count(l: Option<usize>) -> usize {
+    l.unwrap_or(3)
+}
+
+fn prepare_toml(
+    text: &str,
+    overrides: &[Override],
+) -> Result<(String, usize, bool), ScenarioError> {
+    let mut table: toml::Table = toml::from_str(text).map_err(|e| toml_error(text, &e, None))?;
+    let regenerated = !overrides.is_empty();
+    for o in overrides {
+        set_toml(&mut table, &o.path, o.value.clone())?;
+    }
+    let l = table
+        .get("controller")
+        .and_then(|c| c.get("ismc-nn"))
+        .and_then(|c| c.get("l"))
+        .and_then(|l| l.as_array())
+        .map(Vec::len);
+    let text = if regenerated {
+        toml::to_string(&table).map_err(|e| ScenarioError::message(e.to_string()))?
+    } else {
+        text.to_owned()
+    };
+    Ok((text, node_count(l), regenerated))
+}
+
+fn set_toml(
+    table: &mut toml::Table,
+    path: &[String],
+    value: toml::Value,
+) -> Result<(), ScenarioError> {
+    let (last, parents) = path
+        .split_last()
+        .ok_or_else(|| ScenarioError::message("empty key path"))?;
+    let mut here = table;
+    for (i, key) in parents.iter().enumerate() {
+        let entry = here
+            .entry(key.clone())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        here = entry.as_table_mut().ok_or_else(|| {
+            ScenarioError::at_path(
+                path[..=i].join("."),
+                "--set: this key holds a value, not a table, so it has no sub-keys",
+            )
+        })?;
+    }
+    here.insert(last.clone(), value);
+    Ok(())
+}
+
+fn prepare_json(
+    text: &str,
+    overrides: &[Override],
+) -> Result<(String, usize, bool), ScenarioError> {
+    let mut doc: serde_json::Value =
+        serde_json::from_str(text).map_err(|e| json_error(&e, None))?;
+    let regenerated = !overrides.is_empty();
+    for o in overrides {
+        let value =
+            serde_json::to_value(&o.value).map_err(|e| ScenarioError::message(e.to_string()))?;
+        let (last, parents) = o
+            .path
+            .split_last()
+            .ok_or_else(|| ScenarioError::message("empty key path"))?;
+        let mut here = &mut doc;
+        for (i, key) in parents.iter().enumerate() {
+            let object = here.as_object_mut().ok_or_else(|| {
+                ScenarioError::at_path(o.path[..i].join("."), "--set: not an object")
+            })?;
+            here = object
+                .entry(key.clone())
+                .or_insert_with(|| serde_json::Value::Object(Default::default()));
+        }
+        here.as_object_mut()
+            .ok_or_else(|| {
+                ScenarioError::at_path(
+                    parents.join("."),
+                    "--set: not an object, so it has no sub-keys",
+                )
+            })?
+            .insert(last.clone(), value);
+    }
+    let l = doc
+        .pointer("/controller/ismc-nn/l")
+        .and_then(|l| l.as_array())
+        .map(Vec::len);
+    let text = if regenerated {
+        serde_json::to_string_pretty(&doc).map_err(|e| ScenarioError::message(e.to_string()))?
+    } else {
+        text.to_owned()
+    };
+    Ok((text, node_count(l), regenerated))
+}
+
+fn deserialize<const N: usize>(source: &Source) -> Result<Scenario<N>, ScenarioError> {
+    let text = source.text.as_str();
+    let note = |mut e: ScenarioError| {
+        if source.regenerated {
+            e.line = None;
+            e.column = None;
+            e.message
+                .push_str(" (in the scenario after the --set overrides)");
+        }
+        e
+    };
+    match source.format {
+        Format::Toml => {
+            let de =
+                toml::Deserializer::parse(text).map_err(|e| note(toml_error(text, &e, None)))?;
+            serde_path_to_error::deserialize(de).map_err(|e| {
+                let path = path_of(e.path());
+                note(toml_error(text, e.inner(), path))
+            })
+        }
+        Format::Json => {
+            let mut de = serde_json::Deserializer::from_str(text);
+            let scenario = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+                let path = path_of(e.path());
+                note(json_error(e.inner(), path))
+            })?;
+            de.end().map_err(|e| note(json_error(&e, None)))?;
+            Ok(scenario)
+        }
+    }
+}
+
+fn path_of(path: &serde_path_to_error::Path) -> Option<String> {
+    let p = path.to_string();
+    (p != ".").then_some(p)
+}
+
+fn toml_error(text: &str, e: &toml::de::Error, path: Option<String>) -> ScenarioError {
+    let (line, column) = match e.span() {
+        Some(span) => {
+            let (l, c) = line_column(text, span.start);
+            (Some(l), Some(c))
+        }
+        None => (None, None),
+    };
+    ScenarioError {
+        file: None,
+        line,
+        column,
+        path,
+        message: e.message().trim().to_owned(),
+    }
+}
+
+fn json_error(e: &serde_json::Error, path: Option<String>) -> ScenarioError {
+    let message = e.to_string();
+    // serde_json appends " at line L column C"; the position is reported separately.
+    let message = match message.rfind(" at line ") {
+        Some(i) => message[..i].to_owned(),
+        None => message,
+    };
+    ScenarioError {
+        file: None,
+        line: (e.line() > 0).then_some(e.line()),
+        column: (e.line() > 0).then_some(e.column()),
+        path,
+        message,
+    }
+}
+
+/// 1-based line and column (in characters) of byte offset `offset` in `text`.
+fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, column)
+}
+
+/// The span of the value at `path` (`a.b.c`, `a.b[2]`) in a TOML document.
+fn toml_span(text: &str, path: &str) -> Option<Range<usize>> {
+    let root = toml::de::DeTable::parse(text).ok()?;
+    let mut span = root.span();
+    let mut value: Option<&toml::de::DeValue<'_>> = None;
+    let root_table = root.get_ref();
+    for part in path.split('.') {
+        let (key, indexes) = split_indexes(part);
+        let table = match value {
+            None => root_table,
+            Some(toml::de::DeValue::Table(t)) => t,
+            Some(_) => return Some(span),
+        };
+        let Some(entry) = table.get(key) else {
+            return Some(span);
+        };
+        span = entry.span();
+        let mut v = entry.get_ref();
+        for i in indexes {
+            match v {
+                toml::de::DeValue::Array(a) => match a.get(i) {
+                    Some(item) => {
+                        span = item.span();
+                        v = item.get_ref();
+                    }
+                    None => return Some(span),
+                },
+                _ => return Some(span),
+            }
+        }
+        value = Some(v);
+    }
+    Some(span)
+}
+
+/// `l[1][2]` -> (`l`, [1, 2]).
+fn split_indexes(part: &str) -> (&str, Vec<usize>) {
+    let (key, rest) = part.split_once('[').map_or((part, ""), |(k, r)| (k, r));
+    let indexes = rest
+        .split('[')
+        .filter_map(|s| s.trim_end_matches(']').parse().ok())
+        .collect();
+    (key, indexes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn line_and_column_count_from_one() {
+        assert_eq!(line_column("ab\ncd", 0), (1, 1));
+        assert_eq!(line_column("ab\ncd", 4), (2, 2));
+    }
+
+    #[test]
+    fn overrides_parse_toml_values() {
+        let o: Override = "controller.ismc-nn.k1=12.5".parse().expect("valid");
+        assert_eq!(o.path, ["controller", "ismc-nn", "k1"]);
+        assert_eq!(o.value, toml::Value::Float(12.5));
+        let o: Override = "reference.kind = sine".parse().expect("valid");
+        assert_eq!(o.value, toml::Value::String("sine".into()));
+        let o: Override = "controller.ismc-nn.l=[1, 2]".parse().expect("valid");
+        assert!(o.value.is_array());
+        assert!("no-equals".parse::<Override>().is_err());
+        assert!("a..b=1".parse::<Override>().is_err());
+    }
+
+    #[test]
+    fn spans_follow_key_paths() {
+        let text = "duration = 1.0\n[controller.ismc-nn]\nk1 = -1.0\nl = [1.0, -2.0]\n";
+        let span = toml_span(text, "controller.ismc-nn.k1").expect("found");
+        assert_eq!(line_column(text, span.start), (3, 6));
+        let span = toml_span(text, "controller.ismc-nn.l[1]").expect("found");
+        assert_eq!(&text[span], "-2.0");
+    }
+}

@@ -1,0 +1,161 @@
+//! Metrics as a table people can read.
+
+use std::fmt::Write;
+
+use crate::metrics::Metrics;
+
+/// One row of the table: name, unit, and how to read it from the metrics.
+struct Row {
+    name: &'static str,
+    unit: &'static str,
+    value: fn(&Metrics) -> Option<f64>,
+}
+
+const ROWS: [Row; 9] = [
+    Row {
+        name: "e_ss",
+        unit: "mm",
+        value: |m| m.e_ss,
+    },
+    Row {
+        name: "e_rms",
+        unit: "mm",
+        value: |m| Some(m.e_rms),
+    },
+    Row {
+        name: "e_max",
+        unit: "mm",
+        value: |m| Some(m.e_max),
+    },
+    Row {
+        name: "iae",
+        unit: "mm s",
+        value: |m| Some(m.iae),
+    },
+    Row {
+        name: "u_rms",
+        unit: "V",
+        value: |m| Some(m.u_rms),
+    },
+    Row {
+        name: "u_max",
+        unit: "V",
+        value: |m| Some(m.u_max),
+    },
+    Row {
+        name: "u_tv",
+        unit: "V/s",
+        value: |m| Some(m.u_tv),
+    },
+    Row {
+        name: "sat_frac",
+        unit: "",
+        value: |m| Some(m.sat_frac),
+    },
+    Row {
+        name: "km",
+        unit: "mm/s^2",
+        value: |m| m.km,
+    },
+];
+
+fn number(x: Option<f64>) -> String {
+    match x {
+        Some(0.0) => "0".to_owned(),
+        Some(x) if (1e-3..1e4).contains(&x.abs()) => format!("{x:.4}"),
+        Some(x) => format!("{x:.3e}"),
+        None => "-".to_owned(),
+    }
+}
+
+/// The metrics of one or more runs side by side: a column per run, headed by its label.
+pub fn table(columns: &[(&str, &Metrics)]) -> String {
+    let mut cells: Vec<Vec<String>> = Vec::new();
+    let mut header = vec!["metric".to_owned()];
+    header.extend(columns.iter().map(|(label, _)| (*label).to_owned()));
+    header.push("unit".to_owned());
+    cells.push(header);
+    for row in &ROWS {
+        let mut line = vec![row.name.to_owned()];
+        line.extend(columns.iter().map(|(_, m)| number((row.value)(m))));
+        line.push(row.unit.to_owned());
+        cells.push(line);
+    }
+    let nodes = columns
+        .iter()
+        .filter_map(|(_, m)| m.w.as_ref().map(Vec::len))
+        .max()
+        .unwrap_or(0);
+    for i in 0..nodes {
+        let mut line = vec![format!("w{i}")];
+        line.extend(
+            columns
+                .iter()
+                .map(|(_, m)| number(m.w.as_ref().and_then(|w| w.get(i).copied()))),
+        );
+        line.push("mm/s^2".to_owned());
+        cells.push(line);
+    }
+    let widths: Vec<usize> = (0..cells[0].len())
+        .map(|c| cells.iter().map(|r| r[c].len()).max().unwrap_or(0))
+        .collect();
+    let mut out = String::new();
+    for (i, row) in cells.iter().enumerate() {
+        for (c, cell) in row.iter().enumerate() {
+            let sep = if c == 0 { "" } else { "  " };
+            if c == 0 || c + 1 == row.len() {
+                let _ = write!(out, "{sep}{cell:<w$}", w = widths[c]);
+            } else {
+                let _ = write!(out, "{sep}{cell:>w$}", w = widths[c]);
+            }
+        }
+        let trimmed = out.trim_end().len();
+        out.truncate(trimmed);
+        out.push('\n');
+        if i == 0 {
+            let total: usize = widths.iter().sum::<usize>() + 2 * (widths.len() - 1);
+            out.push_str(&"-".repeat(total));
+            out.push('\n');
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::metrics::MetricsAccumulator;
+
+    #[test]
+    fn table_has_a_column_per_run_and_a_row_per_metric() {
+        let mut acc = MetricsAccumulator::new(0.5, 0.0);
+        acc.push(0.0, 2e-6, 1.0, false);
+        acc.push(0.5, -1e-6, 3.0, true);
+        let a = acc.finish(Some(vec![1.5, -0.25]), Some(0.02));
+        let b = acc.finish(None, None);
+        let text = table(&[("ismc-nn", &a), ("pid", &b)]);
+        let lines: Vec<&str> = text.lines().collect();
+        assert!(
+            lines[0].starts_with("metric")
+                && lines[0].contains("ismc-nn")
+                && lines[0].contains("pid")
+        );
+        let e_ss = lines
+            .iter()
+            .find(|l| l.starts_with("e_ss"))
+            .expect("e_ss row");
+        assert!(e_ss.contains("2.000e-6") && e_ss.ends_with("mm"), "{e_ss}");
+        let km = lines.iter().find(|l| l.starts_with("km")).expect("km row");
+        assert!(km.contains("0.0200") && km.contains(" - "), "{km}");
+        assert!(
+            lines
+                .iter()
+                .any(|l| l.starts_with("w1") && l.contains("-0.2500"))
+        );
+        assert!(
+            lines
+                .iter()
+                .any(|l| l.starts_with("sat_frac") && l.contains("0.5000"))
+        );
+    }
+}

@@ -1,0 +1,392 @@
+//! The runner: builds a scenario's parts, checks them all before simulating, then runs the
+//! discrete loop of DESIGN.md §2 and streams the trace.
+
+use std::path::{Path, PathBuf};
+
+use ismc_nn::{Controller, Measurement, Reference as Ref, Telemetry};
+use usm_plant::{
+    Actuator, ConfigError, RandomStreams, Reference, Sensor, SimError, Simulator, Trajectory,
+};
+
+use crate::metrics::{Metrics, MetricsAccumulator};
+use crate::parse::{ScenarioError, Source};
+use crate::scenario::{ControllerKind, Scenario};
+use crate::trace::{CsvTrace, McapTrace, StepRecord, TraceError};
+
+/// Where a run writes its traces.
+#[derive(Clone, Debug, Default)]
+pub struct TraceTargets {
+    /// The MCAP file, if any.
+    pub mcap: Option<PathBuf>,
+    /// The CSV file, if any.
+    pub csv: Option<PathBuf>,
+}
+
+/// What a run produced.
+#[derive(Clone, Debug)]
+pub struct RunOutcome {
+    /// The controller that ran.
+    pub kind: ControllerKind,
+    /// Its scores.
+    pub metrics: Metrics,
+    /// Trace records written (after decimation).
+    pub records: u64,
+    /// The MCAP file written, if any.
+    pub mcap: Option<PathBuf>,
+    /// The CSV file written, if any.
+    pub csv: Option<PathBuf>,
+}
+
+/// Why a run failed.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The scenario cannot be run (found before any simulation).
+    #[error("{0}")]
+    Scenario(#[from] ScenarioError),
+    /// A trace file could not be written.
+    #[error("{0}")]
+    Trace(#[from] TraceError),
+    /// The simulation diverged or was fed a non-finite input.
+    #[error("the simulation failed: {0}")]
+    Sim(#[from] SimError),
+}
+
+/// Turns a plant-side configuration error into a scenario error at its key path.
+fn plant_error(source: &Source, err: ConfigError) -> ScenarioError {
+    match &err {
+        ConfigError::Invalid {
+            param,
+            found,
+            expected,
+        } => source.error_at(param, format!("found {found}, expected {expected}")),
+        ConfigError::TooStiff { param, .. } => source.error_at(param, err.to_string()),
+        ConfigError::Csv { .. } | ConfigError::Io { .. } => {
+            source.error_at("reference.path", err.to_string())
+        }
+    }
+}
+
+/// Turns a controller settings error into a scenario error under `section`.
+fn controller_error(source: &Source, section: &str, err: ismc_nn::ConfigError) -> ScenarioError {
+    // Where the parameter sits in the section: the nominal model and the velocity source are
+    // sub-tables.
+    let key = match (section, err.parameter) {
+        ("controller.ismc-nn", "a1" | "a0" | "b0") => format!("model.{}", err.parameter),
+        ("controller.pid", "a1" | "a0" | "b0") => format!("feedforward.{}", err.parameter),
+        (_, "cutoff_hz") => "velocity.estimated.cutoff_hz".to_owned(),
+        (_, p) => p.to_owned(),
+    };
+    let mut path = format!("{section}.{key}");
+    if let Some(i) = err.index {
+        path.push_str(&format!("[{i}]"));
+    }
+    // The controller's message starts with the parameter; the path already names it.
+    let text = err.to_string();
+    let message = text
+        .split_once(": ")
+        .map_or(text.as_str(), |(_, rest)| rest)
+        .to_owned();
+    let message = if err.problem == ismc_nn::Problem::Missing {
+        "is required but was not given".to_owned()
+    } else {
+        format!("found {}, {message}", err.found)
+    };
+    source.error_at(&path, message)
+}
+
+/// A built controller of any kind.
+enum Built<const N: usize> {
+    IsmcNn(ismc_nn::IsmcNn<f64, N>),
+    Pid(ismc_nn::Pid<f64>),
+}
+
+/// Everything a run needs, built and checked.
+struct Parts<const N: usize> {
+    controller: Built<N>,
+    ts: f64,
+    sim: Simulator,
+    reference: Trajectory,
+    sensor: Sensor,
+    actuator: Actuator,
+    samples: u64,
+}
+
+/// Checks the scenario-level fields and builds every part of a run of `kind`, so that every
+/// error is found before any simulation.
+fn build<const N: usize>(
+    scenario: &Scenario<N>,
+    source: &Source,
+    kind: ControllerKind,
+    base_dir: &Path,
+) -> Result<Parts<N>, ScenarioError> {
+    if !(scenario.duration.is_finite() && scenario.duration > 0.0) {
+        return Err(source.error_at(
+            "duration",
+            format!("found {}, expected a finite time > 0 s", scenario.duration),
+        ));
+    }
+    if scenario.trace.every == 0 {
+        return Err(source.error_at("trace.every", "found 0, expected an integer >= 1"));
+    }
+    let t_settle = scenario.metrics.t_settle;
+    if !(t_settle.is_finite() && t_settle >= 0.0) {
+        return Err(source.error_at(
+            "metrics.t_settle",
+            format!("found {t_settle}, expected a finite time >= 0 s"),
+        ));
+    }
+    // The plant first: a controller's nominal model defaults to the plant's, so a bad plant must
+    // be reported as the plant's.
+    scenario
+        .plant
+        .validate()
+        .map_err(|e| plant_error(source, e.within("plant")))?;
+    let missing = |section: &str| {
+        source.error_at(
+            &format!("controller.{section}"),
+            format!("is missing: controller {kind} needs its settings in [controller.{section}]"),
+        )
+    };
+    let (controller, ts) = match kind {
+        ControllerKind::IsmcNn | ControllerKind::Ismc => {
+            let mut config = scenario
+                .controller
+                .ismc_nn
+                .ok_or_else(|| missing("ismc-nn"))?;
+            if config.model.is_none() {
+                config.model = Some(ismc_nn::NominalModel {
+                    a1: scenario.plant.a1,
+                    a0: scenario.plant.a0,
+                    b0: scenario.plant.b0,
+                });
+            }
+            if kind == ControllerKind::Ismc {
+                config = config.without_network();
+            }
+            let built = config
+                .build()
+                .map_err(|e| controller_error(source, "controller.ismc-nn", e))?;
+            (Built::IsmcNn(built), config.ts)
+        }
+        ControllerKind::Pid => {
+            let config = scenario.controller.pid.ok_or_else(|| missing("pid"))?;
+            let built = config
+                .build()
+                .map_err(|e| controller_error(source, "controller.pid", e))?;
+            (Built::Pid(built), config.ts)
+        }
+    };
+    let steps = scenario.duration / ts;
+    if steps > 1e9 {
+        return Err(source.error_at(
+            "duration",
+            format!(
+                "found {} s, which is {steps:e} samples at ts = {ts} s: at most 1e9 samples",
+                scenario.duration
+            ),
+        ));
+    }
+    // The last sample is at the largest k Ts <= duration (up to rounding).
+    let samples = (steps * (1.0 + 1e-12)).floor() as u64 + 1;
+
+    let streams = RandomStreams::new(scenario.seed);
+    let sim = Simulator::new(
+        &scenario.plant,
+        &scenario.disturbance,
+        &scenario.sim,
+        ts,
+        &streams,
+    )
+    .map_err(|e| plant_error(source, e))?;
+    let reference = scenario
+        .reference
+        .build_with_base(base_dir)
+        .map_err(|e| plant_error(source, e.within("reference")))?;
+    let sensor = Sensor::new(&scenario.sensor, &streams)
+        .map_err(|e| plant_error(source, e.within("sensor")))?;
+    let actuator =
+        Actuator::new(&scenario.actuator).map_err(|e| plant_error(source, e.within("actuator")))?;
+    Ok(Parts {
+        controller,
+        ts,
+        sim,
+        reference,
+        sensor,
+        actuator,
+        samples,
+    })
+}
+
+/// Checks that `scenario` can be run with `kind`, building every part, without simulating.
+pub fn check<const N: usize>(
+    scenario: &Scenario<N>,
+    source: &Source,
+    kind: ControllerKind,
+    base_dir: &Path,
+) -> Result<(), ScenarioError> {
+    build(scenario, source, kind, base_dir).map(|_| ())
+}
+
+/// Runs `scenario` with controller `kind`, streaming the trace to `targets`. A relative CSV
+/// reference path is taken relative to `base_dir`. Every part is built and checked before the
+/// first sample; a trace file appears under its final name only when complete.
+pub fn run<const N: usize>(
+    scenario: &Scenario<N>,
+    source: &Source,
+    kind: ControllerKind,
+    base_dir: &Path,
+    targets: &TraceTargets,
+) -> Result<RunOutcome, RunError> {
+    let parts = build(scenario, source, kind, base_dir)?;
+    let scenario_json = serde_json::to_string(scenario).map_err(TraceError::from)?;
+    let mut sinks = Sinks {
+        mcap: match &targets.mcap {
+            Some(path) => Some(McapTrace::create(path, &scenario_json)?),
+            None => None,
+        },
+        csv: match &targets.csv {
+            Some(path) => Some(CsvTrace::create(path)?),
+            None => None,
+        },
+        every: scenario.trace.every,
+        records: 0,
+    };
+    let Parts {
+        controller,
+        ts,
+        mut sim,
+        reference,
+        mut sensor,
+        mut actuator,
+        samples,
+    } = parts;
+    let mut loop_parts = Loop {
+        sim: &mut sim,
+        reference: &reference,
+        sensor: &mut sensor,
+        actuator: &mut actuator,
+        ts,
+        samples,
+        metrics: MetricsAccumulator::new(ts, scenario.metrics.t_settle),
+        sinks: &mut sinks,
+    };
+    let metrics = match &controller {
+        Built::IsmcNn(c) => loop_parts.drive(c)?,
+        Built::Pid(c) => loop_parts.drive(c)?,
+    };
+    let end_ns = time_ns(samples.saturating_sub(1), ts);
+    let Sinks {
+        mcap, csv, records, ..
+    } = sinks;
+    let mcap = match mcap {
+        Some(trace) => Some(trace.finish(end_ns, &metrics)?),
+        None => None,
+    };
+    let csv = match csv {
+        Some(trace) => Some(trace.finish()?),
+        None => None,
+    };
+    Ok(RunOutcome {
+        kind,
+        metrics,
+        records,
+        mcap,
+        csv,
+    })
+}
+
+/// Sample `k`'s time in ns (`k Ts`, rounded).
+fn time_ns(k: u64, ts: f64) -> u64 {
+    (k as f64 * ts * 1e9).round() as u64
+}
+
+struct Sinks {
+    mcap: Option<McapTrace>,
+    csv: Option<CsvTrace>,
+    every: u64,
+    records: u64,
+}
+
+struct Loop<'a> {
+    sim: &'a mut Simulator,
+    reference: &'a Trajectory,
+    sensor: &'a mut Sensor,
+    actuator: &'a mut Actuator,
+    ts: f64,
+    samples: u64,
+    metrics: MetricsAccumulator,
+    sinks: &'a mut Sinks,
+}
+
+impl Loop<'_> {
+    /// The loop of DESIGN.md §2: at sample k, measure, step the controller with the reference at
+    /// t_k, apply u_k through the actuator, integrate the plant over [t_k, t_k + Ts).
+    fn drive<C: Controller<f64>>(&mut self, controller: &C) -> Result<Metrics, RunError> {
+        let mut state = controller.initial_state();
+        let mut last_w: Option<Vec<f64>> = None;
+        let mut last_km = None;
+        for k in 0..self.samples {
+            let plant = self.sim.state();
+            let t = k as f64 * self.ts;
+            let r = self.reference.sample(t);
+            let measured = self.sensor.measure(plant.x, plant.v);
+            let out = controller.step(
+                &mut state,
+                &Ref {
+                    x: r.x,
+                    v: r.v,
+                    a: r.a,
+                },
+                &Measurement {
+                    x: measured.x,
+                    v: measured.v,
+                },
+            );
+            let u = out.u();
+            let applied = self.actuator.apply(u);
+            let (friction, disturbance) = if k + 1 < self.samples {
+                let report = self.sim.step(applied.u)?;
+                (report.friction, report.disturbance)
+            } else {
+                let forces = self.sim.forces(applied.u);
+                (forces.friction, forces.disturbance)
+            };
+            let e = plant.x - r.x;
+            self.metrics
+                .push(t, e, u, out.flags().is_saturated() || applied.saturated);
+            if k % self.sinks.every == 0 {
+                let record = StepRecord {
+                    t,
+                    x_ref: r.x,
+                    v_ref: r.v,
+                    a_ref: r.a,
+                    x: plant.x,
+                    v: plant.v,
+                    x_meas: measured.x,
+                    v_est: out.velocity_estimate(),
+                    e,
+                    u,
+                    friction,
+                    disturbance,
+                    sigma1: out.sigma1(),
+                    theta: out.theta(),
+                    km: out.km(),
+                    w: out.weights(),
+                    f_nn: out.f_nn(),
+                };
+                if let Some(mcap) = self.sinks.mcap.as_mut() {
+                    mcap.write_step(time_ns(k, self.ts), &record)?;
+                }
+                if let Some(csv) = self.sinks.csv.as_mut() {
+                    csv.write_step(&record)?;
+                }
+                self.sinks.records += 1;
+            }
+            if k + 1 == self.samples {
+                last_w = out.weights().map(<[f64]>::to_vec);
+                last_km = out.km();
+            }
+        }
+        Ok(self.metrics.finish(last_w, last_km))
+    }
+}

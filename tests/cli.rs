@@ -1,0 +1,597 @@
+//! `usm-cli` end to end: the binary on the shipped scenarios, its traces read back with the
+//! `mcap` crate, and a corpus of malformed scenarios.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_usm-cli");
+
+fn configs() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs")
+}
+
+fn usm(args: &[&str], dir: &Path) -> Output {
+    Command::new(BIN)
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("the binary runs")
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+/// Every field DESIGN.md §5 names for `usm.Step`.
+const STEP_FIELDS: [&str; 17] = [
+    "t",
+    "x_ref",
+    "v_ref",
+    "a_ref",
+    "x",
+    "v",
+    "x_meas",
+    "v_est",
+    "e",
+    "u",
+    "friction",
+    "disturbance",
+    "sigma1",
+    "theta",
+    "km",
+    "w",
+    "f_nn",
+];
+
+fn steps(bytes: &[u8]) -> Vec<(u64, serde_json::Value)> {
+    let mut out = Vec::new();
+    for message in mcap::MessageStream::new(bytes).expect("an MCAP file") {
+        let message = message.expect("a message");
+        if message.channel.topic == "/usm/step" {
+            let value = serde_json::from_slice(&message.data).expect("JSON");
+            out.push((message.log_time, value));
+        }
+    }
+    out
+}
+
+/// `run configs/paper.toml`: the trace has the channels, schemas and message count
+/// (duration / Ts / every + 1 = 5 / 1e-4 / 1 + 1 = 50001) DESIGN.md promises, log time is the
+/// simulated time in ns, the scenario metadata re-runs to the same metrics, and the CSV agrees
+/// with the MCAP value for value.
+#[test]
+fn run_paper_writes_the_promised_trace() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let paper = configs().join("paper.toml");
+    let out = usm(
+        &[
+            "run",
+            paper.to_str().expect("utf-8 path"),
+            "--csv",
+            "paper.csv",
+            "--json",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON report");
+    assert_eq!(report["controller"], "ismc-nn");
+    // Default trace name: the scenario's stem, in the current directory.
+    let mcap_path = dir.path().join("paper.mcap");
+    let bytes = std::fs::read(&mcap_path).expect("paper.mcap written");
+
+    let summary = mcap::Summary::read(&bytes)
+        .expect("summary")
+        .expect("a summary section");
+    let mut channels: Vec<(String, String, String, String)> = summary
+        .channels
+        .values()
+        .map(|c| {
+            let schema = c.schema.as_ref().expect("a schema");
+            (
+                c.topic.clone(),
+                c.message_encoding.clone(),
+                schema.name.clone(),
+                schema.encoding.clone(),
+            )
+        })
+        .collect();
+    channels.sort();
+    assert_eq!(
+        channels,
+        [
+            (
+                "/usm/metrics".into(),
+                "json".into(),
+                "usm.Metrics".into(),
+                "jsonschema".into()
+            ),
+            (
+                "/usm/step".into(),
+                "json".into(),
+                "usm.Step".into(),
+                "jsonschema".into()
+            ),
+        ]
+    );
+    let chunk_compression: Vec<_> = summary
+        .chunk_indexes
+        .iter()
+        .map(|c| c.compression.clone())
+        .collect();
+    assert!(!chunk_compression.is_empty() && chunk_compression.iter().all(|c| c == "zstd"));
+
+    let records = steps(&bytes);
+    assert_eq!(records.len(), 50_001);
+    for (k, (log_time, value)) in records.iter().enumerate().step_by(997) {
+        assert_eq!(*log_time, (k as f64 * 1e-4 * 1e9).round() as u64);
+        let t = value["t"].as_f64().expect("t");
+        assert!((t - k as f64 * 1e-4).abs() < 1e-12);
+        for field in STEP_FIELDS {
+            if field == "v_est" {
+                // Measured velocity: the controller estimates none, so the field is omitted.
+                assert!(value.get(field).is_none());
+            } else {
+                assert!(value.get(field).is_some(), "sample {k} lacks {field}");
+            }
+        }
+        assert_eq!(value["w"].as_array().map(Vec::len), Some(3));
+    }
+    let last = &records[records.len() - 1].1;
+    assert!((last["t"].as_f64().expect("t") - 5.0).abs() < 1e-12);
+
+    // The metrics message equals the printed metrics.
+    let mut metrics = None;
+    for message in mcap::MessageStream::new(&bytes).expect("stream") {
+        let message = message.expect("message");
+        if message.channel.topic == "/usm/metrics" {
+            metrics =
+                Some(serde_json::from_slice::<serde_json::Value>(&message.data).expect("JSON"));
+        }
+    }
+    assert_eq!(metrics.as_ref(), Some(&report["metrics"]));
+
+    // The scenario metadata is the resolved scenario: re-running it gives the same metrics.
+    let index = summary
+        .metadata_indexes
+        .iter()
+        .find(|m| m.name == "scenario")
+        .expect("scenario metadata");
+    let meta = mcap::read::metadata(&bytes, index).expect("metadata");
+    let json = &meta.metadata["json"];
+    let resolved: serde_json::Value = serde_json::from_str(json).expect("JSON scenario");
+    assert_eq!(resolved["sim"]["substeps"], 10);
+    assert_eq!(resolved["controller"]["ismc-nn"]["model"]["b0"], 4940.0);
+    std::fs::write(dir.path().join("again.json"), json).expect("write");
+    let again = usm(&["run", "again.json", "--no-trace", "--json"], dir.path());
+    assert!(again.status.success(), "{}", text(&again.stderr));
+    let again: serde_json::Value = serde_json::from_slice(&again.stdout).expect("JSON");
+    assert_eq!(again["metrics"], report["metrics"]);
+
+    // The CSV has the same rows and the same numbers.
+    let csv = std::fs::read_to_string(dir.path().join("paper.csv")).expect("paper.csv");
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    assert_eq!(
+        header,
+        [
+            "t",
+            "x_ref",
+            "v_ref",
+            "a_ref",
+            "x",
+            "v",
+            "x_meas",
+            "e",
+            "u",
+            "friction",
+            "disturbance",
+            "sigma1",
+            "theta",
+            "km",
+            "w0",
+            "w1",
+            "w2",
+            "f_nn"
+        ]
+    );
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), records.len());
+    for (row, (_, value)) in rows.iter().zip(&records).step_by(1009) {
+        for (name, cell) in header.iter().zip(row.split(',')) {
+            let number: f64 = cell.parse().expect("a number");
+            let expected = match name.strip_prefix('w') {
+                Some(i) if i.chars().all(|c| c.is_ascii_digit()) => {
+                    value["w"][i.parse::<usize>().expect("index")].as_f64()
+                }
+                _ => value[*name].as_f64(),
+            };
+            assert_eq!(Some(number), expected, "column {name}");
+        }
+    }
+}
+
+/// Every field, v_est included, when the controller estimates the velocity from position.
+#[test]
+fn estimated_velocity_appears_in_the_trace() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let paper = configs().join("paper.toml");
+    let out = usm(
+        &[
+            "run",
+            paper.to_str().expect("utf-8"),
+            "-o",
+            "est.mcap",
+            "--set",
+            "duration=0.01",
+            "--set",
+            "sensor.measure_velocity=false",
+            "--set",
+            "controller.ismc-nn.velocity={ estimated = { cutoff_hz = 800.0 } }",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let records = steps(&std::fs::read(dir.path().join("est.mcap")).expect("trace"));
+    assert_eq!(records.len(), 101);
+    for (_, value) in &records {
+        for field in STEP_FIELDS {
+            assert!(value.get(field).is_some(), "lacks {field}");
+        }
+    }
+}
+
+#[test]
+fn same_scenario_and_seed_give_byte_identical_traces() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let paper = configs().join("paper.toml");
+    let paper = paper.to_str().expect("utf-8");
+    for name in ["a.mcap", "b.mcap"] {
+        let out = usm(
+            &["run", paper, "-o", name, "--set", "duration=0.5"],
+            dir.path(),
+        );
+        assert!(out.status.success(), "{}", text(&out.stderr));
+    }
+    let a = std::fs::read(dir.path().join("a.mcap")).expect("a");
+    let b = std::fs::read(dir.path().join("b.mcap")).expect("b");
+    assert!(a == b, "traces differ");
+}
+
+fn compare(config: &str, extra: &[&str]) -> serde_json::Value {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = configs().join(config);
+    let mut args = vec!["compare", path.to_str().expect("utf-8"), "--json"];
+    args.extend_from_slice(extra);
+    let out = usm(&args, dir.path());
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert_eq!(
+        std::fs::read_dir(dir.path()).expect("dir").count(),
+        0,
+        "compare writes no file"
+    );
+    serde_json::from_slice(&out.stdout).expect("JSON")
+}
+
+fn e_ss(report: &serde_json::Value, controller: &str) -> f64 {
+    report["results"]
+        .as_array()
+        .expect("results")
+        .iter()
+        .find(|r| r["controller"] == controller)
+        .and_then(|r| r["metrics"]["e_ss"].as_f64())
+        .unwrap_or_else(|| panic!("no e_ss for {controller}"))
+}
+
+#[test]
+fn compare_ranks_ismc_nn_ahead_of_ismc_on_the_paper_scenario() {
+    let report = compare("paper.toml", &["--controllers", "ismc-nn,ismc"]);
+    let (nn, ismc) = (e_ss(&report, "ismc-nn"), e_ss(&report, "ismc"));
+    assert!(nn < ismc, "ISMC-NN e_ss {nn:e} vs ISMC {ismc:e}");
+}
+
+#[test]
+fn unwritable_output_is_exit_1_and_says_why() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let paper = configs().join("paper.toml");
+    let out = usm(
+        &[
+            "run",
+            paper.to_str().expect("utf-8"),
+            "-o",
+            "/nonexistent-dir/trace.mcap",
+        ],
+        dir.path(),
+    );
+    assert_eq!(out.status.code(), Some(1));
+    let err = text(&out.stderr);
+    assert!(
+        err.contains("/nonexistent-dir/trace.mcap") && err.contains("No such file"),
+        "{err}"
+    );
+}
+
+/// A minimal valid scenario: each malformed case below changes one thing in it.
+const BASE: &str = r#"
+duration = 0.01
+[plant.friction]
+model = "stribeck"
+[controller]
+kind = "ismc-nn"
+[controller.ismc-nn]
+k1 = 10.0
+k2 = 2000.0
+xi1 = 800.0
+xi2 = 700.0
+l = [100.0, 200.0, 200.0]
+gamma = 0.1
+"#;
+
+fn replace(from: &str, to: &str) -> String {
+    assert!(BASE.contains(from), "{from}");
+    BASE.replacen(from, to, 1)
+}
+
+/// Each malformed scenario stops before any simulation with exit status 2, and a message that
+/// names the offending key (and, for TOML, the file and line).
+#[test]
+fn malformed_scenarios_exit_2_and_name_the_key() {
+    let cases: Vec<(&str, String, &str, &str)> = vec![
+        // (what, file contents, file extension, text the message must contain)
+        (
+            "TOML syntax",
+            replace("duration = 0.01", "duration = "),
+            "toml",
+            "bad.toml:2:",
+        ),
+        (
+            "wrong type",
+            replace("duration = 0.01", "duration = \"five\""),
+            "toml",
+            "duration",
+        ),
+        (
+            "unknown top-level key",
+            format!("durations = 1.0\n{BASE}"),
+            "toml",
+            "durations",
+        ),
+        (
+            "unknown controller key",
+            replace("gamma = 0.1", "gamma = 0.1\nk3 = 1.0"),
+            "toml",
+            "k3",
+        ),
+        (
+            "missing duration",
+            replace("duration = 0.01", ""),
+            "toml",
+            "duration",
+        ),
+        ("missing k2", replace("k2 = 2000.0", ""), "toml", "k2"),
+        (
+            "k1 negative",
+            replace("k1 = 10.0", "k1 = -1.0"),
+            "toml",
+            "controller.ismc-nn.k1",
+        ),
+        (
+            "xi2 zero",
+            replace("xi2 = 700.0", "xi2 = 0.0"),
+            "toml",
+            "controller.ismc-nn.xi2",
+        ),
+        (
+            "gamma zero",
+            replace("gamma = 0.1", "gamma = 0.0"),
+            "toml",
+            "controller.ismc-nn.gamma",
+        ),
+        (
+            "ts zero",
+            replace("k1 = 10.0", "k1 = 10.0\nts = 0.0"),
+            "toml",
+            "controller.ismc-nn.ts",
+        ),
+        (
+            "negative rate",
+            replace("l = [100.0, 200.0, 200.0]", "l = [100.0, -1.0, 200.0]"),
+            "toml",
+            "controller.ismc-nn.l[1]",
+        ),
+        (
+            "too many nodes",
+            replace(
+                "l = [100.0, 200.0, 200.0]",
+                "l = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]",
+            ),
+            "toml",
+            "controller.ismc-nn.l",
+        ),
+        (
+            "duration negative",
+            replace("duration = 0.01", "duration = -1.0"),
+            "toml",
+            "duration",
+        ),
+        (
+            "duration NaN",
+            replace("duration = 0.01", "duration = nan"),
+            "toml",
+            "duration",
+        ),
+        (
+            "zero substeps",
+            format!("{BASE}[sim]\nsubsteps = 0\n"),
+            "toml",
+            "sim.substeps",
+        ),
+        (
+            "b0 zero",
+            format!("{BASE}[plant]\nb0 = 0.0\n"),
+            "toml",
+            "plant.b0",
+        ),
+        (
+            "unknown friction model",
+            replace("model = \"stribeck\"", "model = \"coulomb\""),
+            "toml",
+            "plant.friction",
+        ),
+        (
+            "friction negative",
+            replace(
+                "model = \"stribeck\"",
+                "model = \"stribeck\"\nbeta1 = -20.0",
+            ),
+            "toml",
+            "plant.friction.beta1",
+        ),
+        (
+            "reference frequency",
+            format!("{BASE}[reference]\nkind = \"sine\"\nfrequency = -1.0\n"),
+            "toml",
+            "reference.frequency",
+        ),
+        (
+            "sensor noise",
+            format!("{BASE}[sensor]\nnoise_std = -1.0\n"),
+            "toml",
+            "sensor.noise_std",
+        ),
+        (
+            "actuator limits",
+            format!("{BASE}[actuator]\nu_min = 1.0\nu_max = -1.0\n"),
+            "toml",
+            "actuator.u_max",
+        ),
+        (
+            "controller limits",
+            replace("gamma = 0.1", "gamma = 0.1\nu_min = 1.0\nu_max = -1.0"),
+            "toml",
+            "controller.ismc-nn.u_max",
+        ),
+        (
+            "cutoff above Nyquist",
+            replace(
+                "gamma = 0.1",
+                "gamma = 0.1\nvelocity = { estimated = { cutoff_hz = 9000.0 } }",
+            ),
+            "toml",
+            "controller.ismc-nn.velocity.estimated.cutoff_hz",
+        ),
+        (
+            "unknown kind",
+            replace("kind = \"ismc-nn\"", "kind = \"lqr\""),
+            "toml",
+            "controller.kind",
+        ),
+        (
+            "pid without settings",
+            replace("kind = \"ismc-nn\"", "kind = \"pid\""),
+            "toml",
+            "controller.pid",
+        ),
+        (
+            "trace every zero",
+            format!("{BASE}[trace]\nevery = 0\n"),
+            "toml",
+            "trace.every",
+        ),
+        (
+            "too stiff for RK4",
+            replace("model = \"stribeck\"", "model = \"lugre\"\nsigma0 = 1e9").to_string()
+                + "[sim]\nsubsteps = 1\n",
+            "toml",
+            "sim.substeps",
+        ),
+        (
+            "JSON syntax",
+            "{\"duration\": }".to_owned(),
+            "json",
+            "bad.json:1:",
+        ),
+        (
+            "JSON unknown key",
+            r#"{"duration": 1.0, "seeds": 3, "controller": {"kind": "pid"}}"#.to_owned(),
+            "json",
+            "seeds",
+        ),
+        (
+            "JSON wrong type",
+            r#"{"duration": 1.0, "seed": "x", "controller": {"kind": "pid"}}"#.to_owned(),
+            "json",
+            "seed",
+        ),
+    ];
+    assert!(cases.len() >= 20);
+    let dir = tempfile::tempdir().expect("temp dir");
+    for (what, contents, ext, needle) in &cases {
+        let name = format!("bad.{ext}");
+        std::fs::write(dir.path().join(&name), contents).expect("write");
+        for command in ["run", "check"] {
+            // `run` without --no-trace: a bad scenario must not leave a trace either.
+            let out = usm(&[command, &name], dir.path());
+            let err = text(&out.stderr);
+            assert_eq!(out.status.code(), Some(2), "{what} ({command}): {err}");
+            assert!(
+                err.contains(needle),
+                "{what} ({command}): message lacks `{needle}`: {err}"
+            );
+            assert!(err.starts_with("error: "), "{what}: {err}");
+            assert!(!err.contains("panicked"), "{what}: {err}");
+        }
+        std::fs::remove_file(dir.path().join(&name)).expect("remove");
+        let left: Vec<_> = std::fs::read_dir(dir.path())
+            .expect("dir")
+            .filter_map(|e| e.ok())
+            .map(|e| e.file_name())
+            .collect();
+        assert!(
+            left.is_empty(),
+            "{what}: no trace from a bad scenario: {left:?}"
+        );
+    }
+}
+
+#[test]
+fn set_overrides_apply_and_bad_overrides_are_errors() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::write(dir.path().join("s.toml"), BASE).expect("write");
+    let out = usm(
+        &[
+            "check",
+            "s.toml",
+            "--set",
+            "controller.ismc-nn.k1=12.5",
+            "--json",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let resolved: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert_eq!(resolved["controller"]["ismc-nn"]["k1"], 12.5);
+    assert_eq!(resolved["name"], "s");
+
+    let out = usm(&["check", "s.toml", "--set", "duration.x=1"], dir.path());
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        text(&out.stderr).contains("duration"),
+        "{}",
+        text(&out.stderr)
+    );
+
+    let out = usm(
+        &["check", "s.toml", "--set", "controller.ismc-nn.k1=-3"],
+        dir.path(),
+    );
+    assert_eq!(out.status.code(), Some(2));
+    let err = text(&out.stderr);
+    assert!(
+        err.contains("controller.ismc-nn.k1") && err.contains("-3"),
+        "{err}"
+    );
+
+    let out = usm(&["check", "s.toml", "--set", "nokey"], dir.path());
+    assert_eq!(out.status.code(), Some(2));
+}
