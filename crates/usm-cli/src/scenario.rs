@@ -8,8 +8,7 @@
 use ismc_nn::{IsmcNnConfig, PidConfig};
 use serde::{Deserialize, Serialize};
 use usm_plant::{
-    ActuatorParams, DisturbanceConfig, IntegratorKind, PlantParams, ReferenceConfig, SensorParams,
-    SimConfig,
+    ActuatorParams, DisturbanceConfig, PlantParams, ReferenceConfig, SensorParams, SimConfig,
 };
 
 /// The most network nodes a scenario may ask for.
@@ -158,15 +157,13 @@ impl<const N: usize> Scenario<N> {
         if let Some(c) = self.controller.ismc_nn.as_mut() {
             c.model.get_or_insert(plant_model);
         }
-        let sim = &mut self.sim;
-        match sim.integrator {
-            IntegratorKind::Rk4 => {
-                sim.substeps
-                    .get_or_insert(usm_plant::integrate::DEFAULT_SUBSTEPS);
-                sim.max_speed
-                    .get_or_insert(usm_plant::integrate::DEFAULT_MAX_SPEED);
-            }
-            IntegratorKind::Dopri => {}
+        // The loop's sample time is the controller's that `controller.kind` names.
+        let ts = match self.controller.kind {
+            ControllerKind::Pid => self.controller.pid.map(|c| c.ts),
+            ControllerKind::IsmcNn | ControllerKind::Ismc => self.controller.ismc_nn.map(|c| c.ts),
+        };
+        if let Some(ts) = ts.filter(|ts| ts.is_finite() && *ts > 0.0) {
+            self.sim = self.sim.resolved(ts);
         }
     }
 }

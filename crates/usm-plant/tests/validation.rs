@@ -238,3 +238,24 @@ fn non_finite_input_is_an_error_and_leaves_the_state() {
     assert!(matches!(err, SimError::NonFiniteState { .. }), "{err}");
     assert_eq!(sim.state(), before, "the last finite state is kept");
 }
+
+/// `SimConfig::resolved` states every default of its integrator and builds the same integrator.
+#[test]
+fn resolved_sim_config_states_its_defaults() {
+    use usm_plant::{IntegratorKind, SimConfig};
+    let rk4 = SimConfig::default().resolved(1e-4);
+    assert_eq!((rk4.substeps, rk4.max_speed), (Some(10), Some(10.0)));
+    assert_eq!((rk4.rtol, rk4.atol, rk4.h_min), (None, None, None));
+    assert_eq!(rk4.build(1e-4), SimConfig::default().build(1e-4));
+
+    let dopri = SimConfig {
+        integrator: IntegratorKind::Dopri,
+        ..SimConfig::default()
+    };
+    let resolved = dopri.resolved(1e-4);
+    assert_eq!(resolved.rtol, Some(1e-8));
+    assert_eq!(resolved.atol, Some(1e-10));
+    assert_eq!(resolved.h_min, Some(1e-4 * 1e-3));
+    assert_eq!(resolved.substeps, None);
+    assert_eq!(resolved.build(1e-4), dopri.build(1e-4));
+}

@@ -100,6 +100,12 @@ impl Default for SimConfig {
 pub const DEFAULT_SUBSTEPS: u32 = 10;
 /// Default speed bound of the RK4 stiffness check (mm/s).
 pub const DEFAULT_MAX_SPEED: f64 = 10.0;
+/// Default relative tolerance of Dormand-Prince.
+pub const DEFAULT_RTOL: f64 = 1e-8;
+/// Default absolute tolerance of Dormand-Prince (mm, mm/s, and the friction state's unit).
+pub const DEFAULT_ATOL: f64 = 1e-10;
+/// Default minimum Dormand-Prince step, as a fraction of the sample time.
+pub const DEFAULT_H_MIN_FRACTION: f64 = 1e-3;
 
 impl SimConfig {
     /// RK4 with `substeps` per sample.
@@ -117,6 +123,24 @@ impl SimConfig {
             rtol: Some(rtol),
             atol: Some(atol),
             ..Self::default()
+        }
+    }
+
+    /// The same settings with every default of its integrator filled in for sample time `ts`
+    /// (s), so that a resolved scenario states them; the other integrator's fields stay absent.
+    pub fn resolved(&self, ts: f64) -> Self {
+        match self.integrator {
+            IntegratorKind::Rk4 => Self {
+                substeps: Some(self.substeps.unwrap_or(DEFAULT_SUBSTEPS)),
+                max_speed: Some(self.max_speed()),
+                ..self.clone()
+            },
+            IntegratorKind::Dopri => Self {
+                rtol: Some(self.rtol.unwrap_or(DEFAULT_RTOL)),
+                atol: Some(self.atol.unwrap_or(DEFAULT_ATOL)),
+                h_min: Some(self.h_min.unwrap_or(ts * DEFAULT_H_MIN_FRACTION)),
+                ..self.clone()
+            },
         }
     }
 
@@ -162,9 +186,9 @@ impl SimConfig {
                 if let Some(v) = self.max_speed {
                     return misplaced("max_speed", v.to_string(), "rk4");
                 }
-                let rtol = positive("rtol", self.rtol.unwrap_or(1e-8))?;
-                let atol = positive("atol", self.atol.unwrap_or(1e-10))?;
-                let h_min = positive("h_min", self.h_min.unwrap_or(ts * 1e-3))?;
+                let rtol = positive("rtol", self.rtol.unwrap_or(DEFAULT_RTOL))?;
+                let atol = positive("atol", self.atol.unwrap_or(DEFAULT_ATOL))?;
+                let h_min = positive("h_min", self.h_min.unwrap_or(ts * DEFAULT_H_MIN_FRACTION))?;
                 if h_min > ts {
                     return Err(ConfigError::invalid(
                         "h_min",
