@@ -23,7 +23,7 @@ fn text(bytes: &[u8]) -> String {
 }
 
 /// Every field DESIGN.md §5 names for `usm.Step`.
-const STEP_FIELDS: [&str; 17] = [
+const STEP_FIELDS: [&str; 18] = [
     "t",
     "x_ref",
     "v_ref",
@@ -34,6 +34,7 @@ const STEP_FIELDS: [&str; 17] = [
     "v_est",
     "e",
     "u",
+    "u_cmd",
     "friction",
     "disturbance",
     "sigma1",
@@ -184,6 +185,7 @@ fn run_paper_writes_the_promised_trace() {
             "x_meas",
             "e",
             "u",
+            "u_cmd",
             "friction",
             "disturbance",
             "sigma1",
@@ -336,68 +338,89 @@ fn replace(from: &str, to: &str) -> String {
 /// names the offending key (and, for TOML, the file and line).
 #[test]
 fn malformed_scenarios_exit_2_and_name_the_key() {
-    let cases: Vec<(&str, String, &str, &str)> = vec![
-        // (what, file contents, file extension, text the message must contain)
+    // (what, file contents, extension, texts the message must contain: the key path, and what
+    // was found and expected where the message can say it)
+    type Case = (&'static str, String, &'static str, &'static [&'static str]);
+    let cases: Vec<Case> = vec![
         (
             "TOML syntax",
             replace("duration = 0.01", "duration = "),
             "toml",
-            "bad.toml:2:",
+            &["bad.toml:2:12", "expected"],
         ),
         (
             "wrong type",
             replace("duration = 0.01", "duration = \"five\""),
             "toml",
-            "duration",
+            &[
+                "bad.toml:2:12",
+                "`duration`",
+                "string \"five\"",
+                "expected f64",
+            ],
         ),
         (
             "unknown top-level key",
             format!("durations = 1.0\n{BASE}"),
             "toml",
-            "durations",
+            &["bad.toml:1:1", "`durations`", "expected one of"],
         ),
         (
             "unknown controller key",
             replace("gamma = 0.1", "gamma = 0.1\nk3 = 1.0"),
             "toml",
-            "k3",
+            &[
+                "`controller.ismc-nn.k3`",
+                "unknown field `k3`",
+                "expected one of",
+            ],
         ),
         (
             "missing duration",
             replace("duration = 0.01", ""),
             "toml",
-            "duration",
+            &["missing field `duration`"],
         ),
-        ("missing k2", replace("k2 = 2000.0", ""), "toml", "k2"),
+        (
+            "missing k2",
+            replace("k2 = 2000.0", ""),
+            "toml",
+            &["`controller.ismc-nn`", "missing field `k2`"],
+        ),
         (
             "k1 negative",
             replace("k1 = 10.0", "k1 = -1.0"),
             "toml",
-            "controller.ismc-nn.k1",
+            &[
+                "bad.toml:8:6",
+                "`controller.ismc-nn.k1`",
+                "found -1",
+                "must be > 0",
+            ],
         ),
         (
             "xi2 zero",
             replace("xi2 = 700.0", "xi2 = 0.0"),
             "toml",
-            "controller.ismc-nn.xi2",
+            &["`controller.ismc-nn.xi2`", "found 0", "> 0"],
         ),
         (
             "gamma zero",
             replace("gamma = 0.1", "gamma = 0.0"),
             "toml",
-            "controller.ismc-nn.gamma",
+            &["`controller.ismc-nn.gamma`", "found 0", "> 0"],
         ),
         (
             "ts zero",
             replace("k1 = 10.0", "k1 = 10.0\nts = 0.0"),
             "toml",
-            "controller.ismc-nn.ts",
+            &["`controller.ismc-nn.ts`", "found 0", "> 0"],
         ),
         (
             "negative rate",
             replace("l = [100.0, 200.0, 200.0]", "l = [100.0, -1.0, 200.0]"),
             "toml",
-            "controller.ismc-nn.l[1]",
+            &["`controller.ismc-nn.l[1]`", "found -1", ">= 0"],
         ),
         (
             "too many nodes",
@@ -406,37 +429,51 @@ fn malformed_scenarios_exit_2_and_name_the_key() {
                 "l = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]",
             ),
             "toml",
-            "controller.ismc-nn.l",
+            &["`controller.ismc-nn.l`", "found 9 nodes", "expected 1 to 8"],
+        ),
+        (
+            "wrong vector length",
+            replace("gamma = 0.1", "gamma = 0.1\nw0 = [1.0, 2.0]"),
+            "toml",
+            &[
+                "`controller.ismc-nn.w0`",
+                "invalid length 2",
+                "expected 3 values",
+            ],
         ),
         (
             "duration negative",
             replace("duration = 0.01", "duration = -1.0"),
             "toml",
-            "duration",
+            &["`duration`", "found -1", "expected a finite time > 0 s"],
         ),
         (
             "duration NaN",
             replace("duration = 0.01", "duration = nan"),
             "toml",
-            "duration",
+            &["`duration`", "found NaN", "expected a finite time"],
         ),
         (
             "zero substeps",
             format!("{BASE}[sim]\nsubsteps = 0\n"),
             "toml",
-            "sim.substeps",
+            &["`sim.substeps`", "found 0", "expected an integer >= 1"],
         ),
         (
             "b0 zero",
             format!("{BASE}[plant]\nb0 = 0.0\n"),
             "toml",
-            "plant.b0",
+            &["`plant.b0`", "found 0", "expected"],
         ),
         (
             "unknown friction model",
             replace("model = \"stribeck\"", "model = \"coulomb\""),
             "toml",
-            "plant.friction",
+            &[
+                "`plant.friction.model`",
+                "unknown variant `coulomb`",
+                "expected one of `none`, `stribeck`, `karnopp`, `lugre`",
+            ],
         ),
         (
             "friction negative",
@@ -445,31 +482,49 @@ fn malformed_scenarios_exit_2_and_name_the_key() {
                 "model = \"stribeck\"\nbeta1 = -20.0",
             ),
             "toml",
-            "plant.friction.beta1",
+            &[
+                "`plant.friction.beta1`",
+                "found -20",
+                "expected a finite number >= 0",
+            ],
         ),
         (
             "reference frequency",
             format!("{BASE}[reference]\nkind = \"sine\"\nfrequency = -1.0\n"),
             "toml",
-            "reference.frequency",
+            &["`reference.frequency`", "found -1", "expected"],
         ),
         (
             "sensor noise",
             format!("{BASE}[sensor]\nnoise_std = -1.0\n"),
             "toml",
-            "sensor.noise_std",
+            &["`sensor.noise_std`", "found -1", "expected"],
+        ),
+        (
+            "sensor delay",
+            format!("{BASE}[sensor]\ndelay = 100000000000\n"),
+            "toml",
+            &[
+                "`sensor.delay`",
+                "found 100000000000",
+                "at most 1000000 samples",
+            ],
         ),
         (
             "actuator limits",
             format!("{BASE}[actuator]\nu_min = 1.0\nu_max = -1.0\n"),
             "toml",
-            "actuator.u_max",
+            &["`actuator.u_max`", "found -1", "above u_min"],
         ),
         (
             "controller limits",
             replace("gamma = 0.1", "gamma = 0.1\nu_min = 1.0\nu_max = -1.0"),
             "toml",
-            "controller.ismc-nn.u_max",
+            &[
+                "`controller.ismc-nn.u_max`",
+                "found -1",
+                "greater than `u_min` = 1",
+            ],
         ),
         (
             "cutoff above Nyquist",
@@ -478,55 +533,83 @@ fn malformed_scenarios_exit_2_and_name_the_key() {
                 "gamma = 0.1\nvelocity = { estimated = { cutoff_hz = 9000.0 } }",
             ),
             "toml",
-            "controller.ismc-nn.velocity.estimated.cutoff_hz",
+            &[
+                "`controller.ismc-nn.velocity.estimated.cutoff_hz`",
+                "found 9000",
+                "below the Nyquist frequency",
+            ],
+        ),
+        (
+            "measured velocity without a velocity sensor",
+            format!("{BASE}[sensor]\nmeasure_velocity = false\n"),
+            "toml",
+            &[
+                "`controller.ismc-nn.velocity`",
+                "found \"measured\"",
+                "expected an estimate from position",
+            ],
         ),
         (
             "unknown kind",
             replace("kind = \"ismc-nn\"", "kind = \"lqr\""),
             "toml",
-            "controller.kind",
+            &[
+                "`controller.kind`",
+                "unknown variant `lqr`",
+                "expected one of `ismc-nn`, `ismc`, `pid`",
+            ],
         ),
         (
             "pid without settings",
             replace("kind = \"ismc-nn\"", "kind = \"pid\""),
             "toml",
-            "controller.pid",
+            &["`controller.pid`", "is missing"],
         ),
         (
             "trace every zero",
             format!("{BASE}[trace]\nevery = 0\n"),
             "toml",
-            "trace.every",
+            &["`trace.every`", "found 0", "expected an integer >= 1"],
         ),
         (
             "too stiff for RK4",
-            replace("model = \"stribeck\"", "model = \"lugre\"\nsigma0 = 1e9").to_string()
+            replace("model = \"stribeck\"", "model = \"lugre\"\nsigma0 = 1e9")
                 + "[sim]\nsubsteps = 1\n",
             "toml",
-            "sim.substeps",
+            &[
+                "`sim.substeps`",
+                "found 1",
+                "or more, or integrator = \"dopri\"",
+            ],
+        ),
+        (
+            "too much work",
+            format!("{BASE}[sim]\nsubsteps = 4000000000\n"),
+            "toml",
+            &["`sim.substeps`", "found 4000000000", "at most 1e10"],
         ),
         (
             "JSON syntax",
             "{\"duration\": }".to_owned(),
             "json",
-            "bad.json:1:",
+            &["bad.json:1:14", "expected value"],
         ),
         (
             "JSON unknown key",
             r#"{"duration": 1.0, "seeds": 3, "controller": {"kind": "pid"}}"#.to_owned(),
             "json",
-            "seeds",
+            &["bad.json:1:", "`seeds`", "unknown field"],
         ),
         (
             "JSON wrong type",
             r#"{"duration": 1.0, "seed": "x", "controller": {"kind": "pid"}}"#.to_owned(),
             "json",
-            "seed",
+            &["bad.json:1:", "`seed`", "string \"x\"", "expected u64"],
         ),
     ];
     assert!(cases.len() >= 20);
     let dir = tempfile::tempdir().expect("temp dir");
-    for (what, contents, ext, needle) in &cases {
+    for (what, contents, ext, needles) in &cases {
         let name = format!("bad.{ext}");
         std::fs::write(dir.path().join(&name), contents).expect("write");
         for command in ["run", "check"] {
@@ -534,10 +617,12 @@ fn malformed_scenarios_exit_2_and_name_the_key() {
             let out = usm(&[command, &name], dir.path());
             let err = text(&out.stderr);
             assert_eq!(out.status.code(), Some(2), "{what} ({command}): {err}");
-            assert!(
-                err.contains(needle),
-                "{what} ({command}): message lacks `{needle}`: {err}"
-            );
+            for needle in needles.iter() {
+                assert!(
+                    err.contains(needle),
+                    "{what} ({command}): message lacks `{needle}`: {err}"
+                );
+            }
             assert!(err.starts_with("error: "), "{what}: {err}");
             assert!(!err.contains("panicked"), "{what}: {err}");
         }
@@ -594,4 +679,107 @@ fn set_overrides_apply_and_bad_overrides_are_errors() {
 
     let out = usm(&["check", "s.toml", "--set", "nokey"], dir.path());
     assert_eq!(out.status.code(), Some(2));
+}
+
+/// `trace.every = 10` keeps every 10th sample: duration / Ts / every + 1 = 0.5 / 1e-4 / 10 + 1
+/// = 501 messages and CSV rows, at t = 0, 1 ms, 2 ms, ...
+#[test]
+fn decimation_keeps_every_nth_sample() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let paper = configs().join("paper.toml");
+    let out = usm(
+        &[
+            "run",
+            paper.to_str().expect("utf-8"),
+            "-o",
+            "d.mcap",
+            "--csv",
+            "d.csv",
+            "--set",
+            "duration=0.5",
+            "--set",
+            "trace.every=10",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let records = steps(&std::fs::read(dir.path().join("d.mcap")).expect("trace"));
+    assert_eq!(records.len(), 501);
+    for (i, (log_time, value)) in records.iter().enumerate() {
+        assert_eq!(*log_time, i as u64 * 1_000_000);
+        assert!((value["t"].as_f64().expect("t") - i as f64 * 1e-3).abs() < 1e-12);
+    }
+    let csv = std::fs::read_to_string(dir.path().join("d.csv")).expect("csv");
+    assert_eq!(csv.lines().count(), 502, "a header and 501 rows");
+}
+
+/// `u` in the trace is what the plant gets, after the actuator; `u_cmd` is the controller's.
+#[test]
+fn trace_u_is_the_applied_voltage() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let paper = configs().join("paper.toml");
+    let out = usm(
+        &[
+            "run",
+            paper.to_str().expect("utf-8"),
+            "-o",
+            "a.mcap",
+            "--set",
+            "duration=0.2",
+            "--set",
+            "actuator.u_max=0.3",
+            "--set",
+            "actuator.u_min=-0.3",
+            "--set",
+            "controller.ismc-nn.u_max=100.0",
+            "--set",
+            "controller.ismc-nn.u_min=-100.0",
+            "--json",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let records = steps(&std::fs::read(dir.path().join("a.mcap")).expect("trace"));
+    let mut clipped = 0;
+    for (_, value) in &records {
+        let (u, u_cmd) = (
+            value["u"].as_f64().expect("u"),
+            value["u_cmd"].as_f64().expect("u_cmd"),
+        );
+        assert!(u.abs() <= 0.3);
+        if u_cmd.abs() > 0.3 {
+            assert_eq!(u, 0.3 * u_cmd.signum());
+            clipped += 1;
+        } else {
+            assert_eq!(u, u_cmd);
+        }
+    }
+    assert!(
+        clipped > 0,
+        "the reference asks for more than 0.3 V at some point"
+    );
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert!(report["metrics"]["u_max"].as_f64().expect("u_max") <= 0.3);
+    assert!(report["metrics"]["sat_frac"].as_f64().expect("sat_frac") > 0.0);
+}
+
+/// Two traces on one path, or a trace on the scenario itself, are refused before anything runs.
+#[test]
+fn colliding_output_paths_are_refused() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::write(dir.path().join("s.toml"), BASE).expect("write");
+    let out = usm(
+        &["run", "s.toml", "-o", "same", "--csv", "same"],
+        dir.path(),
+    );
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    assert!(text(&out.stderr).contains("different names"));
+    let out = usm(&["run", "s.toml", "-o", "./s.toml"], dir.path());
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    assert!(text(&out.stderr).contains("overwrite the scenario"));
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("s.toml")).expect("read"),
+        BASE
+    );
+    assert_eq!(std::fs::read_dir(dir.path()).expect("dir").count(), 1);
 }

@@ -5,7 +5,8 @@ use ismc_nn::{Controller, IsmcNnConfig, IsmcNnOutput, Measurement, Reference as 
 use usm_plant::friction::{Friction, FrictionEval, sign};
 use usm_plant::{
     DisturbanceConfig, FrictionConfig, FrictionSign, LinearPlant, PlantParams, PlantState,
-    RandomStreams, Reference, ReferenceConfig, SimConfig, Simulator, StribeckParams,
+    RandomStreams, Reference, ReferenceConfig, SimConfig, Simulator, SineDisturbance,
+    StribeckParams,
 };
 
 /// Runs `ctl` on `sim` for `duration` s with exact position and velocity measurement and the
@@ -143,16 +144,34 @@ impl Friction for Representable {
 /// W~ = W - W* does not increase. The sampled loop is not the continuous one: with a zero-order
 /// hold each sample can raise V3 by O(Ts^2) through the sign(theta) switching, so an increase is
 /// tolerated only up to 1e-9 of V3(0) per sample, and V3 must fall overall.
-/// Runs the representable-friction loop at sample time `ts` for `duration` s and returns V3 at
-/// every sample.
-fn lyapunov_run(ts: f64, duration: f64, w_star: [f64; 3]) -> Vec<f64> {
+/// The conditions of a Lyapunov run.
+struct Lyapunov {
+    /// The friction's weights W* (mm/s^2): F = W* . Phi(v) sign(v).
+    w_star: [f64; 3],
+    /// The disturbance d(t) of eq. (1) (mm/s^2).
+    disturbance: DisturbanceConfig,
+    /// km* of eq. (23) (mm/s^2), >= the disturbance's bound d_m (eps_m = 0 here); also km(0).
+    km_star: f64,
+}
+
+/// Runs the representable-friction loop at sample time `ts` for `duration` s, starting on the
+/// reference (x(0) = x_d(0) = 0, x'(0) = x_d'(0) = 2 pi mm/s, so sigma1 = theta = 0 and V3(0) is
+/// the weights' term alone), and returns V3 of eq. (23) at every sample.
+fn lyapunov_run(ts: f64, duration: f64, case: &Lyapunov) -> Vec<f64> {
+    let w_star = case.w_star;
     let mut config = IsmcNnConfig::<f64, 3>::paper();
     config.ts = ts;
+    config.km0 = case.km_star;
     let ctl = config.build().expect("valid settings");
-    let plant = LinearPlant::new(&PlantParams::default()).expect("eq. (26)");
-    let disturbance = DisturbanceConfig::None
+    let plant = LinearPlant::new(&PlantParams {
+        v0: 2.0 * std::f64::consts::PI,
+        ..PlantParams::default()
+    })
+    .expect("eq. (26)");
+    let disturbance = case
+        .disturbance
         .build(&RandomStreams::new(0))
-        .expect("no disturbance");
+        .expect("valid disturbance");
     let mut sim = Simulator::with_parts(
         plant,
         Representable(w_star),
@@ -162,13 +181,15 @@ fn lyapunov_run(ts: f64, duration: f64, w_star: [f64; 3]) -> Vec<f64> {
     )
     .expect("valid simulator");
     let (k1, gamma, l) = (config.k1, config.gamma, config.l);
+    let km_star = case.km_star;
     let v3 = |out: &IsmcNnOutput<f64, 3>| {
         let s = &out.sliding;
         let weights: f64 = (0..3).map(|i| (out.w[i] - w_star[i]).powi(2) / l[i]).sum();
+        let km_tilde = out.km - km_star;
         0.5 * s.sigma1 * s.sigma1
             + 0.5 * s.theta * s.theta
             + 0.5 * k1 * weights
-            + 0.5 * k1 / gamma * out.km * out.km
+            + 0.5 * k1 / gamma * km_tilde * km_tilde
     };
     let mut v = Vec::new();
     run(&ctl, &mut sim, duration, |_, out, _| v.push(v3(out)));
@@ -176,47 +197,66 @@ fn lyapunov_run(ts: f64, duration: f64, w_star: [f64; 3]) -> Vec<f64> {
 }
 
 /// The stability proof of eq. (23)-(24): with a friction the network represents exactly
-/// (eps = 0), no disturbance (d = 0, so km* = 0 meets km* >= d_m + eps_m) and the nominal
-/// plant, V3 = 1/2 sigma1^2 + 1/2 theta^2 + k1/2 W~ L^-1 W~^T + k1/(2 gamma) km^2 with
-/// W~ = W - W* has V3' = -xi1 sigma1^2 - xi2 theta^2 <= 0.
+/// (eps = 0) on the nominal plant, V3 = 1/2 sigma1^2 + 1/2 theta^2 + k1/2 W~ L^-1 W~^T +
+/// k1/(2 gamma) km~^2, with W~ = W - W* and km~ = km - km*, has V3' <= -xi1 sigma1^2 - xi2 theta^2
+/// when km* >= d_m + eps_m. Two cases: no disturbance (km* = 0), where V3 is the weights' term
+/// and only eq. (20) can keep it from growing; and a disturbance of bound 0.5 mm/s^2 with
+/// km* = km(0) = 1, where the robust term of eq. (22) must dominate it.
 ///
-/// The loop here is sampled: u is held over Ts and W, km move by Euler steps, so the large
-/// cross terms that cancel in V3' (k1 theta W~.Phi sign(v) in V2' against the weights' term)
-/// cancel only to first order in Ts, and V3 may rise by O(Ts^2) in one sample. That is the
-/// numerical tolerance, and it is checked as such: (1) halving Ts must cut the worst rise per
-/// sample by well over 2 (a real positive V3' would make the rise O(Ts) and only halve it), and
-/// (2) at the finer Ts the worst rate of rise (rise / Ts) must be below 1e-3 of V3's mean rate of
-/// fall. A sign error in eq. (20)-(22) fails both by orders of magnitude.
+/// The loop here is sampled: u is held over Ts and W, km move by Euler steps, so terms that
+/// cancel in V3' (k1 theta W~.Phi sign(v) against the weights' term; k1 km |theta| against the
+/// robust gain's) cancel only to first order in Ts, and V3 may rise by O(Ts^2) in one sample.
+/// That is the numerical tolerance, and it is checked as such: halving Ts must cut the worst
+/// rise per sample by well over 2 (a real positive V3' would make the rise O(Ts) and only halve
+/// it), and at the finer Ts no rise may exceed 1e-6 of V3(0). A sign error in eq. (20), (21) or
+/// (22) fails by orders of magnitude.
 #[test]
 fn lyapunov_v3_does_not_increase() {
-    let w_star = [1.5, -0.8, 0.6];
+    let cases = [
+        Lyapunov {
+            w_star: [1.5, -0.8, 0.6],
+            disturbance: DisturbanceConfig::None,
+            km_star: 0.0,
+        },
+        Lyapunov {
+            w_star: [1.5, -0.8, 0.6],
+            disturbance: DisturbanceConfig::Sine(SineDisturbance {
+                amplitude: 0.5,
+                frequency: 3.0,
+                phase: 0.0,
+            }),
+            km_star: 1.0,
+        },
+    ];
     let duration = 0.5;
-    let mut worst = Vec::new();
-    let mut fall_rate = 0.0;
-    for ts in [1e-5, 5e-6] {
-        let v = lyapunov_run(ts, duration, w_star);
-        let worst_rise = v.windows(2).map(|w| w[1] - w[0]).fold(0.0_f64, f64::max);
-        let (v0, end) = (v[0], v[v.len() - 1]);
-        assert!(
-            end < 1e-3 * v0,
-            "Ts = {ts:e}: V3 fell from {v0:e} to {end:e}"
+    for (n, case) in cases.iter().enumerate() {
+        let mut worst = Vec::new();
+        let mut v0 = 0.0;
+        for ts in [1e-5, 5e-6] {
+            let v = lyapunov_run(ts, duration, case);
+            v0 = v[0];
+            let rise = v.windows(2).map(|w| w[1] - w[0]).fold(0.0_f64, f64::max);
+            let end = v[v.len() - 1];
+            assert!(
+                end <= v0,
+                "case {n}, Ts = {ts:e}: V3 rose from {v0:e} to {end:e}"
+            );
+            worst.push(rise);
+        }
+        eprintln!(
+            "case {n}: V3(0) = {v0:e}; worst rise per sample {:e} (Ts = 1e-5 s), {:e} (Ts = 5e-6 s)",
+            worst[0], worst[1]
         );
-        fall_rate = (v0 - end) / duration;
-        worst.push(worst_rise);
+        assert!(
+            worst[1] < worst[0] / 3.0 || worst[1] < 1e-15 * v0,
+            "case {n}: the rises must shrink like Ts^2: {:e} then {:e}",
+            worst[0],
+            worst[1]
+        );
+        assert!(
+            worst[1] <= 1e-6 * v0,
+            "case {n}: V3 rose by {:e} in one sample, against V3(0) = {v0:e}",
+            worst[1]
+        );
     }
-    eprintln!(
-        "worst V3 rise per sample: {:e} (Ts = 1e-5 s), {:e} (Ts = 5e-6 s); mean fall {fall_rate:e} /s",
-        worst[0], worst[1]
-    );
-    assert!(
-        worst[1] < worst[0] / 3.0,
-        "the rises must shrink like Ts^2: {:e} then {:e}",
-        worst[0],
-        worst[1]
-    );
-    assert!(
-        worst[1] / 5e-6 < 1e-3 * fall_rate,
-        "worst rate of rise {:e} /s against a mean fall of {fall_rate:e} /s",
-        worst[1] / 5e-6
-    );
 }

@@ -81,6 +81,54 @@ impl ConfigError {
     }
 }
 
+impl fmt::Display for Problem {
+    /// What would be right, e.g. "must be > 0".
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Problem::NotFinite => write!(f, "must be a finite number"),
+            Problem::NotPositive => write!(f, "must be > 0"),
+            Problem::Negative => write!(f, "must be >= 0"),
+            Problem::Zero => write!(f, "must be non-zero"),
+            Problem::Missing => write!(f, "is required but was not given"),
+            Problem::AboveNyquist { nyquist_hz } => write!(
+                f,
+                "must be below the Nyquist frequency 1/(2 ts) = {} Hz",
+                Number(nyquist_hz)
+            ),
+            Problem::TooFastForSampleTime { max } => write!(
+                f,
+                "is too fast for the sample time: ts * value must be <= 1, so at most {}",
+                Number(max)
+            ),
+            Problem::OutOfRange { lo, hi } => {
+                write!(f, "must lie in [{}, {}]", Number(lo), Number(hi))
+            }
+            Problem::NotAbove { other, bound } => {
+                write!(f, "must be greater than `{other}` = {}", Number(bound))
+            }
+            Problem::Above { other, bound } => {
+                write!(f, "must not exceed `{other}` = {}", Number(bound))
+            }
+        }
+    }
+}
+
+/// A number as a person reads it: plain in a moderate range, in exponent form outside it
+/// (`1e300`, not three hundred digits).
+#[derive(Clone, Copy, Debug)]
+pub struct Number(pub f64);
+
+impl fmt::Display for Number {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let x = self.0;
+        if x == 0.0 || !x.is_finite() || (1e-4..1e7).contains(&x.abs()) {
+            write!(f, "{x}")
+        } else {
+            write!(f, "{x:e}")
+        }
+    }
+}
+
 impl fmt::Display for ConfigError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "`{}", self.parameter)?;
@@ -88,31 +136,9 @@ impl fmt::Display for ConfigError {
             write!(f, "[{i}]")?;
         }
         if self.problem == Problem::Missing {
-            return write!(f, "` is required but was not given");
+            return write!(f, "` {}", self.problem);
         }
-        write!(f, "` = {}: ", self.found)?;
-        match self.problem {
-            Problem::NotFinite => write!(f, "must be a finite number"),
-            Problem::NotPositive => write!(f, "must be > 0"),
-            Problem::Negative => write!(f, "must be >= 0"),
-            Problem::Zero => write!(f, "must be non-zero"),
-            Problem::Missing => Ok(()),
-            Problem::AboveNyquist { nyquist_hz } => write!(
-                f,
-                "must be below the Nyquist frequency 1/(2 ts) = {nyquist_hz} Hz"
-            ),
-            Problem::TooFastForSampleTime { max } => write!(
-                f,
-                "is too fast for the sample time: ts * value must be <= 1, so at most {max}"
-            ),
-            Problem::OutOfRange { lo, hi } => write!(f, "must lie in [{lo}, {hi}]"),
-            Problem::NotAbove { other, bound } => {
-                write!(f, "must be greater than `{other}` = {bound}")
-            }
-            Problem::Above { other, bound } => {
-                write!(f, "must not exceed `{other}` = {bound}")
-            }
-        }
+        write!(f, "` = {}: {}", Number(self.found), self.problem)
     }
 }
 

@@ -84,7 +84,7 @@ pub mod velocity;
 
 pub use basis::JumpBasis;
 pub use controller::{Controller, Flags, Measurement, Reference, Telemetry};
-pub use error::{ConfigError, Problem};
+pub use error::{ConfigError, Number, Problem};
 pub use ismc_nn::{IsmcNn, IsmcNnConfig, IsmcNnOutput, IsmcNnState};
 pub use law::{BacksteppingLaw, LawTerms, NominalModel};
 pub use limits::FaultAction;

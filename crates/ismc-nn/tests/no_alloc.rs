@@ -1,4 +1,7 @@
 //! Nothing in a controller step allocates: measured with a counting global allocator.
+//!
+//! The allocator counts every thread's allocations, so this test runs without the test harness
+//! (`harness = false`): its `main` is the only thread.
 
 use ismc_nn::{
     Controller, IsmcNnConfig, Measurement, NominalModel, PidConfig, Reference, VelocitySource,
@@ -9,7 +12,11 @@ use std::alloc::System;
 #[global_allocator]
 static GLOBAL: &StatsAlloc<System> = &INSTRUMENTED_SYSTEM;
 
-#[test]
+fn main() {
+    steps_do_not_allocate();
+    println!("test steps_do_not_allocate ... ok");
+}
+
 fn steps_do_not_allocate() {
     let mut config = IsmcNnConfig::<f64, 3>::paper();
     config.u_min = Some(-10.0);

@@ -2,10 +2,12 @@
 //! metrics, and compares controllers.
 //!
 //! Exit status: 0 on success, 2 for a bad scenario or bad arguments (nothing was simulated),
-//! 1 when a file cannot be read or written or the simulation fails.
+//! 1 when a file cannot be read or written or the simulation fails, 130 when interrupted.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::{Parser, Subcommand};
 use usm_cli::parse::{self, Format, Override, ScenarioError, Source, WithScenario};
@@ -100,17 +102,30 @@ impl Failure {
     fn run(err: RunError, file: &Path) -> Self {
         match err {
             RunError::Scenario(e) => Self::scenario(e, file),
+            RunError::Interrupted { .. } => Self {
+                code: 130,
+                message: err.to_string(),
+            },
             other => Self {
                 code: 1,
                 message: other.to_string(),
             },
         }
     }
+
+    fn usage(message: String) -> Self {
+        Self { code: 2, message }
+    }
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match execute(cli.command) {
+    // Ctrl-C ends a run at the next sample, so that its temporary trace files are removed.
+    let stop = Arc::new(AtomicBool::new(false));
+    let handler_stop = Arc::clone(&stop);
+    // Without a handler (e.g. one is already set), Ctrl-C keeps its default action.
+    let _ = ctrlc::set_handler(move || handler_stop.store(true, Ordering::Relaxed));
+    match execute(cli.command, &stop) {
         Ok(()) => ExitCode::SUCCESS,
         Err(failure) => {
             eprintln!("error: {}", failure.message);
@@ -119,7 +134,7 @@ fn main() -> ExitCode {
     }
 }
 
-fn execute(command: Command) -> Result<(), Failure> {
+fn execute(command: Command, stop: &AtomicBool) -> Result<(), Failure> {
     let (path, set) = match &command {
         Command::Run { scenario, set, .. }
         | Command::Compare { scenario, set, .. }
@@ -137,24 +152,34 @@ fn execute(command: Command) -> Result<(), Failure> {
             .unwrap_or_else(|| "scenario".to_owned()),
         base_dir: path.parent().map(Path::to_owned).unwrap_or_default(),
         file: path.clone(),
+        stop,
     };
     parse::parse(&bytes, Format::from_path(&path), &set, task)
         .map_err(|e| Failure::scenario(e, &path))?
 }
 
 /// A command, to be carried out on the parsed scenario.
-struct Task {
+struct Task<'a> {
     command: Command,
     stem: String,
     base_dir: PathBuf,
     file: PathBuf,
+    stop: &'a AtomicBool,
 }
 
-impl WithScenario for Task {
+/// The same file, as far as can be told before it exists.
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (std::path::absolute(a), std::path::absolute(b)) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => a == b,
+    }
+}
+
+impl WithScenario for Task<'_> {
     type Output = Result<(), Failure>;
 
     fn call<const N: usize>(self, mut scenario: Scenario<N>, source: &Source) -> Self::Output {
-        scenario.resolve(&self.stem);
+        scenario.resolve(&self.stem, &self.base_dir);
         let file = &self.file;
         match self.command {
             Command::Run {
@@ -171,9 +196,27 @@ impl WithScenario for Task {
                 } else {
                     Some(output.unwrap_or_else(|| PathBuf::from(format!("{}.mcap", self.stem))))
                 };
+                for out in mcap.iter().chain(csv.iter()) {
+                    if same_file(out, file) {
+                        return Err(Failure::usage(format!(
+                            "the trace {} would overwrite the scenario file",
+                            out.display()
+                        )));
+                    }
+                }
+                if let (Some(m), Some(c)) = (&mcap, &csv)
+                    && same_file(m, c)
+                {
+                    return Err(Failure::usage(format!(
+                        "the MCAP and the CSV trace are both {}: give them different names",
+                        m.display()
+                    )));
+                }
                 let targets = TraceTargets { mcap, csv };
-                let outcome = runner::run(&scenario, source, kind, &self.base_dir, &targets)
-                    .map_err(|e| Failure::run(e, file))?;
+                let outcome =
+                    runner::run(&scenario, source, kind, &self.base_dir, &targets, self.stop)
+                        .map_err(|e| Failure::run(e, file))?;
+                warn_faults(&outcome);
                 print_run(&scenario.name, &outcome, json);
                 Ok(())
             }
@@ -198,8 +241,10 @@ impl WithScenario for Task {
                         kind,
                         &self.base_dir,
                         &TraceTargets::default(),
+                        self.stop,
                     )
                     .map_err(|e| Failure::run(e, file))?;
+                    warn_faults(&outcome);
                     outcomes.push(outcome);
                 }
                 print_compare(&scenario.name, &outcomes, json);
@@ -242,6 +287,18 @@ fn available<const N: usize>(scenario: &Scenario<N>) -> Vec<ControllerKind> {
         }
     }
     kinds
+}
+
+/// A run in which the controller output its safe value is not a normal run: say so.
+fn warn_faults(outcome: &RunOutcome) {
+    let m = &outcome.metrics;
+    if m.faults > 0 {
+        eprintln!(
+            "warning: {}: the controller output its safe value at {} of {} samples \
+             (a non-finite or missing measurement, or a numeric fault)",
+            outcome.kind, m.faults, m.samples
+        );
+    }
 }
 
 fn print_run(name: &str, outcome: &RunOutcome, json: bool) {

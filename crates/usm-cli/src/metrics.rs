@@ -15,7 +15,8 @@ pub struct Metrics {
     /// Largest error `max |e_k|` (mm).
     pub e_max: f64,
     /// Steady-state error band `max |e_k|` over `t_k >= t_settle` (mm): the paper's "stable
-    /// range". None when the run ends before `t_settle`.
+    /// range". None (omitted) when the run ends before `t_settle`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub e_ss: Option<f64>,
     /// Integral of the absolute error `sum |e_k| Ts` (mm s).
     pub iae: f64,
@@ -25,8 +26,11 @@ pub struct Metrics {
     pub u_max: f64,
     /// Total variation of the control per second, `sum |u_k - u_(k-1)| / (n Ts)` (V/s): chattering.
     pub u_tv: f64,
-    /// Fraction of samples at which the controller limited `u` (0..1).
+    /// Fraction of samples at which `u` was limited, by the controller or the actuator (0..1).
     pub sat_frac: f64,
+    /// Samples at which the controller output its safe value instead of the law's (a
+    /// non-finite or missing input, or a numeric fault).
+    pub faults: u64,
     /// The network weights at the end (mm/s^2), for controllers that have them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub w: Option<Vec<f64>>,
@@ -50,6 +54,7 @@ pub struct MetricsAccumulator {
     tv: f64,
     u_prev: Option<f64>,
     saturated: u64,
+    faults: u64,
 }
 
 impl MetricsAccumulator {
@@ -68,12 +73,13 @@ impl MetricsAccumulator {
             tv: 0.0,
             u_prev: None,
             saturated: 0,
+            faults: 0,
         }
     }
 
-    /// Scores sample `k` at time `t` (s): error `e` (mm), control `u` (V), and whether `u` was
-    /// limited.
-    pub fn push(&mut self, t: f64, e: f64, u: f64, saturated: bool) {
+    /// Scores sample `k` at time `t` (s): error `e` (mm), control `u` (V), whether `u` was
+    /// limited, and whether the controller faulted.
+    pub fn push(&mut self, t: f64, e: f64, u: f64, saturated: bool, fault: bool) {
         let abs_e = e.abs();
         self.n += 1;
         self.sum_e2 += e * e;
@@ -89,6 +95,7 @@ impl MetricsAccumulator {
         }
         self.u_prev = Some(u);
         self.saturated += u64::from(saturated);
+        self.faults += u64::from(fault);
     }
 
     /// The metrics so far, with the final weights and robust gain if the controller has them.
@@ -104,6 +111,7 @@ impl MetricsAccumulator {
             u_max: self.u_max,
             u_tv: self.tv / (n * self.ts),
             sat_frac: self.saturated as f64 / n,
+            faults: self.faults,
             w,
             km,
         }
@@ -126,7 +134,7 @@ mod tests {
             let t = k as f64 * ts;
             let e = (2.0 * std::f64::consts::PI * k as f64 / 100.0).sin();
             let u = if k % 2 == 0 { 1.0 } else { -1.0 };
-            acc.push(t, e, u, k % 4 == 0);
+            acc.push(t, e, u, k % 4 == 0, k == 7);
         }
         let m = acc.finish(Some(vec![1.0]), Some(0.5));
         assert_eq!(m.samples, 1000);
@@ -138,6 +146,7 @@ mod tests {
         assert_eq!(m.u_max, 1.0);
         assert!((m.u_tv - 1998.0).abs() < 1e-9);
         assert_eq!(m.sat_frac, 0.25);
+        assert_eq!(m.faults, 1);
     }
 
     /// e_ss takes only the samples at or after t_settle: a transient of 5 mm before 1 s does not
@@ -147,14 +156,20 @@ mod tests {
         let mut acc = MetricsAccumulator::new(0.1, 1.0);
         for k in 0..20 {
             let t = k as f64 * 0.1;
-            acc.push(t, if t < 1.0 - 1e-9 { 5.0 } else { 0.01 }, 0.0, false);
+            acc.push(
+                t,
+                if t < 1.0 - 1e-9 { 5.0 } else { 0.01 },
+                0.0,
+                false,
+                false,
+            );
         }
         let m = acc.finish(None, None);
         assert_eq!(m.e_max, 5.0);
         assert_eq!(m.e_ss, Some(0.01));
 
         let mut short = MetricsAccumulator::new(0.1, 1.0);
-        short.push(0.0, 1.0, 0.0, false);
+        short.push(0.0, 1.0, 0.0, false, false);
         assert_eq!(short.finish(None, None).e_ss, None);
     }
 }

@@ -303,6 +303,13 @@ fn prepare_json(
 fn deserialize<const N: usize>(source: &Source) -> Result<Scenario<N>, ScenarioError> {
     let text = source.text.as_str();
     let note = |mut e: ScenarioError| {
+        // A per-node vector of the wrong length: say how long it must be.
+        if e.message.contains("expected a matrix array") {
+            e.message = e.message.replace(
+                "expected a matrix array",
+                &format!("expected {N} values, one per node (controller.ismc-nn.l has {N})"),
+            );
+        }
         if source.regenerated {
             e.line = None;
             e.column = None;

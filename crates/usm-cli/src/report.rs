@@ -11,7 +11,7 @@ struct Row {
     value: fn(&Metrics) -> Option<f64>,
 }
 
-const ROWS: [Row; 9] = [
+const ROWS: [Row; 10] = [
     Row {
         name: "e_ss",
         unit: "mm",
@@ -53,6 +53,11 @@ const ROWS: [Row; 9] = [
         value: |m| Some(m.sat_frac),
     },
     Row {
+        name: "faults",
+        unit: "samples",
+        value: |m| Some(m.faults as f64),
+    },
+    Row {
         name: "km",
         unit: "mm/s^2",
         value: |m| m.km,
@@ -62,6 +67,7 @@ const ROWS: [Row; 9] = [
 fn number(x: Option<f64>) -> String {
     match x {
         Some(0.0) => "0".to_owned(),
+        Some(x) if x.fract() == 0.0 && x.abs() < 1e7 => format!("{x:.0}"),
         Some(x) if (1e-3..1e4).contains(&x.abs()) => format!("{x:.4}"),
         Some(x) => format!("{x:.3e}"),
         None => "-".to_owned(),
@@ -129,8 +135,8 @@ mod tests {
     #[test]
     fn table_has_a_column_per_run_and_a_row_per_metric() {
         let mut acc = MetricsAccumulator::new(0.5, 0.0);
-        acc.push(0.0, 2e-6, 1.0, false);
-        acc.push(0.5, -1e-6, 3.0, true);
+        acc.push(0.0, 2e-6, 1.0, false, false);
+        acc.push(0.5, -1e-6, 3.0, true, false);
         let a = acc.finish(Some(vec![1.5, -0.25]), Some(0.02));
         let b = acc.finish(None, None);
         let text = table(&[("ismc-nn", &a), ("pid", &b)]);

@@ -2,6 +2,7 @@
 //! discrete loop of DESIGN.md §2 and streams the trace.
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use ismc_nn::{Controller, Measurement, Reference as Ref, Telemetry};
 use usm_plant::{
@@ -47,8 +48,17 @@ pub enum RunError {
     #[error("{0}")]
     Trace(#[from] TraceError),
     /// The simulation diverged or was fed a non-finite input.
-    #[error("the simulation failed: {0}")]
+    #[error(
+        "the simulation failed: {0}; a stiff friction model may need more `sim.substeps`, a \
+         larger `sim.max_speed` for the stiffness check, or `sim.integrator = \"dopri\"`"
+    )]
     Sim(#[from] SimError),
+    /// The run was stopped before its end; no trace was written.
+    #[error("interrupted at t = {t} s: no trace was written")]
+    Interrupted {
+        /// Simulated time (s) of the sample at which the run stopped.
+        t: f64,
+    },
 }
 
 /// Turns a plant-side configuration error into a scenario error at its key path.
@@ -59,7 +69,22 @@ fn plant_error(source: &Source, err: ConfigError) -> ScenarioError {
             found,
             expected,
         } => source.error_at(param, format!("found {found}, expected {expected}")),
-        ConfigError::TooStiff { param, .. } => source.error_at(param, err.to_string()),
+        ConfigError::TooStiff {
+            param,
+            substeps,
+            h,
+            stiffness,
+            max_speed,
+            h_max,
+            needed,
+        } => source.error_at(
+            param,
+            format!(
+                "found {substeps}, an RK4 substep of {h:e} s, but the plant and friction \
+                 stiffness bound {stiffness:e} 1/s (at speeds up to {max_speed} mm/s) needs \
+                 a substep <= {h_max:e} s: expected {needed} or more, or integrator = \"dopri\""
+            ),
+        ),
         ConfigError::Csv { .. } | ConfigError::Io { .. } => {
             source.error_at("reference.path", err.to_string())
         }
@@ -80,18 +105,31 @@ fn controller_error(source: &Source, section: &str, err: ismc_nn::ConfigError) -
     if let Some(i) = err.index {
         path.push_str(&format!("[{i}]"));
     }
-    // The controller's message starts with the parameter; the path already names it.
-    let text = err.to_string();
-    let message = text
-        .split_once(": ")
-        .map_or(text.as_str(), |(_, rest)| rest)
-        .to_owned();
     let message = if err.problem == ismc_nn::Problem::Missing {
-        "is required but was not given".to_owned()
+        err.problem.to_string()
     } else {
-        format!("found {}, {message}", err.found)
+        format!("found {}, {}", ismc_nn::Number(err.found), err.problem)
     };
     source.error_at(&path, message)
+}
+
+/// A controller set to use the measured velocity needs a sensor that measures it: otherwise
+/// every sample would be a fault and the run would drive nothing.
+fn check_velocity<const N: usize>(
+    source: &Source,
+    scenario: &Scenario<N>,
+    section: &str,
+    velocity: &ismc_nn::VelocitySource<f64>,
+) -> Result<(), ScenarioError> {
+    if matches!(velocity, ismc_nn::VelocitySource::Measured) && !scenario.sensor.measure_velocity {
+        return Err(source.error_at(
+            &format!("{section}.velocity"),
+            "found \"measured\", but the sensor does not measure velocity \
+             (sensor.measure_velocity = false): expected an estimate from position, \
+             velocity = { estimated = { cutoff_hz = ... } }, or a sensor that measures it",
+        ));
+    }
+    Ok(())
 }
 
 /// A built controller of any kind.
@@ -119,6 +157,10 @@ fn build<const N: usize>(
     kind: ControllerKind,
     base_dir: &Path,
 ) -> Result<Parts<N>, ScenarioError> {
+    let mut scenario = scenario.clone();
+    let name = scenario.name.clone();
+    scenario.resolve(&name, base_dir);
+    let scenario = &scenario;
     if !(scenario.duration.is_finite() && scenario.duration > 0.0) {
         return Err(source.error_at(
             "duration",
@@ -141,6 +183,11 @@ fn build<const N: usize>(
         .plant
         .validate()
         .map_err(|e| plant_error(source, e.within("plant")))?;
+    // The actuator too: its limits are the controllers' defaults.
+    scenario
+        .actuator
+        .validate()
+        .map_err(|e| plant_error(source, e.within("actuator")))?;
     let missing = |section: &str| {
         source.error_at(
             &format!("controller.{section}"),
@@ -153,19 +200,13 @@ fn build<const N: usize>(
                 .controller
                 .ismc_nn
                 .ok_or_else(|| missing("ismc-nn"))?;
-            if config.model.is_none() {
-                config.model = Some(ismc_nn::NominalModel {
-                    a1: scenario.plant.a1,
-                    a0: scenario.plant.a0,
-                    b0: scenario.plant.b0,
-                });
-            }
             if kind == ControllerKind::Ismc {
                 config = config.without_network();
             }
             let built = config
                 .build()
                 .map_err(|e| controller_error(source, "controller.ismc-nn", e))?;
+            check_velocity(source, scenario, "controller.ismc-nn", &config.velocity)?;
             (Built::IsmcNn(built), config.ts)
         }
         ControllerKind::Pid => {
@@ -173,6 +214,7 @@ fn build<const N: usize>(
             let built = config
                 .build()
                 .map_err(|e| controller_error(source, "controller.pid", e))?;
+            check_velocity(source, scenario, "controller.pid", &config.velocity)?;
             (Built::Pid(built), config.ts)
         }
     };
@@ -188,6 +230,20 @@ fn build<const N: usize>(
     }
     // The last sample is at the largest k Ts <= duration (up to rounding).
     let samples = (steps * (1.0 + 1e-12)).floor() as u64 + 1;
+    // RK4 work: samples x substeps right-hand sides x 4; beyond 1e10 substeps a run takes hours.
+    if let Some(substeps) = scenario.sim.substeps {
+        let work = samples as f64 * f64::from(substeps);
+        if work > 1e10 {
+            return Err(source.error_at(
+                "sim.substeps",
+                format!(
+                    "found {substeps}, which with {samples} samples is {work:e} RK4 steps: \
+                     expected at most 1e10 in all (fewer substeps, a shorter duration, or \
+                     integrator = \"dopri\")"
+                ),
+            ));
+        }
+    }
 
     let streams = RandomStreams::new(scenario.seed);
     let sim = Simulator::new(
@@ -202,10 +258,9 @@ fn build<const N: usize>(
         .reference
         .build_with_base(base_dir)
         .map_err(|e| plant_error(source, e.within("reference")))?;
-    let sensor = Sensor::new(&scenario.sensor, &streams)
-        .map_err(|e| plant_error(source, e.within("sensor")))?;
-    let actuator =
-        Actuator::new(&scenario.actuator).map_err(|e| plant_error(source, e.within("actuator")))?;
+    // Sensor::new and Actuator::new name their section themselves.
+    let sensor = Sensor::new(&scenario.sensor, &streams).map_err(|e| plant_error(source, e))?;
+    let actuator = Actuator::new(&scenario.actuator).map_err(|e| plant_error(source, e))?;
     Ok(Parts {
         controller,
         ts,
@@ -229,13 +284,16 @@ pub fn check<const N: usize>(
 
 /// Runs `scenario` with controller `kind`, streaming the trace to `targets`. A relative CSV
 /// reference path is taken relative to `base_dir`. Every part is built and checked before the
-/// first sample; a trace file appears under its final name only when complete.
+/// first sample; a trace file appears under its final name only when complete. Setting `stop`
+/// (e.g. from a Ctrl-C handler) ends the run at the next sample with
+/// [`RunError::Interrupted`], and no trace.
 pub fn run<const N: usize>(
     scenario: &Scenario<N>,
     source: &Source,
     kind: ControllerKind,
     base_dir: &Path,
     targets: &TraceTargets,
+    stop: &AtomicBool,
 ) -> Result<RunOutcome, RunError> {
     let parts = build(scenario, source, kind, base_dir)?;
     let scenario_json = serde_json::to_string(scenario).map_err(TraceError::from)?;
@@ -269,6 +327,7 @@ pub fn run<const N: usize>(
         samples,
         metrics: MetricsAccumulator::new(ts, scenario.metrics.t_settle),
         sinks: &mut sinks,
+        stop,
     };
     let metrics = match &controller {
         Built::IsmcNn(c) => loop_parts.drive(c)?,
@@ -316,6 +375,7 @@ struct Loop<'a> {
     samples: u64,
     metrics: MetricsAccumulator,
     sinks: &'a mut Sinks,
+    stop: &'a AtomicBool,
 }
 
 impl Loop<'_> {
@@ -342,8 +402,12 @@ impl Loop<'_> {
                     v: measured.v,
                 },
             );
-            let u = out.u();
-            let applied = self.actuator.apply(u);
+            if self.stop.load(Ordering::Relaxed) {
+                return Err(RunError::Interrupted { t });
+            }
+            let u_cmd = out.u();
+            let applied = self.actuator.apply(u_cmd);
+            let u = applied.u;
             let (friction, disturbance) = if k + 1 < self.samples {
                 let report = self.sim.step(applied.u)?;
                 (report.friction, report.disturbance)
@@ -352,8 +416,14 @@ impl Loop<'_> {
                 (forces.friction, forces.disturbance)
             };
             let e = plant.x - r.x;
-            self.metrics
-                .push(t, e, u, out.flags().is_saturated() || applied.saturated);
+            let flags = out.flags();
+            self.metrics.push(
+                t,
+                e,
+                u,
+                flags.is_saturated() || applied.saturated,
+                flags.is_fault(),
+            );
             if k % self.sinks.every == 0 {
                 let record = StepRecord {
                     t,
@@ -366,6 +436,7 @@ impl Loop<'_> {
                     v_est: out.velocity_estimate(),
                     e,
                     u,
+                    u_cmd,
                     friction,
                     disturbance,
                     sigma1: out.sigma1(),

@@ -7,8 +7,11 @@
 
 use ismc_nn::{IsmcNnConfig, PidConfig};
 use serde::{Deserialize, Serialize};
+use std::path::Path;
+
 use usm_plant::{
-    ActuatorParams, DisturbanceConfig, PlantParams, ReferenceConfig, SensorParams, SimConfig,
+    ActuatorParams, DisturbanceConfig, IntegratorKind, PlantParams, Reference, ReferenceConfig,
+    SensorParams, SimConfig,
 };
 
 /// The most network nodes a scenario may ask for.
@@ -142,10 +145,17 @@ pub struct Scenario<const N: usize> {
 
 impl<const N: usize> Scenario<N> {
     /// Fills in every default that depends on other fields, so that the scenario printed by
-    /// `check` and stored in a trace is complete and re-runs identically:
-    /// the name (from `stem`), the controllers' nominal models (the plant's), and the
-    /// integrator's defaults.
-    pub fn resolve(&mut self, stem: &str) {
+    /// `check` and stored in a trace is complete and re-runs identically. The one place where
+    /// these defaults live; the runner applies it too.
+    ///
+    /// - `name`: `stem` (the file's stem) when empty;
+    /// - `controller.ismc-nn.model`: the plant's `a1, a0, b0` (so mismatch is a one-line change);
+    /// - each controller's `u_min`, `u_max`: the actuator's, when the controller sets neither
+    ///   (so that its anti-windup knows the limits the amplifier imposes);
+    /// - `[sim]`: every default of its integrator; for RK4, `max_speed` (up to which the substep
+    ///   is checked against the friction's stiffness) is twice the reference's peak speed, at
+    ///   least 10 mm/s. `base_dir` is where a CSV reference's relative path starts.
+    pub fn resolve(&mut self, stem: &str, base_dir: &Path) {
         if self.name.is_empty() {
             self.name = stem.to_owned();
         }
@@ -154,16 +164,54 @@ impl<const N: usize> Scenario<N> {
             a0: self.plant.a0,
             b0: self.plant.b0,
         };
+        let (u_min, u_max) = (self.actuator.u_min, self.actuator.u_max);
         if let Some(c) = self.controller.ismc_nn.as_mut() {
             c.model.get_or_insert(plant_model);
+            if c.u_min.is_none() && c.u_max.is_none() {
+                (c.u_min, c.u_max) = (u_min, u_max);
+            }
         }
-        // The loop's sample time is the controller's that `controller.kind` names.
-        let ts = match self.controller.kind {
+        if let Some(c) = self.controller.pid.as_mut()
+            && c.u_min.is_none()
+            && c.u_max.is_none()
+        {
+            (c.u_min, c.u_max) = (u_min, u_max);
+        }
+        let Some(ts) = self.sample_time().filter(|ts| ts.is_finite() && *ts > 0.0) else {
+            return;
+        };
+        if self.sim.integrator == IntegratorKind::Rk4
+            && self.sim.max_speed.is_none()
+            && let Some(peak) = self.reference_peak_speed(base_dir, ts)
+        {
+            self.sim.max_speed = Some(usm_plant::integrate::DEFAULT_MAX_SPEED.max(2.0 * peak));
+        }
+        self.sim = self.sim.resolved(ts);
+    }
+
+    /// The loop's sample time (s): that of the controller `controller.kind` names, if it has
+    /// settings.
+    pub fn sample_time(&self) -> Option<f64> {
+        match self.controller.kind {
             ControllerKind::Pid => self.controller.pid.map(|c| c.ts),
             ControllerKind::IsmcNn | ControllerKind::Ismc => self.controller.ismc_nn.map(|c| c.ts),
-        };
-        if let Some(ts) = ts.filter(|ts| ts.is_finite() && *ts > 0.0) {
-            self.sim = self.sim.resolved(ts);
         }
+    }
+
+    /// The largest reference speed `|x_d'|` (mm/s) over the run, sampled at up to 100 000 points
+    /// (every sample when there are fewer); none when the reference or duration is invalid.
+    fn reference_peak_speed(&self, base_dir: &Path, ts: f64) -> Option<f64> {
+        if !(self.duration.is_finite() && self.duration > 0.0) {
+            return None;
+        }
+        let reference = self.reference.build_with_base(base_dir).ok()?;
+        let points = (self.duration / ts).clamp(1.0, 1e5) as u64;
+        let peak = (0..=points)
+            .map(|i| {
+                let t = self.duration * i as f64 / points as f64;
+                reference.sample(t).v.abs()
+            })
+            .fold(0.0_f64, f64::max);
+        peak.is_finite().then_some(peak)
     }
 }

@@ -49,8 +49,10 @@ pub struct StepRecord<'a> {
     pub v_est: Option<f64>,
     /// Tracking error `e = x - x_d` of eq. (7), on the true position (mm).
     pub e: f64,
-    /// The controller's output `u_k` (V).
+    /// The control `u_k` applied to the plant on `[t_k, t_k + Ts)` (V), after the actuator.
     pub u: f64,
+    /// The controller's command `u_k` (V), before the actuator (limits, dead zone, delay).
+    pub u_cmd: f64,
     /// Friction force `F` at `t_k` (mm/s^2, as it enters eq. (1)).
     pub friction: f64,
     /// Disturbance `d(t_k)` (mm/s^2).
@@ -73,7 +75,7 @@ pub struct StepRecord<'a> {
 }
 
 /// The field names of [`StepRecord`], in order (`w` stands for the array).
-pub const STEP_FIELDS: [&str; 17] = [
+pub const STEP_FIELDS: [&str; 18] = [
     "t",
     "x_ref",
     "v_ref",
@@ -84,6 +86,7 @@ pub const STEP_FIELDS: [&str; 17] = [
     "v_est",
     "e",
     "u",
+    "u_cmd",
     "friction",
     "disturbance",
     "sigma1",
@@ -111,7 +114,8 @@ pub fn step_schema() -> serde_json::Value {
             "x_meas": number("measured position (mm)"),
             "v_est": number("controller's velocity estimate (mm/s)"),
             "e": number("tracking error x - x_d (mm)"),
-            "u": number("control (V)"),
+            "u": number("control applied to the plant, after the actuator (V)"),
+            "u_cmd": number("controller's command, before the actuator (V)"),
             "friction": number("friction force F (mm/s^2)"),
             "disturbance": number("disturbance d (mm/s^2)"),
             "sigma1": number("sliding variable sigma1, eq. (8) (mm)"),
@@ -121,7 +125,7 @@ pub fn step_schema() -> serde_json::Value {
                    "description": "network weights W (mm/s^2)" },
             "f_nn": number("network output W.Phi (mm/s^2)"),
         },
-        "required": ["t", "x_ref", "v_ref", "a_ref", "x", "v", "x_meas", "e", "u",
+        "required": ["t", "x_ref", "v_ref", "a_ref", "x", "v", "x_meas", "e", "u", "u_cmd",
                      "friction", "disturbance"],
     })
 }
@@ -144,11 +148,13 @@ pub fn metrics_schema() -> serde_json::Value {
             "u_max": number("max |u| (V)"),
             "u_tv": number("total variation of u per second (V/s)"),
             "sat_frac": number("fraction of samples with u limited"),
+            "faults": { "type": "integer", "description": "samples with the controller's safe output" },
             "w": { "type": "array", "items": { "type": "number" },
                    "description": "final network weights (mm/s^2)" },
             "km": number("final robust gain (mm/s^2)"),
         },
-        "required": ["samples", "e_rms", "e_max", "iae", "u_rms", "u_max", "u_tv", "sat_frac"],
+        "required": ["samples", "e_rms", "e_max", "iae", "u_rms", "u_max", "u_tv", "sat_frac",
+                     "faults"],
     })
 }
 
@@ -176,57 +182,50 @@ pub enum TraceError {
     Json(#[from] serde_json::Error),
 }
 
-/// A file being written under a temporary name, renamed to its final one by [`PendingFile::commit`]
-/// and removed if dropped before that.
+/// A file being written under a unique temporary name in the target's folder, renamed to the
+/// target by [`PendingFile::commit`] and removed if dropped before that.
 #[derive(Debug)]
 struct PendingFile {
-    temp: PathBuf,
+    temp: tempfile::TempPath,
     target: PathBuf,
-    committed: bool,
 }
 
 impl PendingFile {
     fn create(target: &Path) -> Result<(Self, File), TraceError> {
+        let io = |source| TraceError::Io {
+            path: target.to_owned(),
+            source,
+        };
+        let dir = match target.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
         let name = target
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| "trace".to_owned());
-        let temp = target.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-        let file = std::fs::OpenOptions::new()
-            .read(true)
-            .write(true)
-            .create(true)
-            .truncate(true)
-            .open(&temp)
-            .map_err(|source| TraceError::Io {
-                path: target.to_owned(),
-                source,
-            })?;
+        let named = tempfile::Builder::new()
+            .prefix(&format!(".{name}."))
+            .suffix(".tmp")
+            .tempfile_in(dir)
+            .map_err(io)?;
+        let (file, temp) = named.into_parts();
         Ok((
             Self {
                 temp,
                 target: target.to_owned(),
-                committed: false,
             },
             file,
         ))
     }
 
-    fn commit(mut self) -> Result<PathBuf, TraceError> {
-        std::fs::rename(&self.temp, &self.target).map_err(|source| TraceError::Io {
-            path: self.target.clone(),
-            source,
+    fn commit(self) -> Result<PathBuf, TraceError> {
+        let target = self.target;
+        self.temp.persist(&target).map_err(|e| TraceError::Io {
+            path: target.clone(),
+            source: e.error,
         })?;
-        self.committed = true;
-        Ok(self.target.clone())
-    }
-}
-
-impl Drop for PendingFile {
-    fn drop(&mut self) {
-        if !self.committed {
-            let _ = std::fs::remove_file(&self.temp);
-        }
+        Ok(target)
     }
 }
 
@@ -534,7 +533,7 @@ impl CsvTrace {
         if columns.v_est {
             push(r.v_est.unwrap_or(f64::NAN));
         }
-        for x in [r.e, r.u, r.friction, r.disturbance] {
+        for x in [r.e, r.u, r.u_cmd, r.friction, r.disturbance] {
             push(x);
         }
         for (present, x) in [
@@ -603,6 +602,7 @@ mod tests {
             v_est: None,
             e: -0.1 * t.sin(),
             u: 0.1 * k as f64,
+            u_cmd: 0.1 * k as f64,
             friction: -1.0,
             disturbance: 0.0,
             sigma1: Some(1.0 / 3.0),
@@ -708,7 +708,7 @@ mod tests {
         assert_eq!(
             lines.next(),
             Some(
-                "t,x_ref,v_ref,a_ref,x,v,x_meas,e,u,friction,disturbance,sigma1,theta,km,w0,w1,f_nn"
+                "t,x_ref,v_ref,a_ref,x,v,x_meas,e,u,u_cmd,friction,disturbance,sigma1,theta,km,w0,w1,f_nn"
             )
         );
         let row: Vec<f64> = lines
@@ -721,10 +721,10 @@ mod tests {
         assert_eq!(row[0], r.t);
         assert_eq!(row[1], r.x_ref);
         assert_eq!(
-            row[11],
+            row[12],
             1.0 / 3.0,
             "shortest round-trip digits read back exactly"
         );
-        assert_eq!(&row[14..16], &w);
+        assert_eq!(&row[15..17], &w);
     }
 }

@@ -18,11 +18,12 @@ impl WithScenario for Measure<'_> {
     type Output = (usize, u64);
 
     fn call<const N: usize>(self, mut scenario: Scenario<N>, source: &Source) -> (usize, u64) {
-        scenario.resolve("paper");
+        scenario.resolve("paper", self.dir);
         let targets = TraceTargets {
             mcap: Some(self.dir.join("run.mcap")),
             csv: Some(self.dir.join("run.csv")),
         };
+        let stop = std::sync::atomic::AtomicBool::new(false);
         HEAP.reset_peak_usage();
         let before = HEAP.current_usage();
         let outcome = runner::run(
@@ -31,6 +32,7 @@ impl WithScenario for Measure<'_> {
             scenario.controller.kind,
             self.dir,
             &targets,
+            &stop,
         )
         .expect("the paper scenario runs");
         (HEAP.peak_usage() - before, outcome.records)

@@ -33,6 +33,7 @@ pub struct ActuatorParams {
 impl ActuatorParams {
     /// Validates every field, naming it relative to `[actuator]`.
     pub fn validate(&self) -> Result<(), ConfigError> {
+        crate::delay::check_delay("delay", self.delay)?;
         if let Some(lo) = self.u_min {
             finite("u_min", lo)?;
         }

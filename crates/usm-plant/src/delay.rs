@@ -1,5 +1,24 @@
 //! A fixed-length delay line (a ring buffer sized once).
 
+use crate::error::ConfigError;
+
+/// The longest delay a sensor or actuator may have (samples): 10 s at Ts = 1e-5 s. A delay is
+/// a buffer of this many samples, allocated when the scenario is built.
+pub const MAX_DELAY: usize = 1_000_000;
+
+/// Checks a delay in samples against [`MAX_DELAY`].
+pub(crate) fn check_delay(param: &str, n: usize) -> Result<usize, ConfigError> {
+    if n <= MAX_DELAY {
+        Ok(n)
+    } else {
+        Err(ConfigError::invalid(
+            param,
+            n,
+            format!("a delay of at most {MAX_DELAY} samples"),
+        ))
+    }
+}
+
 /// Delays values by `n` samples: [`DelayLine::push`] returns the value pushed `n` calls earlier.
 ///
 /// The buffer is allocated once, when built (or filled on the first push), and never grows.

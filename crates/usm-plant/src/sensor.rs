@@ -49,6 +49,7 @@ impl Default for SensorParams {
 impl SensorParams {
     /// Validates every field, naming it relative to `[sensor]`.
     pub fn validate(&self) -> Result<(), ConfigError> {
+        crate::delay::check_delay("delay", self.delay)?;
         non_negative("resolution", self.resolution)?;
         non_negative("noise_std", self.noise_std)?;
         non_negative("velocity_noise_std", self.velocity_noise_std)?;
