@@ -783,3 +783,20 @@ fn colliding_output_paths_are_refused() {
     );
     assert_eq!(std::fs::read_dir(dir.path()).expect("dir").count(), 1);
 }
+
+/// `configs/realistic.toml` (LuGre friction, a noisy 0.1 um encoder, estimated velocity, a
+/// disturbance): ISMC-NN ahead of ISMC with the same gains and of the PID with model
+/// feed-forward on e_ss, by a clear margin (the file's comment gives the numbers for seeds 0-9).
+#[test]
+fn compare_ranks_ismc_nn_first_on_the_realistic_stage() {
+    let report = compare("realistic.toml", &[]);
+    let (nn, ismc, pid) = (
+        e_ss(&report, "ismc-nn"),
+        e_ss(&report, "ismc"),
+        e_ss(&report, "pid"),
+    );
+    assert!(
+        nn < 0.6 * ismc && nn < 0.6 * pid,
+        "e_ss: ISMC-NN {nn:e}, ISMC {ismc:e}, PID {pid:e}"
+    );
+}
