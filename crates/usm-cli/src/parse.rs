@@ -264,6 +264,16 @@ fn prepare_json(
         serde_json::from_str(text).map_err(|e| json_error(&e, None))?;
     let regenerated = !overrides.is_empty();
     for o in overrides {
+        if let toml::Value::Float(x) = o.value
+            && !x.is_finite()
+        {
+            return Err(ScenarioError::at_path(
+                o.path.join("."),
+                format!(
+                    "--set: found {x}, but JSON has no NaN or infinity: expected a finite number"
+                ),
+            ));
+        }
         let value =
             serde_json::to_value(&o.value).map_err(|e| ScenarioError::message(e.to_string()))?;
         let (last, parents) = o

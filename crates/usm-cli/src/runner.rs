@@ -68,7 +68,14 @@ fn plant_error(source: &Source, err: ConfigError) -> ScenarioError {
             param,
             found,
             expected,
-        } => source.error_at(param, format!("found {found}, expected {expected}")),
+        } => {
+            // Numbers as a person reads them (1e300, not three hundred digits).
+            let found = match found.parse::<f64>() {
+                Ok(x) => ismc_nn::Number(x).to_string(),
+                Err(_) => found.clone(),
+            };
+            source.error_at(param, format!("found {found}, expected {expected}"))
+        }
         ConfigError::TooStiff {
             param,
             substeps,
@@ -164,7 +171,10 @@ fn build<const N: usize>(
     if !(scenario.duration.is_finite() && scenario.duration > 0.0) {
         return Err(source.error_at(
             "duration",
-            format!("found {}, expected a finite time > 0 s", scenario.duration),
+            format!(
+                "found {}, expected a finite time > 0 s",
+                ismc_nn::Number(scenario.duration)
+            ),
         ));
     }
     if scenario.trace.every == 0 {
@@ -224,7 +234,7 @@ fn build<const N: usize>(
             "duration",
             format!(
                 "found {} s, which is {steps:e} samples at ts = {ts} s: at most 1e9 samples",
-                scenario.duration
+                ismc_nn::Number(scenario.duration)
             ),
         ));
     }

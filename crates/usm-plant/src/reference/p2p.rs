@@ -58,14 +58,30 @@ impl PointToPointParams {
         let start = finite("start", self.start)?;
         let target = finite("target", self.target)?;
         let t_start = finite("t_start", self.t_start)?;
-        let v_max = positive("v_max", self.v_max)?;
-        let a_max = positive("a_max", self.a_max)?;
-        let j_max = positive("j_max", self.j_max)?;
+        // The plan squares and multiplies these bounds: keep them where that cannot overflow.
+        let bounded = |param: &str, x: f64| {
+            let x = positive(param, x)?;
+            if x <= MAX_BOUND {
+                Ok(x)
+            } else {
+                Err(ConfigError::invalid(
+                    param,
+                    x,
+                    format!("a bound <= {MAX_BOUND:e} (mm, s units)"),
+                ))
+            }
+        };
+        let v_max = bounded("v_max", self.v_max)?;
+        let a_max = bounded("a_max", self.a_max)?;
+        let j_max = bounded("j_max", self.j_max)?;
         Ok(PointToPoint::plan(
             start, target, t_start, v_max, a_max, j_max,
         ))
     }
 }
+
+/// The largest velocity, acceleration or jerk bound a move accepts (mm/s, mm/s^2, mm/s^3).
+pub const MAX_BOUND: f64 = 1e12;
 
 /// One polynomial piece: constant jerk from the state at its start.
 #[derive(Debug, Clone, Copy, PartialEq)]
