@@ -70,9 +70,9 @@ fn plant_error(source: &Source, err: ConfigError) -> ScenarioError {
             expected,
         } => {
             // Numbers as a person reads them (1e300, not three hundred digits).
-            let found = match found.parse::<f64>() {
-                Ok(x) => ismc_nn::Number(x).to_string(),
-                Err(_) => found.clone(),
+            let found = match (found.parse::<i128>(), found.parse::<f64>()) {
+                (Err(_), Ok(x)) => ismc_nn::Number(x).to_string(),
+                _ => found.clone(),
             };
             source.error_at(param, format!("found {found}, expected {expected}"))
         }
