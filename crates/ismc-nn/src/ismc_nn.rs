@@ -35,7 +35,7 @@ use crate::velocity::{Differentiator, DifferentiatorState, FrictionVelocity, Vel
 )]
 pub struct IsmcNnConfig<T, const N: usize> {
     /// Sample time `Ts` (s), > 0. Default 1e-4.
-    #[cfg_attr(feature = "serde", serde(default = "defaults::ts"))]
+    #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::ts"))]
     pub ts: T,
     /// `k1` of eq. (8) (dimensionless), > 0. Paper: 10.
     pub k1: T,
@@ -50,7 +50,7 @@ pub struct IsmcNnConfig<T, const N: usize> {
     #[cfg_attr(feature = "serde", serde(default))]
     pub model: Option<NominalModel<T>>,
     /// Velocity scale `v_s` of the jump basis, eq. (3) (mm/s), > 0. Default 1 (the paper).
-    #[cfg_attr(feature = "serde", serde(default = "defaults::one"))]
+    #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::one"))]
     pub v_s: T,
     /// Adaptation rates `L = diag(l_1..l_N)` of eq. (20) (1/s^2: `W` in mm/s^2 per `theta` in
     /// mm/s, per second), each >= 0.
@@ -58,15 +58,15 @@ pub struct IsmcNnConfig<T, const N: usize> {
     pub l: SVector<T, N>,
     /// Leakage `Lambda = diag(lambda_1..lambda_N)` of eq. (25) (1/s), each >= 0 with
     /// `ts * lambda_i <= 1`. Default 0 (eq. (20)).
-    #[cfg_attr(feature = "serde", serde(default = "defaults::zeros"))]
+    #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::zeros"))]
     pub lambda: SVector<T, N>,
     /// Adaptation rate `gamma` of the robust gain, eq. (21) (1/s), > 0. Paper: 0.1.
     pub gamma: T,
     /// Initial weights `W(0)` (mm/s^2). Default 0 (the paper).
-    #[cfg_attr(feature = "serde", serde(default = "defaults::zeros"))]
+    #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::zeros"))]
     pub w0: SVector<T, N>,
     /// Initial robust gain `km(0)` (mm/s^2), >= 0. Default 0 (the paper).
-    #[cfg_attr(feature = "serde", serde(default = "defaults::zero"))]
+    #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::zero"))]
     pub km0: T,
     /// Upper bound of the projection of `km` onto `[0, km_max]` (mm/s^2), > 0. Default none:
     /// eq. (21) only ever grows, so a real loop wants a bound.
@@ -74,7 +74,7 @@ pub struct IsmcNnConfig<T, const N: usize> {
     pub km_max: Option<T>,
     /// Leakage of `km`: `km' = gamma |theta| - km_leak km` (1/s), >= 0 with `ts * km_leak <= 1`.
     /// Default 0 (eq. (21)).
-    #[cfg_attr(feature = "serde", serde(default = "defaults::zero"))]
+    #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::zero"))]
     pub km_leak: T,
     /// Boundary layer width `phi` (mm/s): the robust term uses `sat(theta / phi)` in place of
     /// `sign(theta)`, against chattering. Default none (`sign`, the paper).
@@ -82,11 +82,11 @@ pub struct IsmcNnConfig<T, const N: usize> {
     pub boundary_layer: Option<T>,
     /// Dead zone on adaptation (mm/s), >= 0: while `|theta| < dead_zone`, neither `W` nor `km`
     /// adapts (without it `km` grows steadily on sensor noise). Default 0 (off).
-    #[cfg_attr(feature = "serde", serde(default = "defaults::zero"))]
+    #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::zero"))]
     pub dead_zone: T,
     /// Rest threshold (mm/s), >= 0: while `|x_d'| < rest_velocity`, neither `W` nor `km` adapts
     /// (every adaptive law here drifts at standstill). Default 0 (off).
-    #[cfg_attr(feature = "serde", serde(default = "defaults::zero"))]
+    #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::zero"))]
     pub rest_velocity: T,
     /// Lower output limit `u_min` (V). Default none.
     #[cfg_attr(feature = "serde", serde(default))]
@@ -103,25 +103,6 @@ pub struct IsmcNnConfig<T, const N: usize> {
     /// What a step outputs on a non-finite input. Default: zero.
     #[cfg_attr(feature = "serde", serde(default))]
     pub fault: FaultAction,
-}
-
-#[cfg(feature = "serde")]
-mod defaults {
-    use crate::real::{Real, c};
-    use nalgebra::SVector;
-
-    pub(super) fn ts<T: Real>() -> T {
-        c(1e-4)
-    }
-    pub(super) fn one<T: Real>() -> T {
-        T::one()
-    }
-    pub(super) fn zero<T: Real>() -> T {
-        T::zero()
-    }
-    pub(super) fn zeros<T: Real, const N: usize>() -> SVector<T, N> {
-        SVector::zeros()
-    }
 }
 
 impl<T: Real, const N: usize> IsmcNnConfig<T, N> {

@@ -79,6 +79,8 @@ pub mod law;
 pub mod limits;
 pub mod pid;
 pub mod real;
+#[cfg(feature = "serde")]
+mod serde_defaults;
 pub mod sliding;
 pub mod velocity;
 

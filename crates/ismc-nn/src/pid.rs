@@ -38,19 +38,19 @@ use crate::velocity::{Differentiator, DifferentiatorState, VelocitySource};
 )]
 pub struct PidConfig<T> {
     /// Sample time `Ts` (s), > 0. Default 1e-4.
-    #[cfg_attr(feature = "serde", serde(default = "defaults::ts"))]
+    #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::ts"))]
     pub ts: T,
     /// Proportional gain `kp` (V/mm), >= 0.
     pub kp: T,
     /// Integral gain `ki` (V/(mm s)), >= 0. Default 0.
-    #[cfg_attr(feature = "serde", serde(default = "defaults::zero"))]
+    #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::zero"))]
     pub ki: T,
     /// Derivative gain `kd` (V s/mm), >= 0. Default 0.
-    #[cfg_attr(feature = "serde", serde(default = "defaults::zero"))]
+    #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::zero"))]
     pub kd: T,
     /// Set-point weight `c` of the reference velocity in the derivative term, in [0, 1].
     /// Default 0 (derivative of the measurement alone).
-    #[cfg_attr(feature = "serde", serde(default = "defaults::zero"))]
+    #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::zero"))]
     pub derivative_setpoint_weight: T,
     /// Where the derivative term's velocity comes from. Default: measured.
     #[cfg_attr(feature = "serde", serde(default))]
@@ -70,18 +70,6 @@ pub struct PidConfig<T> {
     /// What a step outputs on a non-finite input. Default: zero.
     #[cfg_attr(feature = "serde", serde(default))]
     pub fault: FaultAction,
-}
-
-#[cfg(feature = "serde")]
-mod defaults {
-    use crate::real::{Real, c};
-
-    pub(super) fn ts<T: Real>() -> T {
-        c(1e-4)
-    }
-    pub(super) fn zero<T: Real>() -> T {
-        T::zero()
-    }
 }
 
 impl<T: Real> PidConfig<T> {
