@@ -54,10 +54,10 @@ bitflags::bitflags! {
         /// `|x_d'|` was below the rest threshold: `W` and `km` were not adapted.
         const AT_REST = 1 << 5;
         /// An input was NaN, infinite, or missing: the output is the fault action's safe value
-        /// and the state is unchanged.
+        /// and the state is unchanged but for its count of missed samples.
         const FAULT_INPUT = 1 << 6;
         /// A computed value (the control or the next state) was not finite: the output is the
-        /// fault action's safe value and the state is unchanged.
+        /// fault action's safe value and the state is unchanged but for its count of missed samples.
         const FAULT_NUMERIC = 1 << 7;
     }
 }

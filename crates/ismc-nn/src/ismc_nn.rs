@@ -256,6 +256,9 @@ pub struct IsmcNnState<T, const N: usize> {
     pub u_prev: T,
     /// Whether a sample has been taken (the first sample starts the integral at 0).
     pub started: bool,
+    /// Faulted samples since the last good one: the next good sample integrates and
+    /// differentiates over `missed + 1` sample times.
+    pub missed: u32,
 }
 
 /// One step of [`IsmcNn`]: `u` and everything it was made of at this sample.
@@ -318,8 +321,10 @@ impl<T: Real, const N: usize> IsmcNn<T, N> {
         }
     }
 
-    /// The safe output on a fault: the state is left as it was.
-    fn fault(&self, state: &IsmcNnState<T, N>, flag: Flags) -> IsmcNnOutput<T, N> {
+    /// The safe output on a fault: the state is left as it was but for the count of missed
+    /// samples.
+    fn fault(&self, state: &mut IsmcNnState<T, N>, flag: Flags) -> IsmcNnOutput<T, N> {
+        state.missed = state.missed.saturating_add(1);
         let u = self.config.fault.output(state.u_prev, &self.clamp);
         IsmcNnOutput {
             u,
@@ -356,6 +361,7 @@ impl<T: Real, const N: usize> Controller<T> for IsmcNn<T, N> {
             velocity: DifferentiatorState::default(),
             u_prev: T::zero(),
             started: false,
+            missed: 0,
         }
     }
 
@@ -372,16 +378,17 @@ impl<T: Real, const N: usize> Controller<T> for IsmcNn<T, N> {
         }
         let mut velocity_state = state.velocity;
         let v = match (&self.differentiator, measurement.v) {
-            (Some(d), _) => d.update(&mut velocity_state, x),
+            (Some(d), _) => d.update_after(&mut velocity_state, x, state.missed + 1),
             (None, Some(v)) if v.is_finite() => v,
             (None, _) => return self.fault(state, Flags::FAULT_INPUT),
         };
 
-        // e = x - x_d (7);  z_k = z_(k-1) + Ts (e_(k-1) + e_k) / 2
+        // e = x - x_d (7);  z_k = z_(k-1) + n Ts (e_(k-1) + e_k) / 2, n = 1 + missed samples
         let e = x - r.x;
         let e_dot = v - r.v;
         let dz = if state.started {
-            self.half_ts * (state.e_prev + e)
+            let n: T = c(f64::from(state.missed) + 1.0);
+            self.half_ts * n * (state.e_prev + e)
         } else {
             T::zero()
         };
@@ -467,6 +474,7 @@ impl<T: Real, const N: usize> Controller<T> for IsmcNn<T, N> {
             velocity: velocity_state,
             u_prev: u,
             started: true,
+            missed: 0,
         };
         output
     }

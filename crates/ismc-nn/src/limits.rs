@@ -85,7 +85,8 @@ impl<T: Real> Clamp<T> {
 }
 
 /// What a step outputs when an input (or a computed value) is not finite. Either way the step
-/// raises a fault flag and leaves the controller state as it was.
+/// raises a fault flag and leaves the controller state as it was, but for a count of missed
+/// samples, so that the next good sample integrates and differentiates over the whole gap.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]

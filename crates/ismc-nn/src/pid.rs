@@ -160,6 +160,9 @@ pub struct PidState<T> {
     pub velocity: DifferentiatorState<T>,
     /// The last good output (V), for [`FaultAction::Hold`].
     pub u_prev: T,
+    /// Faulted samples since the last good one: the next good sample integrates and
+    /// differentiates over `missed + 1` sample times.
+    pub missed: u32,
 }
 
 /// One step of [`Pid`]: `u` and its parts (V). On a fault the parts are zero.
@@ -191,7 +194,8 @@ impl<T: Real> Pid<T> {
         &self.config
     }
 
-    fn fault(&self, state: &PidState<T>, flag: Flags) -> PidOutput<T> {
+    fn fault(&self, state: &mut PidState<T>, flag: Flags) -> PidOutput<T> {
+        state.missed = state.missed.saturating_add(1);
         let u = self.config.fault.output(state.u_prev, &self.clamp);
         PidOutput {
             u,
@@ -232,7 +236,7 @@ impl<T: Real> Controller<T> for Pid<T> {
         }
         let mut velocity_state = state.velocity;
         let v = match (&self.differentiator, measurement.v) {
-            (Some(d), _) => d.update(&mut velocity_state, x),
+            (Some(d), _) => d.update_after(&mut velocity_state, x, state.missed + 1),
             (None, Some(v)) if v.is_finite() => v,
             (None, _) => return self.fault(state, Flags::FAULT_INPUT),
         };
@@ -246,8 +250,8 @@ impl<T: Real> Controller<T> for Pid<T> {
             Some((m, inv_b0)) => (r.a + m.a1 * r.v + m.a0 * r.x) * *inv_b0,
             None => T::zero(),
         };
-        // I_k = I_(k-1) + ki Ts e_k, bounded by the integral limit
-        let di = self.ki_ts * e;
+        // I_k = I_(k-1) + n ki Ts e_k (n = 1 + missed samples), bounded by the integral limit
+        let di = self.ki_ts * c::<T>(f64::from(state.missed) + 1.0) * e;
         let limit = self.integral_limit;
         let mut i = (state.integral + di).clamp(-limit, limit);
         let mut u_unlimited = p + i + d + ff;
@@ -268,6 +272,7 @@ impl<T: Real> Controller<T> for Pid<T> {
             integral: i,
             velocity: velocity_state,
             u_prev: u,
+            missed: 0,
         };
         PidOutput {
             u,

@@ -98,6 +98,14 @@ impl<T: Real> Differentiator<T> {
     /// Feeds the position sample `x` (mm) and returns the velocity estimate (mm/s).
     #[inline]
     pub fn update(&self, state: &mut DifferentiatorState<T>, x: T) -> T {
+        self.update_after(state, x, 1)
+    }
+
+    /// As [`Differentiator::update`], when `x` comes `samples` sample times after the previous
+    /// one (samples were lost in between): the difference is divided by `samples Ts`, so a lost
+    /// sample does not double the estimate.
+    #[inline]
+    pub fn update_after(&self, state: &mut DifferentiatorState<T>, x: T, samples: u32) -> T {
         if !state.primed {
             *state = DifferentiatorState {
                 x_prev: x,
@@ -106,8 +114,9 @@ impl<T: Real> Differentiator<T> {
             };
             return T::zero();
         }
-        // v_k = p v_(k-1) + (1 - p) (x_k - x_(k-1)) / Ts
-        state.v = self.pole * state.v + self.gain * (x - state.x_prev);
+        // v_k = p v_(k-1) + (1 - p) (x_k - x_(k-1)) / (n Ts), n = samples since x_(k-1)
+        let n: T = c(f64::from(samples.max(1)));
+        state.v = self.pole * state.v + self.gain * (x - state.x_prev) / n;
         state.x_prev = x;
         state.v
     }

@@ -114,5 +114,13 @@ fn pid_non_finite_input_is_a_fault() {
     let out = ctl.step(&mut state, &r, &Measurement::full(f64::NAN, 0.0));
     assert!(out.flags.contains(Flags::FAULT_INPUT));
     assert_eq!(out.u, 0.0);
-    assert_eq!(state, before);
+    assert_eq!(ismc_nn::PidState { missed: 0, ..state }, before);
+    // The first sample gave I = ki Ts e = 1 * 1e-4 * 1; the next good one integrates over the
+    // faulted one too: I = 1e-4 + 2 * 1e-4 = 3e-4 V.
+    ctl.step(&mut state, &r, &Measurement::full(0.0, 0.0));
+    assert!(
+        (state.integral - 3e-4).abs() < 1e-15,
+        "I = {}",
+        state.integral
+    );
 }

@@ -3,7 +3,7 @@
 
 use ismc_nn::{
     Controller, Differentiator, DifferentiatorState, FaultAction, Flags, FrictionVelocity,
-    IsmcNnConfig, Measurement, Reference, SVector, VelocitySource,
+    IsmcNnConfig, IsmcNnState, Measurement, Reference, SVector, VelocitySource,
 };
 
 fn paper() -> IsmcNnConfig<f64, 3> {
@@ -267,7 +267,7 @@ fn non_finite_input_gives_a_safe_output_and_keeps_the_state() {
             (at(0.1, 0.5, 0.0), Measurement::full(0.0, f64::NAN)),
             (at(0.1, 0.5, 0.0), Measurement::position(0.0)),
         ];
-        for (r, m) in bad_inputs {
+        for (missed, (r, m)) in bad_inputs.into_iter().enumerate() {
             let out = ctl.step(&mut state, &r, &m);
             assert!(out.flags.contains(Flags::FAULT_INPUT), "{r:?} {m:?}");
             let want = match action {
@@ -275,7 +275,13 @@ fn non_finite_input_gives_a_safe_output_and_keeps_the_state() {
                 FaultAction::Hold => good.u,
             };
             assert_eq!(out.u, want);
-            assert_eq!(state, before, "the state must not move on a fault");
+            // Nothing moves but the count of missed samples.
+            assert_eq!(state.missed as usize, missed + 1);
+            assert_eq!(
+                IsmcNnState { missed: 0, ..state },
+                before,
+                "the state must not move on a fault"
+            );
         }
     }
 }
@@ -310,7 +316,8 @@ fn safe_output_respects_limits_and_overflow_is_caught() {
     );
     assert!(out.flags.contains(Flags::FAULT_NUMERIC));
     assert!(out.u.is_finite());
-    assert_eq!(state, before);
+    assert_eq!(IsmcNnState { missed: 0, ..state }, before);
+    assert_eq!(state.missed, 1);
 }
 
 #[test]
@@ -332,4 +339,35 @@ fn reset_restores_the_initial_state() {
     assert_eq!(state, ctl.initial_state());
     assert_eq!(state.w, config.w0);
     assert_eq!(state.km, 0.2);
+}
+
+/// A faulted sample leaves a gap of 2 Ts between good ones: the trapezoid spans it,
+/// z = 2 Ts (e_0 + e_2) / 2 = 1e-4 (-0.1 - 0.3) = -4e-5 mm s, and the count resets.
+#[test]
+fn the_integral_spans_a_faulted_sample() {
+    let ctl = paper().build().expect("valid");
+    let mut state = ctl.initial_state();
+    let r = at(0.2, 0.0, 0.0);
+    ctl.step(&mut state, &r, &Measurement::full(0.1, 0.0));
+    ctl.step(&mut state, &r, &Measurement::full(f64::NAN, 0.0));
+    assert_eq!(state.missed, 1);
+    ctl.step(&mut state, &r, &Measurement::full(-0.1, 0.0));
+    assert!((state.z + 4e-5).abs() < 1e-15, "z = {}", state.z);
+    assert_eq!(state.missed, 0);
+}
+
+/// On a ramp at speed c, a lost sample does not disturb the settled estimate: the difference
+/// over two samples is divided by 2 Ts, so v stays p c + (1 - p) c = c.
+#[test]
+fn the_differentiator_spans_a_lost_sample() {
+    let (ts, c) = (1e-4, 2.5);
+    let d = Differentiator::new(300.0, ts).expect("valid");
+    let mut s = DifferentiatorState::default();
+    for k in 0..2000 {
+        d.update(&mut s, c * k as f64 * ts);
+    }
+    assert!((s.v - c).abs() < 1e-9);
+    // Sample 2000 is lost; sample 2001 arrives.
+    let v = d.update_after(&mut s, c * 2001.0 * ts, 2);
+    assert!((v - c).abs() < 1e-9, "v = {v}");
 }
