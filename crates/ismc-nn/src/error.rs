@@ -34,6 +34,11 @@ pub enum Problem {
         /// The highest admissible value.
         hi: f64,
     },
+    /// The parameter cannot be set together with another setting.
+    Excludes {
+        /// The other setting, as it is written (e.g. `velocity = estimated`).
+        other: &'static str,
+    },
     /// The value must be strictly greater than another parameter's.
     NotAbove {
         /// The other parameter's name.
@@ -103,6 +108,7 @@ impl fmt::Display for Problem {
             Problem::OutOfRange { lo, hi } => {
                 write!(f, "must lie in [{}, {}]", Number(lo), Number(hi))
             }
+            Problem::Excludes { other } => write!(f, "cannot be set together with `{other}`"),
             Problem::NotAbove { other, bound } => {
                 write!(f, "must be greater than `{other}` = {}", Number(bound))
             }

@@ -94,4 +94,6 @@ pub use nalgebra::SVector;
 pub use pid::{Pid, PidConfig, PidOutput, PidState};
 pub use real::{Real, sat, sign};
 pub use sliding::{SlidingVariables, SurfaceGains};
-pub use velocity::{Differentiator, DifferentiatorState, FrictionVelocity, VelocitySource};
+pub use velocity::{
+    Differentiator, DifferentiatorState, FrictionVelocity, LowPass, VelocitySource,
+};

@@ -6,7 +6,7 @@ use crate::error::{ConfigError, Problem, check};
 use crate::law::NominalModel;
 use crate::limits::{Clamp, FaultAction};
 use crate::real::{Real, all_finite, c, to_f64};
-use crate::velocity::{Differentiator, DifferentiatorState, VelocitySource};
+use crate::velocity::{Differentiator, DifferentiatorState, LowPass, VelocitySource};
 
 /// Settings of the PID baseline.
 ///
@@ -20,8 +20,9 @@ use crate::velocity::{Differentiator, DifferentiatorState, VelocitySource};
 /// u_ff = (x_d'' + a1 x_d' + a0 x_d) / b0       (with a feed-forward model; 0 without)
 /// ```
 ///
-/// `v` is the measured velocity, or the derivative of the measured position through the filter
-/// of [`Differentiator`]: a derivative of the measurement, so a reference step causes no kick.
+/// `v` is the measured velocity (optionally through the [`LowPass`] of
+/// `derivative_cutoff_hz`), or the derivative of the measured position through the filter of
+/// [`Differentiator`]: a derivative of the measurement, so a reference step causes no kick.
 /// The set-point weight `c` in [0, 1] adds the reference velocity (known exactly) to the
 /// derivative term; 0 by default.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -55,6 +56,11 @@ pub struct PidConfig<T> {
     /// Where the derivative term's velocity comes from. Default: measured.
     #[cfg_attr(feature = "serde", serde(default))]
     pub velocity: VelocitySource<T>,
+    /// Cutoff (Hz) of the first-order [`LowPass`] on a measured velocity before the derivative
+    /// term, in (0, 1/(2 Ts)). Only with `velocity = "measured"`: an estimated velocity is
+    /// filtered by its estimator already. Default none (the measured velocity as it is).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub derivative_cutoff_hz: Option<T>,
     /// Bound on the integral's contribution `|I| <= integral_limit` (V), > 0. Default none.
     #[cfg_attr(feature = "serde", serde(default))]
     pub integral_limit: Option<T>,
@@ -83,6 +89,7 @@ impl<T: Real> PidConfig<T> {
             kd,
             derivative_setpoint_weight: T::zero(),
             velocity: VelocitySource::Measured,
+            derivative_cutoff_hz: None,
             integral_limit: None,
             feedforward: None,
             u_min: None,
@@ -126,12 +133,26 @@ impl<T: Real> PidConfig<T> {
             VelocitySource::Measured => None,
             VelocitySource::Estimated { cutoff_hz } => Some(Differentiator::new(cutoff_hz, ts)?),
         };
+        let derivative_filter = match (self.derivative_cutoff_hz, &differentiator) {
+            (None, _) => None,
+            (Some(f), None) => Some(LowPass::new("derivative_cutoff_hz", f, ts)?),
+            (Some(f), Some(_)) => {
+                return Err(ConfigError::new(
+                    "derivative_cutoff_hz",
+                    to_f64(f),
+                    Problem::Excludes {
+                        other: "velocity = estimated",
+                    },
+                ));
+            }
+        };
         Ok(Pid {
             config: *self,
             ki_ts: self.ki * ts,
             integral_limit,
             feedforward,
             differentiator,
+            derivative_filter,
             clamp: Clamp::new(self.u_min, self.u_max)?,
         })
     }
@@ -148,6 +169,7 @@ pub struct Pid<T> {
     /// The feed-forward model and its `1 / b0`.
     feedforward: Option<(NominalModel<T>, T)>,
     differentiator: Option<Differentiator<T>>,
+    derivative_filter: Option<LowPass<T>>,
     clamp: Clamp<T>,
 }
 
@@ -156,8 +178,11 @@ pub struct Pid<T> {
 pub struct PidState<T> {
     /// The integral's contribution `I` to `u` (V).
     pub integral: T,
-    /// The derivative filter's memory (used only when the velocity is estimated).
+    /// The velocity estimator's memory (used only when the velocity is estimated).
     pub velocity: DifferentiatorState<T>,
+    /// The low-pass's last output on the measured velocity (mm/s; used only with
+    /// `derivative_cutoff_hz`).
+    pub v_filtered: Option<T>,
     /// The last good output (V), for [`FaultAction::Hold`].
     pub u_prev: T,
     /// Faulted samples since the last good one: the next good sample integrates and
@@ -235,9 +260,13 @@ impl<T: Real> Controller<T> for Pid<T> {
             return self.fault(state, Flags::FAULT_INPUT);
         }
         let mut velocity_state = state.velocity;
+        let mut v_filtered = state.v_filtered;
         let v = match (&self.differentiator, measurement.v) {
             (Some(d), _) => d.update_after(&mut velocity_state, x, state.missed + 1),
-            (None, Some(v)) if v.is_finite() => v,
+            (None, Some(v)) if v.is_finite() => match &self.derivative_filter {
+                Some(lp) => lp.update(&mut v_filtered, v),
+                None => v,
+            },
             (None, _) => return self.fault(state, Flags::FAULT_INPUT),
         };
         let cfg = &self.config;
@@ -271,6 +300,7 @@ impl<T: Real> Controller<T> for Pid<T> {
         *state = PidState {
             integral: i,
             velocity: velocity_state,
+            v_filtered,
             u_prev: u,
             missed: 0,
         };

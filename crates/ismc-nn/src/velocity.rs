@@ -72,18 +72,7 @@ impl<T: Real> Differentiator<T> {
     /// The cutoff must be finite, > 0 and below the Nyquist frequency `1 / (2 ts)`.
     pub fn new(cutoff_hz: T, ts: T) -> Result<Self, ConfigError> {
         let ts = check::positive("ts", ts)?;
-        let f = check::positive("cutoff_hz", cutoff_hz)?;
-        let nyquist = c::<T>(0.5) / ts;
-        if f >= nyquist {
-            return Err(ConfigError::new(
-                "cutoff_hz",
-                to_f64(f),
-                Problem::AboveNyquist {
-                    nyquist_hz: to_f64(nyquist),
-                },
-            ));
-        }
-        let pole = (-T::two_pi() * f * ts).exp();
+        let pole = matched_pole("cutoff_hz", cutoff_hz, ts)?;
         Ok(Self {
             pole,
             gain: (T::one() - pole) / ts,
@@ -119,5 +108,65 @@ impl<T: Real> Differentiator<T> {
         state.v = self.pole * state.v + self.gain * (x - state.x_prev) / n;
         state.x_prev = x;
         state.v
+    }
+}
+
+/// The pole `p = exp(-2 pi f_c Ts)` of a first-order low-pass with cutoff `f_c` (Hz) at sample
+/// time `ts` (s, already checked), after checking that `f_c` is finite, > 0 and below the
+/// Nyquist frequency `1 / (2 ts)`; errors name `parameter`.
+fn matched_pole<T: Real>(parameter: &'static str, cutoff_hz: T, ts: T) -> Result<T, ConfigError> {
+    let f = check::positive(parameter, cutoff_hz)?;
+    let nyquist = c::<T>(0.5) / ts;
+    if f >= nyquist {
+        return Err(ConfigError::new(
+            parameter,
+            to_f64(f),
+            Problem::AboveNyquist {
+                nyquist_hz: to_f64(nyquist),
+            },
+        ));
+    }
+    Ok((-T::two_pi() * f * ts).exp())
+}
+
+/// A first-order low-pass with its pole matched to the continuous one (unit gain at DC):
+///
+/// ```text
+/// y_k = p y_(k-1) + (1 - p) x_k,     p = exp(-2 pi f_c Ts)
+/// ```
+///
+/// The first sample primes it (`y_0 = x_0`), so a signal that starts away from 0 causes no
+/// transient.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LowPass<T> {
+    pole: T,
+}
+
+impl<T: Real> LowPass<T> {
+    /// The filter for cutoff `cutoff_hz` (Hz) at sample time `ts` (s); the cutoff must be finite,
+    /// > 0 and below the Nyquist frequency `1 / (2 ts)`. Errors name `parameter`.
+    pub fn new(parameter: &'static str, cutoff_hz: T, ts: T) -> Result<Self, ConfigError> {
+        let ts = check::positive("ts", ts)?;
+        Ok(Self {
+            pole: matched_pole(parameter, cutoff_hz, ts)?,
+        })
+    }
+
+    /// The pole `p`.
+    pub fn pole(&self) -> T {
+        self.pole
+    }
+
+    /// Feeds `x` and returns the filtered value; `state` is the last output (none before the
+    /// first sample).
+    #[inline]
+    pub fn update(&self, state: &mut Option<T>, x: T) -> T {
+        // y_k = p y_(k-1) + (1 - p) x_k
+        let y = match *state {
+            Some(prev) => self.pole * prev + (T::one() - self.pole) * x,
+            None => x,
+        };
+        *state = Some(y);
+        y
     }
 }

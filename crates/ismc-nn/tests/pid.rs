@@ -124,3 +124,42 @@ fn pid_non_finite_input_is_a_fault() {
         state.integral
     );
 }
+
+/// The derivative of a measured velocity through the first-order low-pass: primed by the first
+/// sample (v = 0), then a step to v = 1 mm/s gives y_k = 1 - p^k, p = exp(-2 pi 200 Ts), and
+/// the derivative term is -kd y_k.
+#[test]
+fn pid_filters_a_measured_velocity() {
+    let mut config = PidConfig::<f64>::new(0.0, 0.0, 0.5);
+    config.derivative_cutoff_hz = Some(200.0);
+    let ctl = config.build().expect("valid");
+    let mut state = ctl.initial_state();
+    let r = Reference::default();
+    let p = (-2.0 * std::f64::consts::PI * 200.0 * 1e-4).exp();
+    let out = ctl.step(&mut state, &r, &Measurement::full(0.0, 0.0));
+    assert_eq!(out.v, 0.0);
+    for k in 1..50 {
+        let out = ctl.step(&mut state, &r, &Measurement::full(0.0, 1.0));
+        let y = 1.0 - p.powi(k);
+        assert!((out.v - y).abs() < 1e-12, "k = {k}: {} vs {y}", out.v);
+        assert!((out.d + 0.5 * y).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn pid_derivative_filter_needs_a_measured_velocity() {
+    let mut config = PidConfig::<f64>::new(1.0, 0.0, 0.1);
+    config.derivative_cutoff_hz = Some(200.0);
+    config.velocity = ismc_nn::VelocitySource::Estimated { cutoff_hz: 300.0 };
+    let err = config.build().expect_err("both filters");
+    assert_eq!(err.parameter, "derivative_cutoff_hz");
+    assert!(
+        err.to_string()
+            .contains("cannot be set together with `velocity = estimated`")
+    );
+
+    config.velocity = ismc_nn::VelocitySource::Measured;
+    config.derivative_cutoff_hz = Some(6000.0);
+    let err = config.build().expect_err("above Nyquist");
+    assert_eq!(err.parameter, "derivative_cutoff_hz");
+}
