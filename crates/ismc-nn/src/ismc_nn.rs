@@ -11,7 +11,9 @@ use crate::law::{BacksteppingLaw, LawTerms, NominalModel};
 use crate::limits::{Clamp, FaultAction};
 use crate::real::{Real, all_finite, c, sat, sign};
 use crate::sliding::{SlidingVariables, SurfaceGains};
-use crate::velocity::{Differentiator, DifferentiatorState, FrictionVelocity, VelocitySource};
+use crate::velocity::{
+    Differentiator, DifferentiatorState, FrictionVelocity, VelocitySource, feedback_velocity,
+};
 
 /// Settings of the ISMC-NN controller with `N` network nodes, as a user writes them: physical
 /// gains in their units. [`IsmcNnConfig::build`] validates them once and precomputes what the
@@ -173,10 +175,7 @@ impl<T: Real, const N: usize> IsmcNnConfig<T, N> {
         let dead_zone = check::non_negative("dead_zone", self.dead_zone)?;
         let rest_velocity = check::non_negative("rest_velocity", self.rest_velocity)?;
         let clamp = Clamp::new(self.u_min, self.u_max)?;
-        let differentiator = match self.velocity {
-            VelocitySource::Measured => None,
-            VelocitySource::Estimated { cutoff_hz } => Some(Differentiator::new(cutoff_hz, ts)?),
-        };
+        let differentiator = self.velocity.differentiator(ts)?;
         Ok(IsmcNn {
             config: *self,
             law,
@@ -377,10 +376,14 @@ impl<T: Real, const N: usize> Controller<T> for IsmcNn<T, N> {
             return self.fault(state, Flags::FAULT_INPUT);
         }
         let mut velocity_state = state.velocity;
-        let v = match (&self.differentiator, measurement.v) {
-            (Some(d), _) => d.update_after(&mut velocity_state, x, state.missed + 1),
-            (None, Some(v)) if v.is_finite() => v,
-            (None, _) => return self.fault(state, Flags::FAULT_INPUT),
+        let Some(v) = feedback_velocity(
+            self.differentiator.as_ref(),
+            &mut velocity_state,
+            x,
+            measurement.v,
+            state.missed + 1,
+        ) else {
+            return self.fault(state, Flags::FAULT_INPUT);
         };
 
         // e = x - x_d (7);  z_k = z_(k-1) + n Ts (e_(k-1) + e_k) / 2, n = 1 + missed samples

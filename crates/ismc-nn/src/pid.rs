@@ -6,7 +6,9 @@ use crate::error::{ConfigError, Problem, check};
 use crate::law::NominalModel;
 use crate::limits::{Clamp, FaultAction};
 use crate::real::{Real, all_finite, c, to_f64};
-use crate::velocity::{Differentiator, DifferentiatorState, LowPass, VelocitySource};
+use crate::velocity::{
+    Differentiator, DifferentiatorState, LowPass, VelocitySource, feedback_velocity,
+};
 
 /// Settings of the PID baseline.
 ///
@@ -129,10 +131,7 @@ impl<T: Real> PidConfig<T> {
             }
             None => None,
         };
-        let differentiator = match self.velocity {
-            VelocitySource::Measured => None,
-            VelocitySource::Estimated { cutoff_hz } => Some(Differentiator::new(cutoff_hz, ts)?),
-        };
+        let differentiator = self.velocity.differentiator(ts)?;
         let derivative_filter = match (self.derivative_cutoff_hz, &differentiator) {
             (None, _) => None,
             (Some(f), None) => Some(LowPass::new("derivative_cutoff_hz", f, ts)?),
@@ -261,13 +260,19 @@ impl<T: Real> Controller<T> for Pid<T> {
         }
         let mut velocity_state = state.velocity;
         let mut v_filtered = state.v_filtered;
-        let v = match (&self.differentiator, measurement.v) {
-            (Some(d), _) => d.update_after(&mut velocity_state, x, state.missed + 1),
-            (None, Some(v)) if v.is_finite() => match &self.derivative_filter {
-                Some(lp) => lp.update(&mut v_filtered, v),
-                None => v,
-            },
-            (None, _) => return self.fault(state, Flags::FAULT_INPUT),
+        let Some(v) = feedback_velocity(
+            self.differentiator.as_ref(),
+            &mut velocity_state,
+            x,
+            measurement.v,
+            state.missed + 1,
+        ) else {
+            return self.fault(state, Flags::FAULT_INPUT);
+        };
+        // The low-pass exists only for a measured velocity (build refuses it with an estimator).
+        let v = match &self.derivative_filter {
+            Some(lp) => lp.update(&mut v_filtered, v),
+            None => v,
         };
         let cfg = &self.config;
         // e = x_d - x;  u = kp e + I + kd (c x_d' - v) + u_ff

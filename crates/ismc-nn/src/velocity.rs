@@ -24,6 +24,34 @@ pub enum VelocitySource<T> {
     },
 }
 
+impl<T: Real> VelocitySource<T> {
+    /// The estimator this source needs at sample time `ts` (s): none for a measured velocity.
+    pub(crate) fn differentiator(&self, ts: T) -> Result<Option<Differentiator<T>>, ConfigError> {
+        match *self {
+            VelocitySource::Measured => Ok(None),
+            VelocitySource::Estimated { cutoff_hz } => Differentiator::new(cutoff_hz, ts).map(Some),
+        }
+    }
+}
+
+/// The feedback velocity of one sample (mm/s): the estimate from position `x` (mm) when there is
+/// an estimator (`samples` sample times after the previous position), else the measured
+/// velocity. None when it is measured but missing or not finite: a fault.
+#[inline]
+pub(crate) fn feedback_velocity<T: Real>(
+    estimator: Option<&Differentiator<T>>,
+    state: &mut DifferentiatorState<T>,
+    x: T,
+    measured: Option<T>,
+    samples: u32,
+) -> Option<T> {
+    match (estimator, measured) {
+        (Some(d), _) => Some(d.update_after(state, x, samples)),
+        (None, Some(v)) if v.is_finite() => Some(v),
+        (None, _) => None,
+    }
+}
+
 /// Which velocity feeds the friction compensation `W.Phi(v) sign(v)` and its adaptation (eq. (20)).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
