@@ -42,13 +42,13 @@ pub struct KarnoppParams {
 
 impl Default for KarnoppParams {
     fn default() -> Self {
-        let c = StribeckCurve::PAPER;
+        let c = StribeckCurve::paper();
         Self {
-            alpha0: c.alpha0,
-            alpha1: c.alpha1,
-            alpha2: c.alpha2,
-            beta1: c.beta1,
-            beta2: c.beta2,
+            alpha0: c.alpha0(),
+            alpha1: c.alpha1(),
+            alpha2: c.alpha2(),
+            beta1: c.beta1(),
+            beta2: c.beta2(),
             v_stick: 1e-3,
             stick_rate: 1e4,
         }

@@ -42,13 +42,13 @@ pub struct LuGreParams {
 
 impl Default for LuGreParams {
     fn default() -> Self {
-        let c = StribeckCurve::PAPER;
+        let c = StribeckCurve::paper();
         Self {
-            alpha0: c.alpha0,
-            alpha1: c.alpha1,
-            alpha2: c.alpha2,
-            beta1: c.beta1,
-            beta2: c.beta2,
+            alpha0: c.alpha0(),
+            alpha1: c.alpha1(),
+            alpha2: c.alpha2(),
+            beta1: c.beta1(),
+            beta2: c.beta2(),
             sigma0: 1e5,
             sigma1: 300.0,
             sigma2: 0.0,

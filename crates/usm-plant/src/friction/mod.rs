@@ -138,31 +138,27 @@ impl FrictionSign {
 /// `Fmag(v) = alpha0 + alpha1 exp(-beta1 |v|) + alpha2 (1 - exp(-beta2 |v|))` (mm/s^2).
 ///
 /// All coefficients are finite and `>= 0`. Paper values (IV): `alpha0 = 1, alpha1 = 1.1,
-/// alpha2 = 0.5, beta1 = 20, beta2 = 1.5`.
+/// alpha2 = 0.5, beta1 = 20, beta2 = 1.5`. Built only by [`StribeckCurve::new`] (or
+/// [`StribeckCurve::paper`]), so that its coefficients are always valid.
+///
+/// The simulator evaluates `Fmag` at every integrator stage, so its cost is the simulator's.
+/// Above a speed fixed when the curve is built, the Stribeck term `alpha1 exp(-beta1 |v|)` is
+/// below a quarter of the rounding unit of `alpha0`, the sum it joins: adding it cannot change
+/// the sum's bits, and [`StribeckCurve::magnitude`] does not compute it there (its `exp` is one
+/// of the two that an evaluation costs).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StribeckCurve {
-    /// Coulomb level `alpha0` (mm/s^2).
-    pub alpha0: f64,
-    /// Stribeck excess `alpha1` (mm/s^2): static friction is `alpha0 + alpha1`.
-    pub alpha1: f64,
-    /// Viscous-like rise `alpha2` (mm/s^2), reached at high speed.
-    pub alpha2: f64,
-    /// Stribeck decay rate `beta1` (s/mm).
-    pub beta1: f64,
-    /// Rate of the viscous-like rise `beta2` (s/mm).
-    pub beta2: f64,
+    alpha0: f64,
+    alpha1: f64,
+    alpha2: f64,
+    beta1: f64,
+    beta2: f64,
+    /// `|v|` (mm/s) above which `alpha0 + alpha1 exp(-beta1 |v|)` rounds to `alpha0`
+    /// (infinite when it never does: `alpha0 = 0` or `beta1 = 0`).
+    stribeck_negligible_above: f64,
 }
 
 impl StribeckCurve {
-    /// The paper's values (section IV).
-    pub const PAPER: Self = Self {
-        alpha0: 1.0,
-        alpha1: 1.1,
-        alpha2: 0.5,
-        beta1: 20.0,
-        beta2: 1.5,
-    };
-
     /// Validates every coefficient (finite, `>= 0`), naming it (`alpha0` .. `beta2`).
     pub fn new(
         alpha0: f64,
@@ -171,21 +167,72 @@ impl StribeckCurve {
         beta1: f64,
         beta2: f64,
     ) -> Result<Self, ConfigError> {
+        let alpha0 = non_negative("alpha0", alpha0)?;
+        let alpha1 = non_negative("alpha1", alpha1)?;
+        let alpha2 = non_negative("alpha2", alpha2)?;
+        let beta1 = non_negative("beta1", beta1)?;
+        let beta2 = non_negative("beta2", beta2)?;
         Ok(Self {
-            alpha0: non_negative("alpha0", alpha0)?,
-            alpha1: non_negative("alpha1", alpha1)?,
-            alpha2: non_negative("alpha2", alpha2)?,
-            beta1: non_negative("beta1", beta1)?,
-            beta2: non_negative("beta2", beta2)?,
+            alpha0,
+            alpha1,
+            alpha2,
+            beta1,
+            beta2,
+            stribeck_negligible_above: negligible_above(alpha0, alpha1, beta1),
         })
     }
 
+    /// The paper's values (section IV): `alpha0 = 1, alpha1 = 1.1, alpha2 = 0.5` (mm/s^2),
+    /// `beta1 = 20, beta2 = 1.5` (s/mm).
+    pub fn paper() -> Self {
+        let (alpha0, alpha1, beta1) = (1.0, 1.1, 20.0);
+        Self {
+            alpha0,
+            alpha1,
+            alpha2: 0.5,
+            beta1,
+            beta2: 1.5,
+            stribeck_negligible_above: negligible_above(alpha0, alpha1, beta1),
+        }
+    }
+
+    /// Coulomb level `alpha0` (mm/s^2).
+    pub fn alpha0(&self) -> f64 {
+        self.alpha0
+    }
+
+    /// Stribeck excess `alpha1` (mm/s^2): static friction is `alpha0 + alpha1`.
+    pub fn alpha1(&self) -> f64 {
+        self.alpha1
+    }
+
+    /// Viscous-like rise `alpha2` (mm/s^2), reached at high speed.
+    pub fn alpha2(&self) -> f64 {
+        self.alpha2
+    }
+
+    /// Stribeck decay rate `beta1` (s/mm).
+    pub fn beta1(&self) -> f64 {
+        self.beta1
+    }
+
+    /// Rate of the viscous-like rise `beta2` (s/mm).
+    pub fn beta2(&self) -> f64 {
+        self.beta2
+    }
+
     /// `Fmag(v)` of eq. (2) (mm/s^2), even in `v`.
+    #[inline]
     pub fn magnitude(&self, v: f64) -> f64 {
         let s = v.abs();
         // Fmag = alpha0 + alpha1 e^(-beta1 |v|) + alpha2 (1 - e^(-beta2 |v|))
-        self.alpha0 + self.alpha1 * (-self.beta1 * s).exp()
-            - self.alpha2 * (-self.beta2 * s).exp_m1()
+        let coulomb_stribeck = if s > self.stribeck_negligible_above {
+            // alpha1 e^(-beta1 |v|) < ulp(alpha0) / 4: the sum is alpha0 to the bit
+            self.alpha0
+        } else {
+            self.alpha0 + self.alpha1 * (-self.beta1 * s).exp()
+        };
+        coulomb_stribeck + self.alpha2 * (1.0 - (-self.beta2 * s).exp())
     }
 
     /// Static friction `alpha0 + alpha1` (mm/s^2), `Fmag(0+)`.
@@ -201,7 +248,29 @@ impl StribeckCurve {
 
 impl Default for StribeckCurve {
     fn default() -> Self {
-        Self::PAPER
+        Self::paper()
+    }
+}
+
+/// The speed `|v|` (mm/s) above which `alpha1 exp(-beta1 |v|)`, as computed, is below half the
+/// rounding unit of `alpha0`, so that `alpha0 + alpha1 exp(-beta1 |v|)` rounds to `alpha0`:
+/// where `alpha1 e^(-beta1 |v|) <= ulp(alpha0) / 8`, i.e.
+/// `|v| >= ln(8 alpha1 / ulp(alpha0)) / beta1`. The factor 8 leaves a margin of 4 for the
+/// rounding of `exp`, of the product and of this bound itself (each a few units in 1e-16).
+/// Infinite (never) when `alpha0` or `beta1` is 0; 0 (always) when `alpha1` is 0.
+fn negligible_above(alpha0: f64, alpha1: f64, beta1: f64) -> f64 {
+    if alpha1 == 0.0 {
+        return 0.0;
+    }
+    if alpha0 == 0.0 || beta1 == 0.0 {
+        return f64::INFINITY;
+    }
+    let ulp = alpha0.next_up() - alpha0;
+    let bound = (8.0 * alpha1 / ulp).ln() / beta1;
+    if bound.is_nan() {
+        f64::INFINITY
+    } else {
+        bound.max(0.0)
     }
 }
 
@@ -304,9 +373,62 @@ mod tests {
         assert_eq!(sign(-2.0), -1.0);
     }
 
+    /// Skipping the Stribeck term above its cut-off speed changes no bit: against eq. (2)
+    /// evaluated in full, in the same order, over speeds from 0 to far past the cut-off, for
+    /// the paper's curve and for curves whose terms differ by hundreds of orders of magnitude.
+    #[test]
+    fn skipping_the_negligible_stribeck_term_changes_no_bit() {
+        let curves = [
+            (1.0, 1.1, 0.5, 20.0, 1.5),
+            (250.0, 250.0, 100.0, 20.0, 1.5),
+            (1e-300, 1.0, 0.0, 1.0, 0.0),
+            (1.0, 1e300, 2.0, 3.0, 0.1),
+            (3.0, 1e-3, 1.0, 1e4, 7.0),
+            (0.0, 1.0, 1.0, 5.0, 5.0),
+            (1.0, 0.0, 1.0, 5.0, 5.0),
+            (1.0, 1.0, 1.0, 0.0, 5.0),
+        ];
+        for (alpha0, alpha1, alpha2, beta1, beta2) in curves {
+            let c = StribeckCurve::new(alpha0, alpha1, alpha2, beta1, beta2).expect("valid");
+            let cutoff = c.stribeck_negligible_above;
+            let mut speeds: Vec<f64> = (0..=4000).map(|i| f64::from(i) * 1e-2).collect();
+            if cutoff.is_finite() {
+                for i in -200..=200 {
+                    speeds.push(cutoff * (1.0 + f64::from(i) * 1e-4));
+                }
+                speeds.push(cutoff.next_up());
+            }
+            for s in speeds {
+                let full =
+                    alpha0 + alpha1 * (-beta1 * s).exp() + alpha2 * (1.0 - (-beta2 * s).exp());
+                for v in [s, -s] {
+                    assert_eq!(
+                        c.magnitude(v).to_bits(),
+                        full.to_bits(),
+                        "curve {alpha0}, {alpha1}, {alpha2}, {beta1}, {beta2} at |v| = {s}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// The cut-off is where the term falls below the rounding of alpha0, not far beyond it: at
+    /// the paper's values the Stribeck term is skipped above about 1.9 mm/s (beta1 |v| = 38),
+    /// so that most evaluations on the paper's reference (|v| up to 2 pi mm/s) cost one exp.
+    #[test]
+    fn paper_cutoff_by_hand() {
+        let c = StribeckCurve::paper();
+        // ln(8 * 1.1 / 2^-52) / 20 = (ln 8.8 + 52 ln 2) / 20
+        let by_hand = ((8.8_f64).ln() + 52.0 * core::f64::consts::LN_2) / 20.0;
+        assert!((c.stribeck_negligible_above - by_hand).abs() < 1e-12);
+        assert!((1.9..1.95).contains(&c.stribeck_negligible_above));
+        // There the term is below half an ulp of alpha0 = 1: 1.1 e^-38.1 = 3e-17 < 1.1e-16.
+        assert!(1.1 * (-20.0 * c.stribeck_negligible_above).exp() < f64::EPSILON / 2.0);
+    }
+
     #[test]
     fn curve_limits() {
-        let c = StribeckCurve::PAPER;
+        let c = StribeckCurve::paper();
         assert!((c.magnitude(0.0) - 2.1).abs() < 1e-15);
         // At high speed: alpha0 + alpha2.
         assert!((c.magnitude(1e3) - 1.5).abs() < 1e-12);

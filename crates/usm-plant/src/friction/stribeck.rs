@@ -41,14 +41,14 @@ pub struct StribeckParams {
 
 impl Default for StribeckParams {
     fn default() -> Self {
-        let c = StribeckCurve::PAPER;
+        let c = StribeckCurve::paper();
         Self {
             sign: FrictionSign::Opposing,
-            alpha0: c.alpha0,
-            alpha1: c.alpha1,
-            alpha2: c.alpha2,
-            beta1: c.beta1,
-            beta2: c.beta2,
+            alpha0: c.alpha0(),
+            alpha1: c.alpha1(),
+            alpha2: c.alpha2(),
+            beta1: c.beta1(),
+            beta2: c.beta2(),
         }
     }
 }
