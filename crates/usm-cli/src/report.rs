@@ -64,7 +64,9 @@ const ROWS: [Row; 10] = [
     },
 ];
 
-fn number(x: Option<f64>) -> String {
+/// A value as the table prints it: `0`, an integer, four decimals between 1e-3 and 1e4, else
+/// four significant digits in exponent form (`1.277e-6`); `-` for a value the run does not have.
+pub fn number(x: Option<f64>) -> String {
     match x {
         Some(0.0) => "0".to_owned(),
         Some(x) if x.fract() == 0.0 && x.abs() < 1e7 => format!("{x:.0}"),

@@ -10,7 +10,7 @@ use usm_plant::{
 };
 
 use crate::metrics::{Metrics, MetricsAccumulator};
-use crate::parse::{ScenarioError, Source};
+use crate::parse::{ScenarioError, Source, WithScenario};
 use crate::scenario::{ControllerKind, Scenario};
 use crate::trace::{CsvTrace, McapTrace, StepRecord, TraceError};
 
@@ -362,6 +362,48 @@ pub fn run<const N: usize>(
         mcap,
         csv,
     })
+}
+
+/// A run of a scenario of whatever node count its file asks for, for [`crate::parse::parse`]:
+///
+/// ```no_run
+/// use std::path::Path;
+/// use std::sync::atomic::AtomicBool;
+/// use usm_cli::parse::{self, Format};
+/// use usm_cli::runner::{Run, TraceTargets};
+///
+/// let bytes = std::fs::read("configs/paper.toml")?;
+/// let stop = AtomicBool::new(false);
+/// let run = Run { controller: None, base_dir: Path::new("configs"), targets: &TraceTargets::default(), stop: &stop };
+/// let outcome = parse::parse(&bytes, Format::Toml, &[], run)??;
+/// println!("e_ss = {:?} mm", outcome.metrics.e_ss);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub struct Run<'a> {
+    /// The controller to run; `None`: the scenario's `controller.kind`.
+    pub controller: Option<ControllerKind>,
+    /// The folder relative CSV reference paths are taken from.
+    pub base_dir: &'a Path,
+    /// Where the traces go.
+    pub targets: &'a TraceTargets,
+    /// Set to stop the run at the next sample.
+    pub stop: &'a AtomicBool,
+}
+
+impl WithScenario for Run<'_> {
+    type Output = Result<RunOutcome, RunError>;
+
+    fn call<const N: usize>(self, scenario: Scenario<N>, source: &Source) -> Self::Output {
+        let kind = self.controller.unwrap_or(scenario.controller.kind);
+        run(
+            &scenario,
+            source,
+            kind,
+            self.base_dir,
+            self.targets,
+            self.stop,
+        )
+    }
 }
 
 /// Sample `k`'s time in ns (`k Ts`, rounded).

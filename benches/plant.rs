@@ -1,0 +1,73 @@
+//! One plant step: one controller sample of eq. (1) (10 RK4 substeps, friction and disturbance
+//! at every stage), per friction model.
+//!
+//! The plant is driven by the model feed-forward of the paper's reference `x_d = sin(2 pi t)`
+//! mm on plant (26), cycled over one period, so that it moves back and forth through `v = 0`
+//! as in a run. LuGre has the levels of `configs/realistic.toml` (its bristle stiffness needs
+//! them for 10 substeps); the other models have eq. (2)'s paper values.
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use usm_plant::{
+    DisturbanceConfig, FrictionConfig, KarnoppParams, LuGreParams, PlantParams, RandomStreams,
+    SimConfig, Simulator, StribeckParams,
+};
+
+fn feedforward() -> Vec<f64> {
+    let tau = std::f64::consts::TAU;
+    (0..10_000)
+        .map(|k| {
+            let (s, c) = (tau * k as f64 * 1e-4).sin_cos();
+            // u = (x_d'' + a1 x_d' + a0 x_d) / b0
+            (-tau * tau * s + 202.0 * tau * c + 248.4 * s) / 4940.0
+        })
+        .collect()
+}
+
+fn plant_steps(c: &mut Criterion) {
+    let lugre = LuGreParams {
+        alpha0: 250.0,
+        alpha1: 250.0,
+        alpha2: 100.0,
+        sigma0: 5e5,
+        sigma1: 1200.0,
+        ..LuGreParams::default()
+    };
+    let models = [
+        ("none", FrictionConfig::None),
+        (
+            "stribeck",
+            FrictionConfig::Stribeck(StribeckParams::default()),
+        ),
+        ("karnopp", FrictionConfig::Karnopp(KarnoppParams::default())),
+        ("lugre", FrictionConfig::Lugre(lugre)),
+    ];
+    let u = feedforward();
+    for (name, friction) in models {
+        let plant = PlantParams {
+            friction,
+            ..PlantParams::default()
+        };
+        let streams = RandomStreams::new(0);
+        let mut sim = Simulator::new(
+            &plant,
+            &DisturbanceConfig::None,
+            &SimConfig::rk4(10),
+            1e-4,
+            &streams,
+        )
+        .expect("a valid plant");
+        let mut k = 0;
+        c.bench_function(&format!("plant/{name}"), |b| {
+            b.iter(|| {
+                let report = sim.step(black_box(u[k])).expect("the plant stays finite");
+                k = if k + 1 == u.len() { 0 } else { k + 1 };
+                report
+            })
+        });
+    }
+}
+
+criterion_group!(benches, plant_steps);
+criterion_main!(benches);
