@@ -52,10 +52,16 @@ impl<T: Copy> DelayLine<T> {
     }
 
     /// Pushes `value` and returns the value from `n` pushes ago.
+    #[inline]
     pub fn push(&mut self, value: T) -> T {
         if self.len == 0 {
             return value;
         }
+        self.push_delayed(value)
+    }
+
+    /// `push` with a delay of at least one sample.
+    fn push_delayed(&mut self, value: T) -> T {
         if self.buf.len() < self.len {
             // first push without an initial value: fill with it (capacity reserved in new)
             self.buf.resize(self.len, value);

@@ -208,7 +208,17 @@ pub enum Disturbance {
 impl Disturbance {
     /// `d(t)` (mm/s^2). Takes `&mut self` only to cache the noise's random knots; the value is a
     /// pure function of `t`.
+    #[inline]
     pub fn value(&mut self, t: f64) -> f64 {
+        // The simulator asks at every integrator stage: the common case costs no call.
+        match self {
+            Self::None => 0.0,
+            _ => self.evaluate(t),
+        }
+    }
+
+    /// `d(t)` of every kind.
+    fn evaluate(&mut self, t: f64) -> f64 {
         match self {
             Self::None => 0.0,
             Self::Constant(c) => *c,

@@ -78,11 +78,11 @@ pub use disturbance::{
 pub use error::{ConfigError, SimError};
 pub use friction::{
     Friction, FrictionConfig, FrictionEval, FrictionModel, FrictionSign, Karnopp, KarnoppParams,
-    LuGre, LuGreParams, Stribeck, StribeckCurve, StribeckParams,
+    LuGre, LuGreParams, NoFriction, Stribeck, StribeckCurve, StribeckParams,
 };
 pub use integrate::{DormandPrince, Integrator, IntegratorKind, IntegratorStats, Rk4, SimConfig};
 pub use plant::{LinearPlant, PlantParams};
 pub use reference::{RefSample, Reference, ReferenceConfig, Trajectory};
 pub use rng::{RandomStreams, StreamId};
 pub use sensor::{Measurement, Sensor, SensorParams};
-pub use sim::{Forces, PlantState, Simulator, StepReport};
+pub use sim::{Forces, PlantState, Simulator, Specialised, StepReport};

@@ -3,7 +3,7 @@
 
 use crate::disturbance::{Disturbance, DisturbanceConfig};
 use crate::error::{ConfigError, SimError, positive};
-use crate::friction::{Friction, FrictionModel};
+use crate::friction::{Friction, FrictionModel, NoFriction};
 use crate::integrate::{Integrator, IntegratorStats, SimConfig};
 use crate::plant::{LinearPlant, PlantParams};
 use crate::rng::RandomStreams;
@@ -106,6 +106,54 @@ impl Simulator<FrictionModel> {
     }
 }
 
+/// Something to do with a simulator whose friction model is a type of its own: see
+/// [`Simulator::specialise`].
+pub trait Specialised {
+    /// What it returns.
+    type Output;
+    /// Called with the simulator.
+    fn call<F: Friction>(self, sim: Simulator<F>) -> Self::Output;
+}
+
+impl Simulator<FrictionModel> {
+    /// Calls `task` with this simulator, in the same state, with its friction model as a type of
+    /// its own ([`NoFriction`], [`crate::Stribeck`], [`crate::Karnopp`], [`crate::LuGre`]),
+    /// so that a sample loop is compiled for that model alone: the model is chosen once, not at
+    /// every integrator stage, and its evaluation is inlined into the integrator's.
+    pub fn specialise<T: Specialised>(self, task: T) -> T::Output {
+        let Simulator {
+            plant,
+            friction,
+            disturbance,
+            integrator,
+            ts,
+            k,
+            y,
+            stats,
+        } = self;
+        macro_rules! with {
+            ($friction:expr) => {
+                task.call(Simulator {
+                    plant,
+                    friction: $friction,
+                    disturbance,
+                    integrator,
+                    ts,
+                    k,
+                    y,
+                    stats,
+                })
+            };
+        }
+        match friction {
+            FrictionModel::None => with!(NoFriction),
+            FrictionModel::Stribeck(m) => with!(m),
+            FrictionModel::Karnopp(m) => with!(m),
+            FrictionModel::LuGre(m) => with!(m),
+        }
+    }
+}
+
 impl<F: Friction> Simulator<F> {
     /// Builds a simulator from built parts: any [`Friction`] model and [`Disturbance`].
     ///
@@ -167,16 +215,30 @@ impl<F: Friction> Simulator<F> {
             return Err(SimError::NonFiniteInput { t: t0, u });
         }
         let t1 = (self.k + 1) as f64 * self.ts;
-        let start = self.forces_at(t0, self.y, u);
         let mut y = self.y;
         let mut stats = IntegratorStats::default();
+        // The forces at t_k are those of the integrator's first stage, which is at (t_k, y_k):
+        // taken from it rather than evaluated a second time.
+        let mut start = None;
         {
             let plant = &self.plant;
             let friction = &self.friction;
             let disturbance = &mut self.disturbance;
-            let mut f = |t: f64, y: &[f64; 3]| rhs(plant, friction, disturbance, u, t, y);
+            let y0 = self.y;
+            let mut f = |t: f64, y: &[f64; 3]| {
+                let (rate, forces) = rhs(plant, friction, disturbance, u, t, y);
+                if start.is_none() {
+                    debug_assert!(t == t0 && *y == y0, "the first stage is at (t_k, y_k)");
+                    start = Some(forces);
+                }
+                rate
+            };
             self.integrator.advance(&mut f, t0, t1, &mut y, &mut stats);
         }
+        let start = match start {
+            Some(forces) => forces,
+            None => self.forces_at(t0, self.y, u),
+        };
         if !y.iter().all(|c| c.is_finite()) {
             return Err(SimError::NonFiniteState {
                 t: t0,
@@ -207,14 +269,7 @@ impl<F: Friction> Simulator<F> {
     }
 
     fn forces_at(&mut self, t: f64, y: [f64; 3], u: f64) -> Forces {
-        let d = self.disturbance.value(t);
-        let f_ext = self.plant.external(y[0], y[1], u, d);
-        let fr = self.friction.eval(y[1], y[2], f_ext);
-        Forces {
-            friction: fr.force,
-            disturbance: d,
-            accel: f_ext + fr.force,
-        }
+        rhs(&self.plant, &self.friction, &mut self.disturbance, u, t, &y).1
     }
 
     /// The current state.
@@ -269,7 +324,8 @@ impl<F: Friction> Simulator<F> {
     }
 }
 
-/// Eq. (1)'s right-hand side for the state `y = (x, v, z)`.
+/// Eq. (1)'s right-hand side for the state `y = (x, v, z)`, and the forces in it.
+#[inline]
 fn rhs<F: Friction>(
     plant: &LinearPlant,
     friction: &F,
@@ -277,12 +333,18 @@ fn rhs<F: Friction>(
     u: f64,
     t: f64,
     y: &[f64; 3],
-) -> [f64; 3] {
+) -> ([f64; 3], Forces) {
     let [x, v, z] = *y;
     let d = disturbance.value(t);
     // f_ext = -a1 v - a0 x + b0 u + d
     let f_ext = plant.external(x, v, u, d);
     let fr = friction.eval(v, z, f_ext);
+    let accel = f_ext + fr.force;
     // (x', v', z') = (v, f_ext + F, dz/dt)
-    [v, f_ext + fr.force, fr.z_rate]
+    let forces = Forces {
+        friction: fr.force,
+        disturbance: d,
+        accel,
+    };
+    ([v, accel, fr.z_rate], forces)
 }

@@ -388,3 +388,68 @@ fn dopri_does_not_stall_at_the_sign_discontinuity() {
         assert!(s.v.abs() < 1e-6 && s.x.abs() < 1e-8, "{friction:?}: {s:?}");
     }
 }
+
+/// Steps a simulator `n` samples under a feed-forward drive that reverses at 1 Hz; returns every
+/// report.
+struct Drive {
+    n: usize,
+}
+
+impl usm_plant::Specialised for Drive {
+    type Output = Vec<usm_plant::StepReport>;
+
+    fn call<F: Friction>(self, mut sim: Simulator<F>) -> Self::Output {
+        drive(&mut sim, self.n)
+    }
+}
+
+fn drive<F: Friction>(sim: &mut Simulator<F>, n: usize) -> Vec<usm_plant::StepReport> {
+    (0..n)
+        .map(|_| {
+            let t = sim.time();
+            let u = 0.3 * (std::f64::consts::TAU * t).cos();
+            sim.step(u).expect("finite")
+        })
+        .collect()
+}
+
+/// The simulator specialised to its friction model's own type computes what the general one
+/// does, to the bit, from whatever state it is in, for every model (LuGre with its state).
+#[test]
+fn a_specialised_simulator_is_the_same_simulator() {
+    let lugre = LuGreParams {
+        alpha0: 250.0,
+        alpha1: 250.0,
+        alpha2: 100.0,
+        sigma0: 5e5,
+        sigma1: 1200.0,
+        ..LuGreParams::default()
+    };
+    for friction in [
+        FrictionConfig::None,
+        FrictionConfig::Stribeck(StribeckParams::default()),
+        FrictionConfig::Karnopp(KarnoppParams::default()),
+        FrictionConfig::Lugre(lugre),
+    ] {
+        let plant = PlantParams {
+            friction: friction.clone(),
+            ..PlantParams::default()
+        };
+        let make = || {
+            Simulator::new(
+                &plant,
+                &DisturbanceConfig::None,
+                &SimConfig::rk4(10),
+                1e-4,
+                &RandomStreams::new(0),
+            )
+            .expect("valid")
+        };
+        let mut general = make();
+        let expected = drive(&mut general, 3000);
+        let mut part = make();
+        let mut got = drive(&mut part, 1000);
+        got.extend(part.specialise(Drive { n: 2000 }));
+        assert_eq!(got, expected, "{friction:?}");
+    }
+}

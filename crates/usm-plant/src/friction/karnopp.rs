@@ -101,6 +101,7 @@ pub struct Karnopp {
 }
 
 impl Friction for Karnopp {
+    #[inline]
     fn eval(&self, v: f64, _z: f64, f_ext: f64) -> FrictionEval {
         let force = if v.abs() >= self.v_stick {
             // slip: F = -Fmag(v) sign(v)

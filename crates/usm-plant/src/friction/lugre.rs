@@ -114,6 +114,7 @@ impl LuGre {
 }
 
 impl Friction for LuGre {
+    #[inline]
     fn eval(&self, v: f64, z: f64, _f_ext: f64) -> FrictionEval {
         let g = self.curve.magnitude(v);
         // dz/dt = v - sigma0 |v| z / g(v)

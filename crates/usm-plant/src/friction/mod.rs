@@ -99,6 +99,7 @@ impl<T: Friction + ?Sized> Friction for Box<T> {
 }
 
 /// `sign(v)` with `sign(0) = 0` (and 0 for NaN).
+#[inline]
 pub fn sign(v: f64) -> f64 {
     if v > 0.0 {
         1.0
@@ -329,6 +330,18 @@ pub enum FrictionModel {
     Karnopp(Karnopp),
     /// See [`LuGre`].
     LuGre(LuGre),
+}
+
+/// No friction, `F = 0`: [`FrictionModel::None`] as a type of its own (see
+/// [`crate::Simulator::specialise`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct NoFriction;
+
+impl Friction for NoFriction {
+    #[inline]
+    fn eval(&self, _v: f64, _z: f64, _f_ext: f64) -> FrictionEval {
+        FrictionEval::default()
+    }
 }
 
 impl Friction for FrictionModel {

@@ -85,6 +85,7 @@ pub struct Stribeck {
 }
 
 impl Friction for Stribeck {
+    #[inline]
     fn eval(&self, v: f64, _z: f64, _f_ext: f64) -> FrictionEval {
         // F = s Fmag(v) sign(v)
         FrictionEval {

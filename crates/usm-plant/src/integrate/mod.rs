@@ -212,7 +212,8 @@ pub enum Integrator {
 }
 
 impl Integrator {
-    /// Advances `y` from `t0` to `t1` (`u` held inside `f`).
+    /// Advances `y` from `t0` to `t1` (`u` held inside `f`). Both integrators call `f` first
+    /// at `(t0, y)`, which [`crate::Simulator::step`] relies on to report the forces at `t0`.
     pub fn advance<const N: usize, F>(
         &mut self,
         f: &mut F,
