@@ -4,7 +4,7 @@
 //! Each step is fed the next sample of one period of a recorded-like stream (the paper's
 //! reference `x_d = sin(2 pi t)` mm at 10 kHz, and a position and velocity a few um off it), so
 //! that the signs of `v` and `theta` change as they do in a run and the branches are not
-//! trained on one input. The whole output (u and its parts) is returned to the harness.
+//! trained on one input. The whole output (u and its parts) is made and kept.
 
 use std::hint::black_box;
 
@@ -51,7 +51,9 @@ fn bench_steps<T: Real, C: Controller<T>>(
         b.iter(|| {
             let (r, m) = &stream[k];
             k = if k + 1 == stream.len() { 0 } else { k + 1 };
-            controller.step(&mut state, black_box(r), black_box(m))
+            let out = controller.step(&mut state, black_box(r), black_box(m));
+            // The whole output is made (a firmware logs its parts); no copy of it is timed.
+            black_box(&out);
         })
     });
 }

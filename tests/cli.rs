@@ -120,7 +120,7 @@ fn run_paper_writes_the_promised_trace() {
         .iter()
         .map(|c| c.compression.clone())
         .collect();
-    assert!(!chunk_compression.is_empty() && chunk_compression.iter().all(|c| c == "zstd"));
+    assert!(!chunk_compression.is_empty() && chunk_compression.iter().all(|c| c == "lz4"));
 
     let records = steps(&bytes);
     assert_eq!(records.len(), 50_001);
@@ -241,6 +241,147 @@ fn estimated_velocity_appears_in_the_trace() {
             assert!(value.get(field).is_some(), "lacks {field}");
         }
     }
+}
+
+/// `[trace] compression` and `level` choose the chunks' compression; every choice holds the
+/// same messages, and a level outside the compression's range is refused before any run.
+#[test]
+fn trace_compression_is_a_setting() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let paper = configs().join("paper.toml");
+    let paper = paper.to_str().expect("utf-8");
+    let mut messages = Vec::new();
+    for (compression, level, name) in [("lz4", "0", "lz4"), ("zstd", "5", "zstd"), ("none", "", "")]
+    {
+        let file = format!("{compression}.mcap");
+        let mut args = vec![
+            "run",
+            paper,
+            "-o",
+            &file,
+            "--set",
+            "duration=0.2",
+            "--set",
+            "trace.chunk_size=65536",
+        ];
+        let compression_arg = format!("trace.compression=\"{compression}\"");
+        let level_arg = format!("trace.level={level}");
+        args.extend(["--set", &compression_arg]);
+        if !level.is_empty() {
+            args.extend(["--set", &level_arg]);
+        }
+        let out = usm(&args, dir.path());
+        assert!(out.status.success(), "{}", text(&out.stderr));
+        let bytes = std::fs::read(dir.path().join(&file)).expect("written");
+        let summary = mcap::Summary::read(&bytes)
+            .expect("summary")
+            .expect("a summary section");
+        assert!(
+            summary.chunk_indexes.len() > 1,
+            "{compression}: 64 KiB chunks"
+        );
+        assert!(
+            summary.chunk_indexes.iter().all(|c| c.compression == name),
+            "{compression}"
+        );
+        messages.push(steps(&bytes));
+    }
+    assert_eq!(messages[0].len(), 2001);
+    assert!(messages[0] == messages[1] && messages[1] == messages[2]);
+
+    for (set, expected) in [
+        (
+            vec!["trace.compression=\"zstd\"", "trace.level=0"],
+            "1 to 22",
+        ),
+        (vec!["trace.level=13"], "0 to 12"),
+        (
+            vec!["trace.compression=\"none\"", "trace.level=1"],
+            "no level",
+        ),
+        (vec!["trace.chunk_size=10"], "1024 to 268435456"),
+    ] {
+        let mut args = vec!["run", paper, "--no-trace"];
+        for s in &set {
+            args.extend(["--set", s]);
+        }
+        let out = usm(&args, dir.path());
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{set:?}: {err}");
+        assert!(
+            err.contains("trace.") && err.contains(expected),
+            "{set:?}: {err}"
+        );
+    }
+}
+
+/// A disk that fills up mid-run (here a file size limit, with SIGXFSZ ignored so that writes
+/// fail with EFBIG): the trace writer's error ends the run with exit 1, naming the file, and
+/// neither trace nor temporary file is left.
+#[test]
+fn a_write_error_mid_run_is_exit_1_and_leaves_nothing() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let paper = configs().join("paper.toml");
+    // 2000 blocks of 512 or 1024 bytes: far below the 12 MB trace.
+    let script = format!(
+        "trap '' XFSZ; ulimit -f 2000; exec '{BIN}' run '{}' -o big.mcap --csv big.csv",
+        paper.display()
+    );
+    let out = Command::new("sh")
+        .args(["-c", &script])
+        .current_dir(dir.path())
+        .output()
+        .expect("sh runs");
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("big."), "names the file: {err}");
+    let left: Vec<_> = std::fs::read_dir(dir.path())
+        .expect("dir")
+        .map(|e| e.expect("entry").file_name())
+        .collect();
+    assert!(left.is_empty(), "left behind: {left:?}");
+}
+
+/// Ctrl-C during a run that writes both traces: exit 130, and nothing is left, the files the
+/// trace writer thread had open included.
+#[test]
+fn sigint_mid_run_is_exit_130_and_leaves_nothing() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let paper = configs().join("paper.toml");
+    let child = Command::new(BIN)
+        .args([
+            "run",
+            paper.to_str().expect("utf-8"),
+            "-o",
+            "long.mcap",
+            "--csv",
+            "long.csv",
+            "--set",
+            "duration=600",
+        ])
+        .current_dir(dir.path())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    // Until the temporary files exist: the run is under way.
+    let started = std::time::Instant::now();
+    while std::fs::read_dir(dir.path()).expect("dir").count() < 2 {
+        assert!(started.elapsed().as_secs() < 30, "the run did not start");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(200));
+    let killed = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill runs");
+    assert!(killed.success());
+    let out = child.wait_with_output().expect("waits");
+    assert_eq!(out.status.code(), Some(130), "{}", text(&out.stderr));
+    let left: Vec<_> = std::fs::read_dir(dir.path())
+        .expect("dir")
+        .map(|e| e.expect("entry").file_name())
+        .collect();
+    assert!(left.is_empty(), "left behind: {left:?}");
 }
 
 #[test]

@@ -1,18 +1,19 @@
 //! The runner: builds a scenario's parts, checks them all before simulating, then runs the
-//! discrete loop of DESIGN.md §2 and streams the trace.
+//! discrete loop of docs/design.md §2 and streams the trace.
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use ismc_nn::{Controller, Measurement, Reference as Ref, Telemetry};
 use usm_plant::{
-    Actuator, ConfigError, RandomStreams, Reference, Sensor, SimError, Simulator, Trajectory,
+    Actuator, ConfigError, Friction, RandomStreams, Reference, Sensor, SimError, Simulator,
+    Specialised, Trajectory,
 };
 
 use crate::metrics::{Metrics, MetricsAccumulator};
 use crate::parse::{ScenarioError, Source, WithScenario};
 use crate::scenario::{ControllerKind, Scenario};
-use crate::trace::{CsvTrace, McapTrace, StepRecord, TraceError};
+use crate::trace::{McapOptions, StepRecord, TraceError, TraceWriter, Weights, Written};
 
 /// Where a run writes its traces.
 #[derive(Clone, Debug, Default)]
@@ -148,6 +149,7 @@ enum Built<const N: usize> {
 /// Everything a run needs, built and checked.
 struct Parts<const N: usize> {
     controller: Built<N>,
+    mcap_options: McapOptions,
     ts: f64,
     sim: Simulator,
     reference: Trajectory,
@@ -180,6 +182,10 @@ fn build<const N: usize>(
     if scenario.trace.every == 0 {
         return Err(source.error_at("trace.every", "found 0, expected an integer >= 1"));
     }
+    let mcap_options = scenario
+        .trace
+        .mcap_options()
+        .map_err(|(key, message)| source.error_at(&format!("trace.{key}"), message))?;
     let t_settle = scenario.metrics.t_settle;
     if !(t_settle.is_finite() && t_settle >= 0.0) {
         return Err(source.error_at(
@@ -273,6 +279,7 @@ fn build<const N: usize>(
     let actuator = Actuator::new(&scenario.actuator).map_err(|e| plant_error(source, e))?;
     Ok(Parts {
         controller,
+        mcap_options,
         ts,
         sim,
         reference,
@@ -305,55 +312,45 @@ pub fn run<const N: usize>(
     targets: &TraceTargets,
     stop: &AtomicBool,
 ) -> Result<RunOutcome, RunError> {
+    // The trace's weights are held by value, up to MAX_NODES of them.
+    const { assert!(N <= crate::scenario::MAX_NODES) };
     let parts = build(scenario, source, kind, base_dir)?;
     let scenario_json = serde_json::to_string(scenario).map_err(TraceError::from)?;
-    let mut sinks = Sinks {
-        mcap: match &targets.mcap {
-            Some(path) => Some(McapTrace::create(path, &scenario_json)?),
-            None => None,
-        },
-        csv: match &targets.csv {
-            Some(path) => Some(CsvTrace::create(path)?),
-            None => None,
-        },
-        every: scenario.trace.every,
-        records: 0,
-    };
+    let mut trace = TraceWriter::start(
+        targets.mcap.as_deref(),
+        targets.csv.as_deref(),
+        &scenario_json,
+        &parts.mcap_options,
+    )?;
     let Parts {
         controller,
         ts,
-        mut sim,
+        sim,
         reference,
         mut sensor,
         mut actuator,
         samples,
+        ..
     } = parts;
-    let mut loop_parts = Loop {
-        sim: &mut sim,
+    let samples_loop = Loop {
+        controller: &controller,
         reference: &reference,
         sensor: &mut sensor,
         actuator: &mut actuator,
         ts,
         samples,
         metrics: MetricsAccumulator::new(ts, scenario.metrics.t_settle),
-        sinks: &mut sinks,
+        trace: trace.as_mut(),
+        every: scenario.trace.every,
+        records: 0,
         stop,
     };
-    let metrics = match &controller {
-        Built::IsmcNn(c) => loop_parts.drive(c)?,
-        Built::Pid(c) => loop_parts.drive(c)?,
-    };
+    // The loop is compiled for each friction model and controller: no dispatch per stage.
+    let (metrics, records) = sim.specialise(samples_loop)?;
     let end_ns = time_ns(samples.saturating_sub(1), ts);
-    let Sinks {
-        mcap, csv, records, ..
-    } = sinks;
-    let mcap = match mcap {
-        Some(trace) => Some(trace.finish(end_ns, &metrics)?),
-        None => None,
-    };
-    let csv = match csv {
-        Some(trace) => Some(trace.finish()?),
-        None => None,
+    let Written { mcap, csv } = match trace {
+        Some(trace) => trace.finish(end_ns, &metrics)?,
+        None => Written::default(),
     };
     Ok(RunOutcome {
         kind,
@@ -411,34 +408,52 @@ fn time_ns(k: u64, ts: f64) -> u64 {
     (k as f64 * ts * 1e9).round() as u64
 }
 
-struct Sinks {
-    mcap: Option<McapTrace>,
-    csv: Option<CsvTrace>,
-    every: u64,
-    records: u64,
-}
-
-struct Loop<'a> {
-    sim: &'a mut Simulator,
+/// The sample loop's parts but the simulator, which [`Simulator::specialise`] hands it with
+/// its friction model's own type.
+struct Loop<'a, const N: usize> {
+    controller: &'a Built<N>,
     reference: &'a Trajectory,
     sensor: &'a mut Sensor,
     actuator: &'a mut Actuator,
     ts: f64,
     samples: u64,
     metrics: MetricsAccumulator,
-    sinks: &'a mut Sinks,
+    /// The trace writer, if the run writes a trace.
+    trace: Option<&'a mut TraceWriter>,
+    /// Keep every `every`-th sample in the trace.
+    every: u64,
+    /// Records handed to the trace.
+    records: u64,
     stop: &'a AtomicBool,
 }
 
-impl Loop<'_> {
-    /// The loop of DESIGN.md §2: at sample k, measure, step the controller with the reference at
-    /// t_k, apply u_k through the actuator, integrate the plant over [t_k, t_k + Ts).
-    fn drive<C: Controller<f64>>(&mut self, controller: &C) -> Result<Metrics, RunError> {
+impl<const N: usize> Specialised for Loop<'_, N> {
+    /// The metrics and the number of trace records.
+    type Output = Result<(Metrics, u64), RunError>;
+
+    fn call<F: Friction>(mut self, mut sim: Simulator<F>) -> Self::Output {
+        let metrics = match self.controller {
+            Built::IsmcNn(c) => self.drive(&mut sim, c)?,
+            Built::Pid(c) => self.drive(&mut sim, c)?,
+        };
+        Ok((metrics, self.records))
+    }
+}
+
+impl<const N: usize> Loop<'_, N> {
+    /// The loop of docs/design.md §2: at sample k, measure, step the controller with the
+    /// reference at t_k, apply u_k through the actuator, integrate the plant over
+    /// [t_k, t_k + Ts).
+    fn drive<F: Friction, C: Controller<f64>>(
+        &mut self,
+        sim: &mut Simulator<F>,
+        controller: &C,
+    ) -> Result<Metrics, RunError> {
         let mut state = controller.initial_state();
         let mut last_w: Option<Vec<f64>> = None;
         let mut last_km = None;
         for k in 0..self.samples {
-            let plant = self.sim.state();
+            let plant = sim.state();
             let t = k as f64 * self.ts;
             let r = self.reference.sample(t);
             let measured = self.sensor.measure(plant.x, plant.v);
@@ -461,10 +476,10 @@ impl Loop<'_> {
             let applied = self.actuator.apply(u_cmd);
             let u = applied.u;
             let (friction, disturbance) = if k + 1 < self.samples {
-                let report = self.sim.step(applied.u)?;
+                let report = sim.step(applied.u)?;
                 (report.friction, report.disturbance)
             } else {
-                let forces = self.sim.forces(applied.u);
+                let forces = sim.forces(applied.u);
                 (forces.friction, forces.disturbance)
             };
             let e = plant.x - r.x;
@@ -476,7 +491,9 @@ impl Loop<'_> {
                 flags.is_saturated() || applied.saturated,
                 flags.is_fault(),
             );
-            if k % self.sinks.every == 0 {
+            if let Some(trace) = self.trace.as_deref_mut()
+                && k % self.every == 0
+            {
                 let record = StepRecord {
                     t,
                     x_ref: r.x,
@@ -494,16 +511,11 @@ impl Loop<'_> {
                     sigma1: out.sigma1(),
                     theta: out.theta(),
                     km: out.km(),
-                    w: out.weights(),
+                    w: out.weights().and_then(Weights::new),
                     f_nn: out.f_nn(),
                 };
-                if let Some(mcap) = self.sinks.mcap.as_mut() {
-                    mcap.write_step(time_ns(k, self.ts), &record)?;
-                }
-                if let Some(csv) = self.sinks.csv.as_mut() {
-                    csv.write_step(&record)?;
-                }
-                self.sinks.records += 1;
+                trace.push(time_ns(k, self.ts), record)?;
+                self.records += 1;
             }
             if k + 1 == self.samples {
                 last_w = out.weights().map(<[f64]>::to_vec);

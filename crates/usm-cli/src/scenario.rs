@@ -1,4 +1,4 @@
-//! The scenario file (DESIGN.md §4): one schema for TOML and JSON, unknown keys rejected.
+//! The scenario file (docs/design.md §4): one schema for TOML and JSON, unknown keys rejected.
 //!
 //! Each section deserializes straight into the settings type of the crate that owns it
 //! (`usm_plant::PlantParams`, `ismc_nn::IsmcNnConfig`, ...), so every field is defined, documented
@@ -9,6 +9,7 @@ use ismc_nn::{IsmcNnConfig, PidConfig};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
+use crate::trace::{Compression, DEFAULT_CHUNK_SIZE, McapOptions};
 use usm_plant::{
     ActuatorParams, DisturbanceConfig, IntegratorKind, PlantParams, Reference, ReferenceConfig,
     SensorParams, SimConfig,
@@ -74,22 +75,92 @@ pub struct ControllerSection<const N: usize> {
     pub pid: Option<PidConfig<f64>>,
 }
 
-/// `[trace]`: what the trace keeps.
+/// `[trace]`: what the trace keeps, and how the MCAP file is written.
+///
+/// ```toml
+/// [trace]
+/// every = 1                 # keep every sample
+/// compression = "lz4"       # or "zstd" (smaller, slower to write), "none"
+/// level = 0                 # lz4: 0 (fast) or 1..=12 (high compression); zstd: 1..=22
+/// chunk_size = 1048576      # bytes of messages per MCAP chunk, before compression
+/// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TraceConfig {
     /// Keep every `every`-th controller sample (>= 1); default 1 (all). The metrics always use
     /// every sample.
     pub every: u64,
+    /// Compression of the MCAP file's chunks; default `"lz4"`.
+    pub compression: Compression,
+    /// Compression level: lz4 0 (fast mode) to 12, zstd 1 to 22; default lz4 0, zstd 1. Not
+    /// with `compression = "none"`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub level: Option<u32>,
+    /// Uncompressed size of an MCAP chunk (bytes), 1 KiB to 256 MiB; default 1 MiB.
+    pub chunk_size: u64,
 }
 
 impl Default for TraceConfig {
     fn default() -> Self {
-        Self { every: 1 }
+        Self {
+            every: 1,
+            compression: Compression::default(),
+            level: None,
+            chunk_size: DEFAULT_CHUNK_SIZE,
+        }
     }
 }
 
-/// `[metrics]`: how the run is scored (DESIGN.md §5).
+impl TraceConfig {
+    /// The MCAP writer's settings, after checking them; errors name the key in `[trace]` and
+    /// the range it takes.
+    pub fn mcap_options(&self) -> Result<McapOptions, (&'static str, String)> {
+        let level = self
+            .level
+            .unwrap_or_else(|| self.compression.default_level());
+        let range = match self.compression {
+            Compression::Zstd => Some(1..=22),
+            Compression::Lz4 => Some(0..=12),
+            Compression::None => None,
+        };
+        match (range, self.level) {
+            (Some(range), _) if !range.contains(&level) => {
+                return Err((
+                    "level",
+                    format!(
+                        "found {level}, expected {} to {} for compression = \"{}\"",
+                        range.start(),
+                        range.end(),
+                        self.compression.name()
+                    ),
+                ));
+            }
+            (None, Some(level)) => {
+                return Err((
+                    "level",
+                    format!("found {level}, but compression = \"none\" has no level"),
+                ));
+            }
+            _ => {}
+        }
+        if !(1 << 10..=256 << 20).contains(&self.chunk_size) {
+            return Err((
+                "chunk_size",
+                format!(
+                    "found {}, expected 1024 to 268435456 bytes (1 KiB to 256 MiB)",
+                    self.chunk_size
+                ),
+            ));
+        }
+        Ok(McapOptions {
+            compression: self.compression,
+            level,
+            chunk_size: self.chunk_size,
+        })
+    }
+}
+
+/// `[metrics]`: how the run is scored (docs/design.md §5).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MetricsConfig {
@@ -176,6 +247,11 @@ impl<const N: usize> Scenario<N> {
             && c.u_max.is_none()
         {
             (c.u_min, c.u_max) = (u_min, u_max);
+        }
+        if self.trace.compression != Compression::None {
+            self.trace
+                .level
+                .get_or_insert(self.trace.compression.default_level());
         }
         let Some(ts) = self.sample_time().filter(|ts| ts.is_finite() && *ts > 0.0) else {
             return;

@@ -50,17 +50,20 @@ fn peak(duration: f64) -> (usize, u64) {
     parse::parse(&bytes, Format::Toml, &[set], Measure { dir: dir.path() }).expect("parses")
 }
 
-/// 0.3 s and 3 s of simulated time (3001 and 30001 records, 1 MB and 10 MB of CSV): the peak
-/// heap of the longer run stays within 25 % (plus 64 KiB) of the shorter one's. It is bounded by
-/// the MCAP writer's current chunk, not by the trace.
+/// 1 s and 4 s of simulated time (10001 and 40001 records, 5 MB and 20 MB of JSON, 3.5 MB and
+/// 14 MB of CSV): the peak heap of both runs stays below the same 6 MiB, a quarter of the longer
+/// trace. The bound is what the pipeline holds whatever the duration: the MCAP writer's current
+/// chunk (1 MiB, and its compressed copy), and the batches of records on their way to the trace
+/// writer's thread (at most 6 of 512 records with their JSON, 0.45 MB each). How many batches are
+/// queued at the peak depends on how the two threads are scheduled, so the two runs' peaks are
+/// not compared with each other.
 #[test]
 fn peak_heap_does_not_grow_with_duration() {
-    let (short, n_short) = peak(0.3);
-    let (long, n_long) = peak(3.0);
-    assert_eq!((n_short, n_long), (3001, 30001));
-    eprintln!("peak heap: {short} B for 0.3 s, {long} B for 3 s");
-    assert!(
-        long as f64 <= 1.25 * short as f64 + 65536.0,
-        "peak heap grew with duration: {short} B for 0.3 s, {long} B for 3 s"
-    );
+    let (short, n_short) = peak(1.0);
+    let (long, n_long) = peak(4.0);
+    assert_eq!((n_short, n_long), (10001, 40001));
+    eprintln!("peak heap: {short} B for 1 s, {long} B for 4 s");
+    for (duration, bytes) in [(1, short), (4, long)] {
+        assert!(bytes < 6 << 20, "peak heap {bytes} B for {duration} s");
+    }
 }

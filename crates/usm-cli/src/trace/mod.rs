@@ -1,17 +1,24 @@
-//! Traces (DESIGN.md §5): one record per kept controller sample, streamed to MCAP and CSV files
-//! as the run goes, so memory does not grow with the simulated duration.
+//! Traces (docs/design.md §5): one record per kept controller sample, streamed to MCAP and CSV
+//! files as the run goes, so memory does not grow with the simulated duration.
 //!
 //! Each file is written under a temporary name beside its final one and renamed only once it is
-//! complete, so a failed or interrupted run never leaves a half trace under the final name.
+//! complete, so a failed or interrupted run never leaves a half trace under the final name. The
+//! records are encoded on a thread of their own ([`TraceWriter`]), beside the simulation.
 
-use std::collections::BTreeMap;
-use std::fs::File;
-use std::io::{BufWriter, Write};
-use std::path::{Path, PathBuf};
+mod csv_file;
+mod mcap_file;
+mod pending;
+mod writer;
 
-use serde::Serialize;
+pub use csv_file::CsvTrace;
+pub use mcap_file::{McapTrace, encode_step};
+pub use writer::{TraceWriter, Written};
 
-use crate::metrics::Metrics;
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+
+use crate::scenario::MAX_NODES;
 
 /// The MCAP channel of the per-sample records.
 pub const STEP_TOPIC: &str = "/usm/step";
@@ -29,7 +36,7 @@ pub const SCENARIO_KEY: &str = "json";
 /// One controller sample `k` of a trace: the state at `t_k` and the `u_k` applied on
 /// `[t_k, t_k + Ts)`. Fields a controller does not have are `None` and omitted from the trace.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct StepRecord<'a> {
+pub struct StepRecord {
     /// Simulated time `t_k` (s).
     pub t: f64,
     /// Reference position `x_d` (mm).
@@ -68,10 +75,41 @@ pub struct StepRecord<'a> {
     pub km: Option<f64>,
     /// Network weights `W` (mm/s^2).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub w: Option<&'a [f64]>,
+    pub w: Option<Weights>,
     /// Network output `F_NN = W.Phi` (mm/s^2).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub f_nn: Option<f64>,
+}
+
+/// The network weights `W` of one sample (mm/s^2), up to [`MAX_NODES`] of them, held by
+/// value so that a record can be handed to the trace writer; serialized as an array.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Weights {
+    len: usize,
+    values: [f64; MAX_NODES],
+}
+
+impl Weights {
+    /// The weights `w`; `None` when there are more than [`MAX_NODES`] of them.
+    pub fn new(w: &[f64]) -> Option<Self> {
+        let mut values = [0.0; MAX_NODES];
+        values.get_mut(..w.len())?.copy_from_slice(w);
+        Some(Self {
+            len: w.len(),
+            values,
+        })
+    }
+
+    /// The weights.
+    pub fn as_slice(&self) -> &[f64] {
+        &self.values[..self.len]
+    }
+}
+
+impl Serialize for Weights {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        self.as_slice().serialize(serializer)
+    }
 }
 
 /// The field names of [`StepRecord`], in order (`w` stands for the array).
@@ -136,7 +174,7 @@ pub fn metrics_schema() -> serde_json::Value {
     serde_json::json!({
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "title": METRICS_SCHEMA,
-        "description": "Scores of a run over its controller samples (DESIGN.md §5).",
+        "description": "Scores of a run over its controller samples.",
         "type": "object",
         "properties": {
             "samples": { "type": "integer", "description": "controller samples scored" },
@@ -180,407 +218,70 @@ pub enum TraceError {
     /// A record could not be encoded as JSON.
     #[error("cannot encode a trace record: {0}")]
     Json(#[from] serde_json::Error),
+    /// The thread that writes the trace could not be started.
+    #[error("cannot start the trace writer: {0}")]
+    Thread(std::io::Error),
+    /// The thread that writes the trace stopped before the trace was complete.
+    #[error("the trace writer stopped before the trace was complete")]
+    WriterStopped,
 }
 
-/// A file being written under a unique temporary name in the target's folder, renamed to the
-/// target by [`PendingFile::commit`] and removed if dropped before that.
-#[derive(Debug)]
-struct PendingFile {
-    temp: tempfile::TempPath,
-    target: PathBuf,
+/// How the MCAP trace's chunks are compressed, `[trace] compression`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Compression {
+    /// Zstandard (`"zstd"`): smaller files, slower to write.
+    Zstd,
+    /// LZ4 (`"lz4"`, the default): fast to write and read.
+    #[default]
+    Lz4,
+    /// None (`"none"`): the largest files.
+    None,
 }
 
-impl PendingFile {
-    fn create(target: &Path) -> Result<(Self, File), TraceError> {
-        let io = |source| TraceError::Io {
-            path: target.to_owned(),
-            source,
-        };
-        let dir = match target.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p,
-            _ => Path::new("."),
-        };
-        let name = target
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "trace".to_owned());
-        let named = tempfile::Builder::new()
-            .prefix(&format!(".{name}."))
-            .suffix(".tmp")
-            .tempfile_in(dir)
-            .map_err(io)?;
-        let (file, temp) = named.into_parts();
-        Ok((
-            Self {
-                temp,
-                target: target.to_owned(),
-            },
-            file,
-        ))
+impl Compression {
+    /// The name scenario files use.
+    pub fn name(self) -> &'static str {
+        match self {
+            Compression::Zstd => "zstd",
+            Compression::Lz4 => "lz4",
+            Compression::None => "none",
+        }
     }
 
-    fn commit(self) -> Result<PathBuf, TraceError> {
-        let target = self.target;
-        self.temp.persist(&target).map_err(|e| TraceError::Io {
-            path: target.clone(),
-            source: e.error,
-        })?;
-        Ok(target)
+    /// The level a trace uses when the scenario gives none: zstd's 1 (its fastest level that
+    /// the MCAP writer can ask for) and LZ4's 0 (fast mode; higher levels are LZ4-HC).
+    pub fn default_level(self) -> u32 {
+        match self {
+            Compression::Zstd => 1,
+            Compression::Lz4 | Compression::None => 0,
+        }
     }
 }
 
-/// An MCAP trace being written: zstd chunks, JSON messages with JSON Schemas, log and publish
-/// time the simulated time in ns, and the resolved scenario as the `scenario` metadata record.
-pub struct McapTrace {
-    writer: mcap::Writer<BufWriter<File>>,
-    pending: PendingFile,
-    step_channel: u16,
-    metrics_channel: u16,
-    sequence: u32,
-    buffer: Vec<u8>,
+/// The MCAP writer's settings: chunk compression, its level, and the chunk size.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct McapOptions {
+    /// Chunk compression.
+    pub compression: Compression,
+    /// Compression level (zstd 1..=22; LZ4 0 fast, 1..=12 high compression; ignored for none).
+    pub level: u32,
+    /// Target uncompressed size of a chunk (bytes).
+    pub chunk_size: u64,
 }
 
-impl McapTrace {
-    /// Starts the trace at `path` with the resolved scenario `scenario_json`.
-    pub fn create(path: &Path, scenario_json: &str) -> Result<Self, TraceError> {
-        let (pending, file) = PendingFile::create(path)?;
-        let mcap_err = |source| TraceError::Mcap {
-            path: path.to_owned(),
-            source,
-        };
-        let mut writer = mcap::WriteOptions::new()
-            .compression(Some(mcap::Compression::Zstd))
-            // One thread: the compressed bytes then do not depend on the machine's core count.
-            .compression_threads(0)
-            .library(concat!("usm-cli ", env!("CARGO_PKG_VERSION")))
-            .create(BufWriter::new(file))
-            .map_err(mcap_err)?;
-        let step_schema = writer
-            .add_schema(
-                STEP_SCHEMA,
-                "jsonschema",
-                step_schema().to_string().as_bytes(),
-            )
-            .map_err(mcap_err)?;
-        let metrics_schema = writer
-            .add_schema(
-                METRICS_SCHEMA,
-                "jsonschema",
-                metrics_schema().to_string().as_bytes(),
-            )
-            .map_err(mcap_err)?;
-        let none = BTreeMap::new();
-        let step_channel = writer
-            .add_channel(step_schema, STEP_TOPIC, "json", &none)
-            .map_err(mcap_err)?;
-        let metrics_channel = writer
-            .add_channel(metrics_schema, METRICS_TOPIC, "json", &none)
-            .map_err(mcap_err)?;
-        writer
-            .write_metadata(&mcap::records::Metadata {
-                name: SCENARIO_METADATA.to_owned(),
-                metadata: BTreeMap::from([(SCENARIO_KEY.to_owned(), scenario_json.to_owned())]),
-            })
-            .map_err(mcap_err)?;
-        Ok(Self {
-            writer,
-            pending,
-            step_channel,
-            metrics_channel,
-            sequence: 0,
-            buffer: Vec::with_capacity(512),
-        })
-    }
+/// The default chunk size: 1 MiB (uncompressed), the `mcap` writer's own. Larger chunks
+/// compress no better with LZ4 (its blocks are 64 KiB) and make seeking coarser.
+pub const DEFAULT_CHUNK_SIZE: u64 = 1 << 20;
 
-    fn mcap_err(&self, source: mcap::McapError) -> TraceError {
-        TraceError::Mcap {
-            path: self.pending.target.clone(),
-            source,
+impl Default for McapOptions {
+    fn default() -> Self {
+        let compression = Compression::default();
+        Self {
+            compression,
+            level: compression.default_level(),
+            chunk_size: DEFAULT_CHUNK_SIZE,
         }
-    }
-
-    /// Appends one sample, stamped `time_ns` (simulated ns).
-    pub fn write_step(&mut self, time_ns: u64, record: &StepRecord<'_>) -> Result<(), TraceError> {
-        self.buffer.clear();
-        serde_json::to_writer(&mut self.buffer, record)?;
-        let header = mcap::records::MessageHeader {
-            channel_id: self.step_channel,
-            sequence: self.sequence,
-            log_time: time_ns,
-            publish_time: time_ns,
-        };
-        self.sequence = self.sequence.wrapping_add(1);
-        self.writer
-            .write_to_known_channel(&header, &self.buffer)
-            .map_err(|e| self.mcap_err(e))
-    }
-
-    /// Writes the metrics message (stamped `time_ns`), finishes the file and moves it to its final
-    /// name, which it returns. The writer's `finish()` error is reported, not swallowed.
-    pub fn finish(mut self, time_ns: u64, metrics: &Metrics) -> Result<PathBuf, TraceError> {
-        self.buffer.clear();
-        serde_json::to_writer(&mut self.buffer, metrics)?;
-        let header = mcap::records::MessageHeader {
-            channel_id: self.metrics_channel,
-            sequence: 0,
-            log_time: time_ns,
-            publish_time: time_ns,
-        };
-        self.writer
-            .write_to_known_channel(&header, &self.buffer)
-            .map_err(|e| self.mcap_err(e))?;
-        self.writer.finish().map_err(|e| self.mcap_err(e))?;
-        let McapTrace {
-            writer, pending, ..
-        } = self;
-        let io = |source| TraceError::Io {
-            path: pending.target.clone(),
-            source,
-        };
-        let mut file = writer
-            .into_inner()
-            .into_inner()
-            .map_err(|e| io(e.into_error()))?;
-        canonical_summary(&mut file).map_err(io)?;
-        file.sync_all().map_err(io)?;
-        drop(file);
-        pending.commit()
-    }
-}
-
-/// MCAP record opcodes (the MCAP specification, "Records").
-const OP_FOOTER: u8 = 0x02;
-const OP_SCHEMA: u8 = 0x03;
-const OP_CHANNEL: u8 = 0x04;
-
-/// Puts the summary section's schema and channel records in id order, so that the same run gives
-/// the same bytes: the `mcap` writer emits them in hash-map order, which differs from process to
-/// process. Each group keeps its place and length, so every offset stays valid; the footer's
-/// summary CRC is recomputed.
-fn canonical_summary<F: std::io::Read + Write + std::io::Seek>(
-    file: &mut F,
-) -> std::io::Result<()> {
-    use std::io::SeekFrom;
-    // Footer record: opcode (1), length (8), summary_start (8), summary_offset_start (8),
-    // summary_crc (4); then the 8-byte magic.
-    const FOOTER: u64 = 1 + 8 + 8 + 8 + 4;
-    let len = file.seek(SeekFrom::End(0))?;
-    if len < FOOTER + 8 {
-        return Ok(());
-    }
-    let footer_start = len - 8 - FOOTER;
-    let mut footer = [0u8; FOOTER as usize];
-    file.seek(SeekFrom::Start(footer_start))?;
-    file.read_exact(&mut footer)?;
-    let field = |at: usize| {
-        let mut b = [0u8; 8];
-        b.copy_from_slice(&footer[at..at + 8]);
-        u64::from_le_bytes(b)
-    };
-    let summary_start = field(9);
-    if footer[0] != OP_FOOTER || summary_start == 0 || summary_start >= footer_start {
-        return Ok(());
-    }
-    let mut summary = vec![0u8; (footer_start - summary_start) as usize];
-    file.seek(SeekFrom::Start(summary_start))?;
-    file.read_exact(&mut summary)?;
-
-    // Split into records: (opcode, bytes of the whole record).
-    let mut records: Vec<(u8, &[u8])> = Vec::new();
-    let mut at = 0usize;
-    while at + 9 <= summary.len() {
-        let mut b = [0u8; 8];
-        b.copy_from_slice(&summary[at + 1..at + 9]);
-        let end = usize::try_from(u64::from_le_bytes(b))
-            .ok()
-            .and_then(|n| (at + 9).checked_add(n))
-            .filter(|&end| end <= summary.len());
-        let Some(end) = end else {
-            return Ok(()); // not a layout this function knows: leave the file as written
-        };
-        records.push((summary[at], &summary[at..end]));
-        at = end;
-    }
-    let id = |record: &[u8]| {
-        record
-            .get(9..11)
-            .map_or(0, |b| u16::from_le_bytes([b[0], b[1]]))
-    };
-    let mut ordered: Vec<u8> = Vec::with_capacity(summary.len());
-    let mut i = 0;
-    while i < records.len() {
-        let op = records[i].0;
-        let mut j = i + 1;
-        while j < records.len() && records[j].0 == op {
-            j += 1;
-        }
-        let mut group: Vec<&[u8]> = records[i..j].iter().map(|r| r.1).collect();
-        if op == OP_SCHEMA || op == OP_CHANNEL {
-            group.sort_by_key(|r| id(r));
-        }
-        for r in group {
-            ordered.extend_from_slice(r);
-        }
-        i = j;
-    }
-    ordered.extend_from_slice(&summary[at..]);
-    if ordered == summary {
-        return Ok(());
-    }
-    // The CRC covers the summary section and the footer up to its CRC field.
-    let mut crc = crc32fast::Hasher::new();
-    crc.update(&ordered);
-    crc.update(&footer[..FOOTER as usize - 4]);
-    file.seek(SeekFrom::Start(summary_start))?;
-    file.write_all(&ordered)?;
-    file.seek(SeekFrom::Start(footer_start + FOOTER - 4))?;
-    file.write_all(&crc.finalize().to_le_bytes())?;
-    file.flush()
-}
-
-/// A CSV trace being written: the columns of [`StepRecord`] that the run has, `w` as
-/// `w0, w1, ...`, one row per kept sample.
-pub struct CsvTrace {
-    out: BufWriter<File>,
-    pending: PendingFile,
-    columns: Option<Columns>,
-}
-
-/// Which optional columns a CSV trace has, fixed by its first row.
-#[derive(Clone, Copy, Debug)]
-struct Columns {
-    v_est: bool,
-    sigma1: bool,
-    theta: bool,
-    km: bool,
-    w: Option<usize>,
-    f_nn: bool,
-}
-
-impl CsvTrace {
-    /// Starts the CSV trace at `path`.
-    pub fn create(path: &Path) -> Result<Self, TraceError> {
-        let (pending, file) = PendingFile::create(path)?;
-        Ok(Self {
-            out: BufWriter::new(file),
-            pending,
-            columns: None,
-        })
-    }
-
-    fn io(&self, source: std::io::Error) -> TraceError {
-        TraceError::Io {
-            path: self.pending.target.clone(),
-            source,
-        }
-    }
-
-    fn header(columns: &Columns) -> String {
-        let mut names: Vec<String> = Vec::new();
-        for name in STEP_FIELDS {
-            let present = match name {
-                "v_est" => columns.v_est,
-                "sigma1" => columns.sigma1,
-                "theta" => columns.theta,
-                "km" => columns.km,
-                "f_nn" => columns.f_nn,
-                "w" => {
-                    for i in 0..columns.w.unwrap_or(0) {
-                        names.push(format!("w{i}"));
-                    }
-                    false
-                }
-                _ => true,
-            };
-            if present {
-                names.push(name.to_owned());
-            }
-        }
-        names.join(",")
-    }
-
-    /// Appends one sample. The first sample fixes the columns.
-    pub fn write_step(&mut self, record: &StepRecord<'_>) -> Result<(), TraceError> {
-        let columns = match self.columns {
-            Some(c) => c,
-            None => {
-                let c = Columns {
-                    v_est: record.v_est.is_some(),
-                    sigma1: record.sigma1.is_some(),
-                    theta: record.theta.is_some(),
-                    km: record.km.is_some(),
-                    w: record.w.map(<[f64]>::len),
-                    f_nn: record.f_nn.is_some(),
-                };
-                let header = Self::header(&c);
-                writeln!(self.out, "{header}").map_err(|e| self.io(e))?;
-                self.columns = Some(c);
-                c
-            }
-        };
-        let r = record;
-        let mut line = String::with_capacity(256);
-        let mut push = |x: f64| {
-            if !line.is_empty() {
-                line.push(',');
-            }
-            // Shortest round-trip representation, as in the MCAP's JSON.
-            line.push_str(ryu_like(x).as_str());
-        };
-        for x in [r.t, r.x_ref, r.v_ref, r.a_ref, r.x, r.v, r.x_meas] {
-            push(x);
-        }
-        if columns.v_est {
-            push(r.v_est.unwrap_or(f64::NAN));
-        }
-        for x in [r.e, r.u, r.u_cmd, r.friction, r.disturbance] {
-            push(x);
-        }
-        for (present, x) in [
-            (columns.sigma1, r.sigma1),
-            (columns.theta, r.theta),
-            (columns.km, r.km),
-        ] {
-            if present {
-                push(x.unwrap_or(f64::NAN));
-            }
-        }
-        if let Some(n) = columns.w {
-            for i in 0..n {
-                push(r.w.and_then(|w| w.get(i).copied()).unwrap_or(f64::NAN));
-            }
-        }
-        if columns.f_nn {
-            push(r.f_nn.unwrap_or(f64::NAN));
-        }
-        writeln!(self.out, "{line}").map_err(|e| self.io(e))
-    }
-
-    /// Flushes the file and moves it to its final name, which it returns.
-    pub fn finish(self) -> Result<PathBuf, TraceError> {
-        let CsvTrace { out, pending, .. } = self;
-        let file = out.into_inner().map_err(|e| TraceError::Io {
-            path: pending.target.clone(),
-            source: e.into_error(),
-        })?;
-        file.sync_all().map_err(|source| TraceError::Io {
-            path: pending.target.clone(),
-            source,
-        })?;
-        drop(file);
-        pending.commit()
-    }
-}
-
-/// A number as serde_json writes it (shortest representation that reads back exactly), so that
-/// the CSV and the MCAP agree to the bit.
-fn ryu_like(x: f64) -> String {
-    if x.is_finite() {
-        serde_json::Number::from_f64(x)
-            .map(|n| n.to_string())
-            .unwrap_or_else(|| x.to_string())
-    } else {
-        x.to_string()
     }
 }
 
@@ -589,7 +290,7 @@ mod tests {
     use super::*;
     use crate::metrics::MetricsAccumulator;
 
-    fn record(k: usize, w: &[f64]) -> StepRecord<'_> {
+    fn record(k: usize, w: &[f64]) -> StepRecord {
         let t = k as f64 * 1e-3;
         StepRecord {
             t,
@@ -608,7 +309,7 @@ mod tests {
             sigma1: Some(1.0 / 3.0),
             theta: Some(-2.5),
             km: Some(0.01),
-            w: Some(w),
+            w: Weights::new(w),
             f_nn: Some(1.5),
         }
     }
@@ -618,7 +319,8 @@ mod tests {
         let dir = tempfile::tempdir().expect("temp dir");
         let path = dir.path().join("run.mcap");
         let w = [1.0, -2.0, 0.5];
-        let mut trace = McapTrace::create(&path, r#"{"name":"test"}"#).expect("create");
+        let mut trace = McapTrace::create(&path, r#"{"name":"test"}"#, &McapOptions::default())
+            .expect("create");
         assert!(!path.exists(), "nothing under the final name before finish");
         for k in 0..100 {
             trace
@@ -671,12 +373,110 @@ mod tests {
         assert_eq!(steps, 100);
     }
 
+    /// The hand-written encoder writes exactly the bytes of serde_json's `Serialize` of the
+    /// record: for every combination of optional fields, and for awkward numbers (zero of both
+    /// signs, subnormals, the extremes, integers, non-finite values, which JSON has as null).
+    #[test]
+    fn encode_step_is_serde_json_to_the_byte() {
+        let awkward = [
+            0.0,
+            -0.0,
+            5e-324,
+            -2.2250738585072014e-308,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            1.0,
+            -3.0,
+            1e21,
+            1e-7,
+            0.1 + 0.2,
+            std::f64::consts::PI,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        let mut buffer = Vec::new();
+        for k in 0..512_usize {
+            let pick = |i: usize| awkward[(k * 7 + i * 3) % awkward.len()];
+            let some = |bit: usize, x: f64| (k >> bit & 1 == 1).then_some(x);
+            let w: Vec<f64> = (0..k % 9).map(pick).collect();
+            let mut r = record(k, &w);
+            r.x = pick(0);
+            r.e = pick(1);
+            r.u = pick(2);
+            r.friction = pick(3);
+            r.v_est = some(0, pick(4));
+            r.sigma1 = some(1, pick(5));
+            r.theta = some(2, pick(6));
+            r.km = some(3, pick(7));
+            r.f_nn = some(4, pick(8));
+            if k >> 5 & 1 == 1 {
+                r.w = None;
+            }
+            buffer.clear();
+            encode_step(&r, &mut buffer).expect("encodes");
+            let expected = serde_json::to_vec(&r).expect("serde_json");
+            assert_eq!(
+                String::from_utf8_lossy(&buffer),
+                String::from_utf8_lossy(&expected),
+                "record {k}"
+            );
+        }
+    }
+
+    /// A trace writer dropped before `finish` (a failed or interrupted run) leaves no file;
+    /// finished, it writes both, with every record in order.
+    #[test]
+    fn trace_writer_commits_only_when_finished() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let (mcap, csv) = (dir.path().join("a.mcap"), dir.path().join("a.csv"));
+        let w = [1.0, 2.0];
+        let options = McapOptions::default();
+        {
+            let mut writer = TraceWriter::start(Some(&mcap), Some(&csv), "{}", &options)
+                .expect("starts")
+                .expect("two files");
+            for k in 0..2000 {
+                writer.push(k as u64, record(k, &w)).expect("queued");
+            }
+        }
+        assert_eq!(std::fs::read_dir(dir.path()).expect("dir").count(), 0);
+
+        let mut writer = TraceWriter::start(Some(&mcap), Some(&csv), "{}", &options)
+            .expect("starts")
+            .expect("two files");
+        for k in 0..2000 {
+            writer.push(k as u64 * 1000, record(k, &w)).expect("queued");
+        }
+        let metrics = MetricsAccumulator::new(1e-3, 0.0).finish(None, None);
+        let written = writer.finish(2_000_000, &metrics).expect("finishes");
+        assert_eq!(written.mcap.as_deref(), Some(mcap.as_path()));
+        assert_eq!(written.csv.as_deref(), Some(csv.as_path()));
+        assert_eq!(std::fs::read_dir(dir.path()).expect("dir").count(), 2);
+        let bytes = std::fs::read(&mcap).expect("read");
+        let times: Vec<u64> = mcap::MessageStream::new(&bytes)
+            .expect("stream")
+            .map(|m| m.expect("message"))
+            .filter(|m| m.channel.topic == STEP_TOPIC)
+            .map(|m| m.log_time)
+            .collect();
+        assert_eq!(times, (0..2000).map(|k| k * 1000).collect::<Vec<u64>>());
+        let rows = std::fs::read_to_string(&csv).expect("read").lines().count();
+        assert_eq!(rows, 2001, "a header and 2000 rows");
+        assert!(
+            TraceWriter::start(None, None, "{}", &options)
+                .expect("nothing to start")
+                .is_none()
+        );
+    }
+
     #[test]
     fn an_unfinished_trace_leaves_nothing_behind() {
         let dir = tempfile::tempdir().expect("temp dir");
         let path = dir.path().join("half.mcap");
         {
-            let mut trace = McapTrace::create(&path, "{}").expect("create");
+            let mut trace =
+                McapTrace::create(&path, "{}", &McapOptions::default()).expect("create");
             trace.write_step(0, &record(0, &[0.0])).expect("write");
             let mut csv = CsvTrace::create(&dir.path().join("half.csv")).expect("create");
             csv.write_step(&record(0, &[0.0])).expect("write");
@@ -687,9 +487,13 @@ mod tests {
 
     #[test]
     fn unwritable_path_is_an_error_that_names_it() {
-        let err = McapTrace::create(Path::new("/nonexistent-dir/x.mcap"), "{}")
-            .err()
-            .expect("cannot create");
+        let err = McapTrace::create(
+            std::path::Path::new("/nonexistent-dir/x.mcap"),
+            "{}",
+            &McapOptions::default(),
+        )
+        .err()
+        .expect("cannot create");
         assert!(err.to_string().contains("/nonexistent-dir/x.mcap"), "{err}");
     }
 

@@ -1,0 +1,165 @@
+//! The CSV trace: the columns of [`StepRecord`], `w` as `w0, w1, ...`.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use serde_json::ser::{CompactFormatter, Formatter};
+
+use super::pending::PendingFile;
+use super::{STEP_FIELDS, StepRecord, TraceError};
+
+/// A CSV trace being written: the columns of [`StepRecord`] that the run has, `w` as
+/// `w0, w1, ...`, one row per kept sample. Numbers are written as the MCAP trace's JSON writes
+/// them (the shortest decimal that reads back to the same `f64`), so the two agree to the bit.
+pub struct CsvTrace {
+    out: BufWriter<File>,
+    pending: PendingFile,
+    columns: Option<Columns>,
+}
+
+/// Which optional columns a CSV trace has, fixed by its first row.
+#[derive(Clone, Copy, Debug)]
+struct Columns {
+    v_est: bool,
+    sigma1: bool,
+    theta: bool,
+    km: bool,
+    w: Option<usize>,
+    f_nn: bool,
+}
+
+impl Columns {
+    fn of(record: &StepRecord) -> Self {
+        Self {
+            v_est: record.v_est.is_some(),
+            sigma1: record.sigma1.is_some(),
+            theta: record.theta.is_some(),
+            km: record.km.is_some(),
+            w: record.w.map(|w| w.as_slice().len()),
+            f_nn: record.f_nn.is_some(),
+        }
+    }
+
+    fn header(&self) -> String {
+        let mut names: Vec<String> = Vec::new();
+        for name in STEP_FIELDS {
+            let present = match name {
+                "v_est" => self.v_est,
+                "sigma1" => self.sigma1,
+                "theta" => self.theta,
+                "km" => self.km,
+                "f_nn" => self.f_nn,
+                "w" => {
+                    for i in 0..self.w.unwrap_or(0) {
+                        names.push(format!("w{i}"));
+                    }
+                    false
+                }
+                _ => true,
+            };
+            if present {
+                names.push(name.to_owned());
+            }
+        }
+        names.join(",")
+    }
+}
+
+impl CsvTrace {
+    /// Starts the CSV trace at `path`.
+    pub fn create(path: &Path) -> Result<Self, TraceError> {
+        let (pending, file) = PendingFile::create(path)?;
+        Ok(Self {
+            out: BufWriter::with_capacity(1 << 16, file),
+            pending,
+            columns: None,
+        })
+    }
+
+    /// Appends one sample. The first sample fixes the columns.
+    pub fn write_step(&mut self, record: &StepRecord) -> Result<(), TraceError> {
+        let columns = match self.columns {
+            Some(c) => c,
+            None => {
+                let c = Columns::of(record);
+                writeln!(self.out, "{}", c.header()).map_err(|e| self.pending.io_error(e))?;
+                self.columns = Some(c);
+                c
+            }
+        };
+        let r = record;
+        let mut row = Row {
+            out: &mut self.out,
+            first: true,
+        };
+        let result = (|| {
+            for x in [r.t, r.x_ref, r.v_ref, r.a_ref, r.x, r.v, r.x_meas] {
+                row.number(x)?;
+            }
+            if columns.v_est {
+                row.number(r.v_est.unwrap_or(f64::NAN))?;
+            }
+            for x in [r.e, r.u, r.u_cmd, r.friction, r.disturbance] {
+                row.number(x)?;
+            }
+            for (present, x) in [
+                (columns.sigma1, r.sigma1),
+                (columns.theta, r.theta),
+                (columns.km, r.km),
+            ] {
+                if present {
+                    row.number(x.unwrap_or(f64::NAN))?;
+                }
+            }
+            if let Some(n) = columns.w {
+                let w = r.w.as_ref().map_or(&[][..], |w| w.as_slice());
+                for i in 0..n {
+                    row.number(w.get(i).copied().unwrap_or(f64::NAN))?;
+                }
+            }
+            if columns.f_nn {
+                row.number(r.f_nn.unwrap_or(f64::NAN))?;
+            }
+            row.out.write_all(b"\n")
+        })();
+        result.map_err(|e| self.pending.io_error(e))
+    }
+
+    /// Flushes the file and moves it to its final name, which it returns.
+    pub fn finish(self) -> Result<PathBuf, TraceError> {
+        self.complete()?.commit()
+    }
+
+    /// As [`CsvTrace::finish`], but leaves the complete file under its temporary name.
+    pub(super) fn complete(self) -> Result<PendingFile, TraceError> {
+        let CsvTrace { out, pending, .. } = self;
+        let file = out
+            .into_inner()
+            .map_err(|e| pending.io_error(e.into_error()))?;
+        file.sync_all().map_err(|e| pending.io_error(e))?;
+        Ok(pending)
+    }
+}
+
+/// One CSV row being written.
+struct Row<'a> {
+    out: &'a mut BufWriter<File>,
+    first: bool,
+}
+
+impl Row<'_> {
+    /// Appends a number: finite ones as serde_json writes them (shortest round trip), others as
+    /// `NaN`, `inf`, `-inf`.
+    fn number(&mut self, x: f64) -> std::io::Result<()> {
+        if !self.first {
+            self.out.write_all(b",")?;
+        }
+        self.first = false;
+        if x.is_finite() {
+            CompactFormatter.write_f64(self.out, x)
+        } else {
+            write!(self.out, "{x}")
+        }
+    }
+}

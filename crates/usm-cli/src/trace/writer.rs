@@ -1,0 +1,242 @@
+//! The trace writer: a run's records are written on a thread of their own, beside the
+//! simulation.
+//!
+//! The work is split so that both threads carry about the same load: the simulation's thread
+//! encodes each record as its JSON message (float formatting is a third of a trace's cost) and
+//! hands over batches through a bounded channel (memory stays constant however long the run);
+//! the writer thread compresses and writes them, in order, and writes the CSV. The files are the
+//! same bytes as if they were written in line: one thread writes each file, in sample order.
+
+use std::path::{Path, PathBuf};
+use std::sync::mpsc::{self, Receiver, Sender, SyncSender};
+use std::thread::JoinHandle;
+
+use super::csv_file::CsvTrace;
+use super::mcap_file::McapTrace;
+use super::pending::PendingFile;
+use super::{McapOptions, StepRecord, TraceError, encode_step};
+use crate::metrics::Metrics;
+
+/// Records per batch handed to the writer thread.
+const BATCH: usize = 512;
+/// Batches in flight (in the channel) before the simulation waits for the writer.
+const IN_FLIGHT: usize = 4;
+
+/// Records handed over together.
+#[derive(Default)]
+struct Batch {
+    /// Each record and its time stamp (simulated ns).
+    records: Vec<(u64, StepRecord)>,
+    /// The records' JSON messages back to back, when there is an MCAP file.
+    json: Vec<u8>,
+    /// Where each message ends in `json`.
+    ends: Vec<usize>,
+}
+
+impl Batch {
+    fn with_capacity(records: usize, encode: bool) -> Self {
+        // A message is about 500 bytes (18 numbers of up to 24 characters, and their names).
+        let messages = if encode { records } else { 0 };
+        Self {
+            records: Vec::with_capacity(records),
+            json: Vec::with_capacity(messages * 640),
+            ends: Vec::with_capacity(messages),
+        }
+    }
+
+    fn clear(&mut self) {
+        self.records.clear();
+        self.json.clear();
+        self.ends.clear();
+    }
+}
+
+enum Message {
+    Records(Batch),
+    Finish { time_ns: u64, metrics: Box<Metrics> },
+}
+
+/// The files a finished trace wrote.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Written {
+    /// The MCAP file, if one was asked for.
+    pub mcap: Option<PathBuf>,
+    /// The CSV file, if one was asked for.
+    pub csv: Option<PathBuf>,
+}
+
+/// The open trace files, owned by the writer thread.
+struct Sinks {
+    mcap: Option<McapTrace>,
+    csv: Option<CsvTrace>,
+}
+
+impl Sinks {
+    fn write(&mut self, batch: &Batch) -> Result<(), TraceError> {
+        if let Some(mcap) = self.mcap.as_mut() {
+            let mut start = 0;
+            for (&(time_ns, _), &end) in batch.records.iter().zip(&batch.ends) {
+                mcap.write_encoded_step(time_ns, &batch.json[start..end])?;
+                start = end;
+            }
+        }
+        if let Some(csv) = self.csv.as_mut() {
+            for (_, record) in &batch.records {
+                csv.write_step(record)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn finish(self, time_ns: u64, metrics: &Metrics) -> Result<Written, TraceError> {
+        // Both are complete before either is renamed into place.
+        let mcap = self
+            .mcap
+            .map(|m| m.complete(time_ns, metrics))
+            .transpose()?;
+        let csv = self.csv.map(CsvTrace::complete).transpose()?;
+        Ok(Written {
+            mcap: mcap.map(PendingFile::commit).transpose()?,
+            csv: csv.map(PendingFile::commit).transpose()?,
+        })
+    }
+}
+
+/// A run's trace files being written by a thread of their own.
+///
+/// [`TraceWriter::push`] queues a record; [`TraceWriter::finish`] writes the metrics, completes
+/// the files and renames them into place. Dropped before `finish` (a failed or interrupted run),
+/// it stops the thread and waits for it, and the temporary files are removed: nothing appears
+/// under the final names.
+pub struct TraceWriter {
+    sender: Option<SyncSender<Message>>,
+    recycled: Receiver<Batch>,
+    batch: Batch,
+    /// Whether records are encoded as JSON (there is an MCAP file).
+    encode: bool,
+    thread: Option<JoinHandle<Result<Written, TraceError>>>,
+}
+
+impl TraceWriter {
+    /// Creates the files (so that an unwritable path is an error before anything is
+    /// simulated) and starts the writer thread; `None` when neither file is asked for.
+    pub fn start(
+        mcap: Option<&Path>,
+        csv: Option<&Path>,
+        scenario_json: &str,
+        options: &McapOptions,
+    ) -> Result<Option<Self>, TraceError> {
+        if mcap.is_none() && csv.is_none() {
+            return Ok(None);
+        }
+        let sinks = Sinks {
+            mcap: mcap
+                .map(|path| McapTrace::create(path, scenario_json, options))
+                .transpose()?,
+            csv: csv.map(CsvTrace::create).transpose()?,
+        };
+        let encode = sinks.mcap.is_some();
+        let (sender, messages) = mpsc::sync_channel(IN_FLIGHT);
+        let (recycle, recycled) = mpsc::channel();
+        let thread = std::thread::Builder::new()
+            .name("trace-writer".to_owned())
+            .spawn(move || serve(sinks, &messages, &recycle))
+            .map_err(TraceError::Thread)?;
+        Ok(Some(Self {
+            sender: Some(sender),
+            recycled,
+            batch: Batch::with_capacity(BATCH, encode),
+            encode,
+            thread: Some(thread),
+        }))
+    }
+
+    /// Queues one record stamped `time_ns` (simulated ns). An error is the writer's: the trace
+    /// cannot be completed.
+    pub fn push(&mut self, time_ns: u64, record: StepRecord) -> Result<(), TraceError> {
+        if self.encode {
+            encode_step(&record, &mut self.batch.json)?;
+            self.batch.ends.push(self.batch.json.len());
+        }
+        self.batch.records.push((time_ns, record));
+        if self.batch.records.len() == BATCH {
+            self.hand_over()?;
+        }
+        Ok(())
+    }
+
+    /// Sends the current batch to the writer thread and starts a new one (a recycled one when
+    /// the thread has given one back).
+    fn hand_over(&mut self) -> Result<(), TraceError> {
+        let next = self
+            .recycled
+            .try_recv()
+            .unwrap_or_else(|_| Batch::with_capacity(BATCH, self.encode));
+        let full = std::mem::replace(&mut self.batch, next);
+        self.send(Message::Records(full))
+    }
+
+    fn send(&mut self, message: Message) -> Result<(), TraceError> {
+        let sent = match &self.sender {
+            Some(sender) => sender.send(message).is_ok(),
+            None => false,
+        };
+        if sent {
+            Ok(())
+        } else {
+            // The thread has stopped: it failed, and says why.
+            Err(self.stop().err().unwrap_or(TraceError::WriterStopped))
+        }
+    }
+
+    /// Closes the channel and waits for the thread's result.
+    fn stop(&mut self) -> Result<Written, TraceError> {
+        self.sender = None;
+        match self.thread.take().map(JoinHandle::join) {
+            Some(Ok(result)) => result,
+            Some(Err(_)) | None => Err(TraceError::WriterStopped),
+        }
+    }
+
+    /// Writes the metrics message (stamped `time_ns`), completes the files and moves them to
+    /// their final names.
+    pub fn finish(mut self, time_ns: u64, metrics: &Metrics) -> Result<Written, TraceError> {
+        if !self.batch.records.is_empty() {
+            self.hand_over()?;
+        }
+        self.send(Message::Finish {
+            time_ns,
+            metrics: Box::new(metrics.clone()),
+        })?;
+        self.stop()
+    }
+}
+
+impl Drop for TraceWriter {
+    fn drop(&mut self) {
+        // Unfinished: the thread sees the channel close, drops the files (removing them) and
+        // ends; wait for it so that nothing is left behind when the process exits.
+        let _ = self.stop();
+    }
+}
+
+/// The writer thread: writes every batch in order until told to finish. The channel closing
+/// without a `Finish` means the run was abandoned: the files are dropped, which removes them.
+fn serve(
+    mut sinks: Sinks,
+    messages: &Receiver<Message>,
+    recycle: &Sender<Batch>,
+) -> Result<Written, TraceError> {
+    for message in messages {
+        match message {
+            Message::Records(mut batch) => {
+                sinks.write(&batch)?;
+                batch.clear();
+                // The simulation may have finished already: then nobody wants it back.
+                let _ = recycle.send(batch);
+            }
+            Message::Finish { time_ns, metrics } => return sinks.finish(time_ns, &metrics),
+        }
+    }
+    Err(TraceError::WriterStopped)
+}
