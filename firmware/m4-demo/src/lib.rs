@@ -80,8 +80,8 @@ impl From<ConfigError> for SetupError {
 /// What a run of the loop gives.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Outcome<T, const N: usize> {
-    /// `e_ss = max |x - x_d|` over the samples at `t >= 1` s (mm); 0 when the run is shorter. A
-    /// NaN anywhere in the band makes it NaN.
+    /// `e_ss = max |x - x_d|` over the samples at `t >= 1` s (mm); 0 when the run is shorter.
+    /// NaN when the plant's state did not stay finite.
     pub e_ss: T,
     /// The weights `W` after the last sample (mm/s^2).
     pub w: [T; N],
@@ -131,12 +131,15 @@ fn simulate<T: Real>(
         let u = control(&r, s.x, s.v);
         if k >= SETTLE_SAMPLES {
             let e = (s.x - r.x).abs();
-            // a NaN or an infinity sticks
-            if e > e_ss || !e.is_finite() {
+            if e > e_ss {
                 e_ss = e;
             }
         }
         plant.step(&mut s, u);
+    }
+    // A NaN in the state stays there to the end (and the comparison above skips it).
+    if !(s.x.is_finite() && s.v.is_finite()) {
+        e_ss = t(f64::NAN);
     }
     Ok(e_ss)
 }
