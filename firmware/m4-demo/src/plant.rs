@@ -116,9 +116,9 @@ pub struct PlantState<T> {
 /// s_(k+1) = s_k + (Ad - I) s_k + Bd (b0 u_k + F(v_k)),   Ad = e^(A Ts),  Bd = ∫_0^Ts e^(A s) ds B
 /// ```
 ///
-/// `Ad` and `Bd` are computed once, in `f64`, and kept as `Ad - I`: `Ad` itself is within 2e-5
-/// of `I` at 10 kHz, and in `f32` storing `Ad` would round its small part `a0 Ts^2 / 2 ~ 1.2e-6`
-/// by up to 2 %, a wrong `a0`.
+/// `Ad` and `Bd` are computed once, in `f64`, and kept as `Ad - I`: the position's own entry of
+/// `Ad` is `1 - a0 Ts^2 / 2 ~ 1 - 1.2e-6` at 10 kHz, and in `f32` storing it would round its
+/// small part by up to 2.4 %, a wrong `a0`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Plant<T> {
     /// `Ad - I`, row-major.
