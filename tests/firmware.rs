@@ -3,8 +3,8 @@
 //!
 //! The loop is the paper scenario: ISMC-NN with the paper's gains and 3 nodes, `u` in +/-10 V,
 //! plant (26) with friction (2) as printed, `x_d = sin(2 pi t)` mm, exact measurement,
-//! `Ts = 1e-4` s, 5 s (see the library's documentation). QEMU runs all 50000 samples in about
-//! a second, so every test here runs the whole 5 s.
+//! `Ts = 1e-4` s, 5 s (see the library's documentation). QEMU runs all 50000 samples in a
+//! fraction of a second, so every test here runs the whole 5 s.
 //!
 //! # How the firmware's line is compared with the host's
 //!
@@ -42,7 +42,7 @@ use m4_demo::{Outcome, paper_config, run_ismc_nn, write_outcome};
 /// Samples per run: the paper's 5 s at 10 kHz, as the firmware runs by default.
 const STEPS: u32 = m4_demo::DEFAULT_STEPS;
 
-/// How long QEMU may take for the run (it needs about a second).
+/// How long QEMU may take for the run (it needs well under a second).
 const QEMU_TIMEOUT: Duration = Duration::from_secs(120);
 
 fn run<T: Real, const N: usize>(config: &ismc_nn::IsmcNnConfig<T, N>) -> Outcome<T, N> {
