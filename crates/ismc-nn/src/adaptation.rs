@@ -1,5 +1,5 @@
 //! The adaptive laws of the network weights and the robust gain, eq. (20), (21), (25), as
-//! corrected in DESIGN.md §1, made discrete by explicit Euler.
+//! corrected in docs/design.md §1, made discrete by explicit Euler.
 
 use nalgebra::SVector;
 
@@ -14,17 +14,21 @@ use crate::real::{Real, c, to_f64};
 /// km_(k+1) = proj_[0, km_max]((1 - Ts km_leak) km_k + Ts gamma |theta|)   eq. (21)
 /// ```
 ///
-/// Eq. (25) as printed drops `theta`; DESIGN.md §1 restores it. `Lambda = 0` gives eq. (20).
+/// Eq. (25) as printed drops `theta`; docs/design.md §1 restores it. `Lambda = 0` gives eq. (20).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Adaptation<T, const N: usize> {
     /// `Ts L` (1/s): `W` (mm/s^2) moves by `Ts L Phi theta`, `theta` in mm/s.
     ts_l: SVector<T, N>,
     /// `1 - Ts lambda_i`, each in [0, 1].
     w_decay: SVector<T, N>,
+    /// Whether any `lambda_i` is non-zero (without leakage, `W * 1` is skipped: it is exact).
+    leaky: bool,
     /// `Ts gamma` (dimensionless).
     ts_gamma: T,
     /// `1 - Ts km_leak`, in [0, 1].
     km_decay: T,
+    /// Whether `km_leak` is non-zero (without leakage, `km * 1` is skipped: it is exact).
+    km_leaky: bool,
     /// The projection bound on `km` (mm/s^2), infinite when none.
     km_max: T,
 }
@@ -60,8 +64,10 @@ impl<T: Real, const N: usize> Adaptation<T, N> {
         Ok(Self {
             ts_l: config.l * ts,
             w_decay: config.lambda.map(|lambda| T::one() - ts * lambda),
+            leaky: config.lambda.iter().any(|lambda| *lambda != T::zero()),
             ts_gamma: ts * gamma,
             km_decay: T::one() - ts * km_leak,
+            km_leaky: km_leak != T::zero(),
             km_max,
         })
     }
@@ -79,10 +85,19 @@ impl<T: Real, const N: usize> Adaptation<T, N> {
     ) -> (SVector<T, N>, T) {
         // W' = L Phi sign(v) theta - Lambda W
         let drive = sign_v * theta;
-        let w_next = w.component_mul(&self.w_decay) + self.ts_l.component_mul(phi) * drive;
+        let step = self.ts_l.component_mul(phi) * drive;
+        let w_next = if self.leaky {
+            w.component_mul(&self.w_decay) + step
+        } else {
+            w + step
+        };
         // km' = gamma |theta| - km_leak km, projected onto [0, km_max]
-        let km_next =
-            (self.km_decay * km + self.ts_gamma * theta.abs()).clamp(T::zero(), self.km_max);
+        let km_kept = if self.km_leaky {
+            self.km_decay * km
+        } else {
+            km
+        };
+        let km_next = (km_kept + self.ts_gamma * theta.abs()).clamp(T::zero(), self.km_max);
         (w_next, km_next)
     }
 }

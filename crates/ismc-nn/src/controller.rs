@@ -75,7 +75,7 @@ impl Flags {
 }
 
 /// What a step's output offers a trace: `u` always, the rest where the controller has it
-/// (DESIGN.md §5: a field that a controller does not have is omitted, not zero).
+/// (docs/design.md §5: a field that a controller does not have is omitted, not zero).
 pub trait Telemetry<T> {
     /// The control `u` to apply over the next sample (V), inside the output limits.
     fn u(&self) -> T;
@@ -112,7 +112,7 @@ pub trait Telemetry<T> {
 /// [`Controller::reset`].
 ///
 /// At sample `k` the caller measures, calls [`Controller::step`] with the reference at `t_k`, and
-/// holds the returned `u` over `[t_k, t_k + Ts)` (zero-order hold, DESIGN.md §2).
+/// holds the returned `u` over `[t_k, t_k + Ts)` (zero-order hold, docs/design.md §2).
 pub trait Controller<T: Real> {
     /// What the controller remembers between samples.
     type State: Clone;

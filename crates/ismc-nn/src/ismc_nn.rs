@@ -1,5 +1,5 @@
 //! The ISMC-NN controller: eq. (8)-(12) and (22) with the adaptive laws (20), (21), (25), made
-//! discrete and practical as DESIGN.md §2 says.
+//! discrete and practical as docs/design.md §2 says.
 
 use nalgebra::SVector;
 
@@ -19,7 +19,7 @@ use crate::velocity::{
 /// gains in their units. [`IsmcNnConfig::build`] validates them once and precomputes what the
 /// step uses.
 ///
-/// Every practical extension of DESIGN.md §2 is off or neutral by default, so that the defaults
+/// Every practical extension of docs/design.md §2 is off or neutral by default, so that the defaults
 /// reproduce the paper's law. With the `serde` feature the struct deserializes from a scenario's
 /// `[controller]` table; unknown keys are rejected, and every field but `k1, k2, xi1, xi2, l,
 /// gamma` has a default.
@@ -187,6 +187,7 @@ impl<T: Real, const N: usize> IsmcNnConfig<T, N> {
             clamp,
             differentiator,
             half_ts: ts * c(0.5),
+            input_sign: law.input_sign(),
             network: self.l.iter().chain(self.w0.iter()).any(|x| *x != T::zero()),
         })
     }
@@ -208,7 +209,7 @@ impl<T: Real> IsmcNnConfig<T, 3> {
 /// The ISMC-NN controller, built from [`IsmcNnConfig`]: immutable settings; the state lives in
 /// [`IsmcNnState`].
 ///
-/// At sample `k` (DESIGN.md §2), with `e_k = x_k - x_d(t_k)`:
+/// At sample `k` (docs/design.md §2), with `e_k = x_k - x_d(t_k)`:
 ///
 /// ```text
 /// z_k     = z_(k-1) + Ts (e_(k-1) + e_k) / 2              trapezoid, z_0 = 0
@@ -233,6 +234,8 @@ pub struct IsmcNn<T, const N: usize> {
     differentiator: Option<Differentiator<T>>,
     /// `Ts / 2` (s).
     half_ts: T,
+    /// `sign(b0)`: the sign of `-du/dz`, `-du/dW_i` and `-du/dkm` (for `theta > 0`).
+    input_sign: T,
     /// Whether the network can be non-zero (`L != 0` or `W(0) != 0`); false for ISMC.
     network: bool,
 }
@@ -386,17 +389,8 @@ impl<T: Real, const N: usize> Controller<T> for IsmcNn<T, N> {
             return self.fault(state, Flags::FAULT_INPUT);
         };
 
-        // e = x - x_d (7);  z_k = z_(k-1) + n Ts (e_(k-1) + e_k) / 2, n = 1 + missed samples
-        let e = x - r.x;
-        let e_dot = v - r.v;
-        let dz = if state.started {
-            let n: T = c(f64::from(state.missed) + 1.0);
-            self.half_ts * n * (state.e_prev + e)
-        } else {
-            T::zero()
-        };
-
-        // The network, eq. (3), (19), on the velocity chosen for the friction compensation.
+        // The network first, eq. (3), (19), on the velocity chosen for the friction
+        // compensation: its exp is a call, across which every live value would be spilled.
         let v_f = match self.config.friction_velocity {
             FrictionVelocity::Feedback => v,
             FrictionVelocity::Reference => r.v,
@@ -405,6 +399,19 @@ impl<T: Real, const N: usize> Controller<T> for IsmcNn<T, N> {
         let sign_v = sign(v_f);
         let f_nn = state.w.dot(&phi);
         let compensation = f_nn * sign_v;
+
+        // e = x - x_d (7);  z_k = z_(k-1) + n Ts (e_(k-1) + e_k) / 2, n = 1 + missed samples
+        let e = x - r.x;
+        let e_dot = v - r.v;
+        let dz = if !state.started {
+            T::zero()
+        } else if state.missed == 0 {
+            // n = 1 (Ts / 2 * 1 is Ts / 2 exactly): no integer conversion in the common case
+            self.half_ts * (state.e_prev + e)
+        } else {
+            let n: T = c(f64::from(state.missed) + 1.0);
+            self.half_ts * n * (state.e_prev + e)
+        };
 
         let evaluate = |z: T| {
             let sliding = SlidingVariables::new(self.law.gains(), e, e_dot, z);
@@ -420,7 +427,7 @@ impl<T: Real, const N: usize> Controller<T> for IsmcNn<T, N> {
         let (mut u, mut saturation) = self.clamp.apply(terms.total());
         let mut flags = Flags::empty();
         // Anti-windup: du/dz = -sign(b0) * (positive), so dz moves u in direction -sign(b0) dz.
-        if Clamp::pushes_out(saturation, -self.law.input_sign() * dz) {
+        if Clamp::pushes_out(saturation, -self.input_sign * dz) {
             z = state.z;
             (sliding, terms) = evaluate(z);
             (u, saturation) = self.clamp.apply(terms.total());
@@ -436,7 +443,7 @@ impl<T: Real, const N: usize> Controller<T> for IsmcNn<T, N> {
         } else if r.v.abs() < self.rest_velocity {
             flags |= Flags::AT_REST;
             (state.w, state.km)
-        } else if Clamp::pushes_out(saturation, -self.law.input_sign() * theta) {
+        } else if Clamp::pushes_out(saturation, -self.input_sign * theta) {
             flags |= Flags::ADAPTATION_HELD;
             (state.w, state.km)
         } else {
@@ -445,11 +452,8 @@ impl<T: Real, const N: usize> Controller<T> for IsmcNn<T, N> {
         };
 
         let u_unlimited = terms.total();
-        if !(u_unlimited.is_finite()
-            && z.is_finite()
-            && km_next.is_finite()
-            && w_next.iter().all(|w| w.is_finite())
-            && velocity_state.v.is_finite())
+        if !(all_finite(&[u_unlimited, z, km_next, velocity_state.v])
+            && all_finite(w_next.as_slice()))
         {
             return self.fault(state, Flags::FAULT_NUMERIC);
         }

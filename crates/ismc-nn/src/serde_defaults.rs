@@ -4,7 +4,7 @@ use nalgebra::SVector;
 
 use crate::real::{Real, c};
 
-/// The default sample time `Ts` = 1e-4 s (DESIGN.md §2).
+/// The default sample time `Ts` = 1e-4 s (docs/design.md §2).
 pub(crate) fn ts<T: Real>() -> T {
     c(1e-4)
 }

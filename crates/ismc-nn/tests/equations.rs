@@ -132,7 +132,7 @@ fn law_eq22_and_adaptation_eq20_21_by_hand() {
     assert_close!(state.km, 0.40998068528194404, 1e-14);
 }
 
-/// The integral is the trapezoid of DESIGN.md §2: z_0 = 0, z_1 = Ts (e_0 + e_1) / 2.
+/// The integral is the trapezoid of docs/design.md §2: z_0 = 0, z_1 = Ts (e_0 + e_1) / 2.
 /// With e_0 = -0.1 and e_1 = -0.3 at Ts = 1e-4: z_1 = 1e-4 * (-0.4) / 2 = -2e-5, so
 /// sigma1 at the second sample = 10 (-0.3) + 2000 (-2e-5) = -3 - 0.04 = -3.04.
 #[test]

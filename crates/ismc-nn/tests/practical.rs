@@ -1,4 +1,4 @@
-//! The practical parts of DESIGN.md §2: limits and anti-windup, boundary layer, km bound,
+//! The practical parts of docs/design.md §2: limits and anti-windup, boundary layer, km bound,
 //! dead zone, rest freeze, velocity estimation, and the non-finite path.
 
 use ismc_nn::{
