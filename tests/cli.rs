@@ -22,7 +22,7 @@ fn text(bytes: &[u8]) -> String {
     String::from_utf8_lossy(bytes).into_owned()
 }
 
-/// Every field DESIGN.md §5 names for `usm.Step`.
+/// Every field docs/design.md §5 names for `usm.Step`.
 const STEP_FIELDS: [&str; 18] = [
     "t",
     "x_ref",
@@ -57,7 +57,7 @@ fn steps(bytes: &[u8]) -> Vec<(u64, serde_json::Value)> {
 }
 
 /// `run configs/paper.toml`: the trace has the channels, schemas and message count
-/// (duration / Ts / every + 1 = 5 / 1e-4 / 1 + 1 = 50001) DESIGN.md promises, log time is the
+/// (duration / Ts / every + 1 = 5 / 1e-4 / 1 + 1 = 50001) docs/design.md promises, log time is the
 /// simulated time in ns, the scenario metadata re-runs to the same metrics, and the CSV agrees
 /// with the MCAP value for value.
 #[test]
@@ -382,6 +382,73 @@ fn sigint_mid_run_is_exit_130_and_leaves_nothing() {
         .map(|e| e.expect("entry").file_name())
         .collect();
     assert!(left.is_empty(), "left behind: {left:?}");
+}
+
+/// The official `mcap` Python reader (`pip install mcap`, which brings LZ4 and zstd) reads a
+/// trace of each compression as the README's snippet does: the scenario metadata, every step
+/// message, and the same e_ss as the run printed. Without the package the test says so and is
+/// skipped, unless USM_REQUIRE_PYTHON_MCAP=1 (CI sets it), when it fails.
+#[test]
+fn the_python_mcap_reader_reads_the_trace() {
+    let probe = Command::new("python3")
+        .args(["-c", "import mcap.reader"])
+        .output();
+    if !probe.is_ok_and(|o| o.status.success()) {
+        let why = "python3 with the mcap package (pip install mcap) is not available";
+        assert!(
+            std::env::var("USM_REQUIRE_PYTHON_MCAP").as_deref() != Ok("1"),
+            "{why}, and USM_REQUIRE_PYTHON_MCAP=1"
+        );
+        eprintln!("SKIPPED the_python_mcap_reader_reads_the_trace: {why}");
+        return;
+    }
+    let dir = tempfile::tempdir().expect("temp dir");
+    let paper = configs().join("paper.toml");
+    let paper = paper.to_str().expect("utf-8");
+    let script = r#"
+import json, sys
+from mcap.reader import make_reader
+
+with open(sys.argv[1], "rb") as f:
+    reader = make_reader(f)
+    scenario = json.loads(next(reader.iter_metadata()).metadata["json"])
+    steps = [json.loads(m.data) for _, _, m in reader.iter_messages(topics=["/usm/step"])]
+e_ss = max(abs(s["e"]) for s in steps if s["t"] >= 1.0)
+print(json.dumps({"name": scenario["name"], "steps": len(steps), "e_ss": e_ss}))
+"#;
+    for compression in ["lz4", "zstd", "none"] {
+        let set = format!("trace.compression=\"{compression}\"");
+        let out = usm(
+            &[
+                "run",
+                paper,
+                "-o",
+                "p.mcap",
+                "--json",
+                "--set",
+                "duration=1.5",
+                "--set",
+                &set,
+            ],
+            dir.path(),
+        );
+        assert!(out.status.success(), "{}", text(&out.stderr));
+        let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+        let read = Command::new("python3")
+            .args(["-c", script, "p.mcap"])
+            .current_dir(dir.path())
+            .output()
+            .expect("python3 runs");
+        assert!(
+            read.status.success(),
+            "{compression}: {}",
+            text(&read.stderr)
+        );
+        let read: serde_json::Value = serde_json::from_slice(&read.stdout).expect("JSON");
+        assert_eq!(read["name"], "paper", "{compression}");
+        assert_eq!(read["steps"], 15001, "{compression}");
+        assert_eq!(read["e_ss"], report["metrics"]["e_ss"], "{compression}");
+    }
 }
 
 #[test]

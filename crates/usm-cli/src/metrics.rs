@@ -1,4 +1,4 @@
-//! The metrics of DESIGN.md §5, accumulated sample by sample so that memory does not grow with
+//! The metrics of docs/design.md §5, accumulated sample by sample so that memory does not grow with
 //! the simulated duration.
 
 use serde::{Deserialize, Serialize};

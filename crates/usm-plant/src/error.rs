@@ -7,7 +7,7 @@ use thiserror::Error;
 /// Every variant names the parameter by its key path (`friction.beta1`, `sim.substeps`), so that a
 /// scenario file's author can find it. Paths are relative to the value that was validated;
 /// [`ConfigError::within`] prefixes a parent key. The `build`/`new` functions that take a whole
-/// section (for example [`crate::Simulator::new`]) prefix the section names of DESIGN.md §4
+/// section (for example [`crate::Simulator::new`]) prefix the section names of docs/design.md §4
 /// (`plant`, `disturbance`, `reference`, `sensor`, `actuator`, `sim`).
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ConfigError {
@@ -22,7 +22,7 @@ pub enum ConfigError {
         expected: String,
     },
     /// The fixed-step RK4 substep is too large for the stiffness of the plant and friction
-    /// (DESIGN.md §6): the explicit integrator would blow up.
+    /// (docs/design.md §6): the explicit integrator would blow up.
     #[error(
         "`{param}` = {substeps} gives an RK4 substep of {h:e} s, but the plant and friction \
          stiffness bound {stiffness:e} 1/s (at speeds up to {max_speed} mm/s) needs a substep \

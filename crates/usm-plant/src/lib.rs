@@ -16,7 +16,7 @@
 //! Every random number of a run comes from one seed ([`RandomStreams`], ChaCha8), split into
 //! fixed sub-streams per consumer, so a seed reproduces a run bit for bit. Nothing is global.
 //!
-//! Each configuration type (`*Params`, `*Config`) mirrors a scenario-file section of DESIGN.md
+//! Each configuration type (`*Params`, `*Config`) mirrors a scenario-file section of docs/design.md
 //! §4 and, with the `serde` feature, deserializes from it (unknown keys are errors). Each
 //! validates into a runtime type with a [`ConfigError`] that names the parameter.
 //!

@@ -1,5 +1,5 @@
 //! The simulator: plant state, friction, disturbance and integrator, advanced one controller
-//! sample at a time with `u` held (DESIGN.md §2).
+//! sample at a time with `u` held (docs/design.md §2).
 
 use crate::disturbance::{Disturbance, DisturbanceConfig};
 use crate::error::{ConfigError, SimError, positive};
@@ -38,7 +38,7 @@ pub struct Forces {
 
 /// What one controller sample did.
 ///
-/// Aligned with a trace row `k` (DESIGN.md §2), which holds the state at `t_k` and the `u_k`
+/// Aligned with a trace row `k` (docs/design.md §2), which holds the state at `t_k` and the `u_k`
 /// applied on `[t_k, t_k + Ts)`: `t`, `friction`, `disturbance` and `accel` are taken at `t_k`
 /// (the state before the step, with `u_k`); `next` is the state at `t_k + Ts`, the start of
 /// row `k + 1`.

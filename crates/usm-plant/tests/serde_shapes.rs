@@ -9,7 +9,7 @@ use usm_plant::{
     RandomStreams, ReferenceConfig, SensorParams, SimConfig, Simulator,
 };
 
-/// The sections a scenario file holds (DESIGN.md §4), as a runner would declare them.
+/// The sections a scenario file holds (docs/design.md §4), as a runner would declare them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct Scenario {

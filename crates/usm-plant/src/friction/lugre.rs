@@ -92,7 +92,7 @@ impl LuGreParams {
 /// rate is `sigma0 |v| / g(v)` (about 4e5 1/s at `sigma0 = 1e5`, `|v| = 6` mm/s), and the
 /// bristle spring gives a mode of about `sqrt(sigma0)` rad/s damped by `sigma1`.
 /// [`Friction::stiffness`] bounds them; a fixed-step RK4 simulator is rejected when built if
-/// its substep is too large for the bound (DESIGN.md §6).
+/// its substep is too large for the bound (docs/design.md §6).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LuGre {
     /// `g(v)`: the magnitude curve of eq. (2).

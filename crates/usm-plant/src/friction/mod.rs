@@ -4,7 +4,7 @@
 //! model with [`FrictionConfig`] (`model = "none" | "stribeck" | "karnopp" | "lugre"`); a test
 //! can bring its own by implementing [`Friction`] (see the trait's example).
 //!
-//! Sign conventions (DESIGN.md §1): the physical friction opposes motion,
+//! Sign conventions (docs/design.md §1): the physical friction opposes motion,
 //! `F = -Fmag(v) sign(v)` ([`FrictionSign::Opposing`]); the paper's eq. (2) as printed enters
 //! eq. (1) with a plus sign, `F = +Fmag(v) sign(v)` ([`FrictionSign::Paper`]). `sign(0) = 0`.
 //! Karnopp and LuGre are physical models and always oppose motion.
@@ -66,7 +66,7 @@ pub trait Friction {
 
     /// A bound (1/s) on the magnitude of the eigenvalues that this model adds to the Jacobian
     /// of the plant's right-hand side, for speeds `|v| <= max_speed` (mm/s). Fixed-step RK4 is
-    /// checked against it when a simulator is built (DESIGN.md §6). 0 for a model that adds no
+    /// checked against it when a simulator is built (docs/design.md §6). 0 for a model that adds no
     /// stiffness.
     fn stiffness(&self, max_speed: f64) -> f64 {
         let _ = max_speed;
@@ -110,7 +110,7 @@ pub fn sign(v: f64) -> f64 {
     }
 }
 
-/// Which way eq. (2)'s friction acts (DESIGN.md §1).
+/// Which way eq. (2)'s friction acts (docs/design.md §1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(
     feature = "serde",

@@ -23,7 +23,7 @@ use crate::error::ConfigError;
     serde(deny_unknown_fields, default)
 )]
 pub struct StribeckParams {
-    /// Sign convention (DESIGN.md §1): `"opposing"` (default, `F = -Fmag sign(v)`) or
+    /// Sign convention (docs/design.md §1): `"opposing"` (default, `F = -Fmag sign(v)`) or
     /// `"paper"` (`F = +Fmag sign(v)`).
     pub sign: FrictionSign,
     /// Coulomb level `alpha0` of eq. (2) (mm/s^2), `>= 0`; default 1.

@@ -78,7 +78,7 @@ pub struct SimConfig {
     #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub h_min: Option<f64>,
     /// RK4 only: the speed (mm/s) up to which the substep is checked against the friction's
-    /// stiffness (DESIGN.md §6), `> 0`; default 10.
+    /// stiffness (docs/design.md §6), `> 0`; default 10.
     #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub max_speed: Option<f64>,
 }
@@ -96,7 +96,7 @@ impl Default for SimConfig {
     }
 }
 
-/// Default RK4 substeps per controller sample (DESIGN.md §2).
+/// Default RK4 substeps per controller sample (docs/design.md §2).
 pub const DEFAULT_SUBSTEPS: u32 = 10;
 /// Default speed bound of the RK4 stiffness check (mm/s).
 pub const DEFAULT_MAX_SPEED: f64 = 10.0;

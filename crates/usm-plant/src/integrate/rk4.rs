@@ -3,7 +3,7 @@
 use super::IntegratorStats;
 
 /// Fixed-step RK4: each controller sample `[t_k, t_k + Ts]` is split into `substeps` equal
-/// substeps `h = Ts / substeps`, with `u` held (DESIGN.md §2; default 10 substeps).
+/// substeps `h = Ts / substeps`, with `u` held (docs/design.md §2; default 10 substeps).
 ///
 /// ```text
 /// k1 = f(t, y)
@@ -17,7 +17,7 @@ use super::IntegratorStats;
 /// disturbance) are stepped across: the substep that contains one has a local error of order
 /// `h * jump` instead of `h^5`, and no step is ever refined. The method is stable on the
 /// negative real axis for `h |lambda| <= 2.78`; the simulator checks `h` against the plant's
-/// and the friction's stiffness when built (DESIGN.md §6).
+/// and the friction's stiffness when built (docs/design.md §6).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Rk4 {
     /// Substeps per controller sample, `>= 1`.
