@@ -1,5 +1,5 @@
 //! The closed loop of the paper: ISMC-NN (crate `ismc-nn`) on the plant of eq. (1), (26)
-//! (crate `usm-plant`), sampled at Ts with zero-order hold (DESIGN.md §1-2).
+//! (crate `usm-plant`), sampled at Ts with zero-order hold (docs/design.md §1-2).
 
 use ismc_nn::{Controller, IsmcNnConfig, IsmcNnOutput, Measurement, Reference as Ref};
 use usm_plant::friction::{Friction, FrictionEval, sign};
