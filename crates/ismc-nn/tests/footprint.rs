@@ -28,6 +28,7 @@ fn state_is_nine_words_plus_the_weights() {
 fn settings_fit_in_a_few_hundred_bytes() {
     let three = size_of::<IsmcNn<f32, 3>>();
     let five = size_of::<IsmcNn<f32, 5>>();
+    eprintln!("settings in f32: {three} B with 3 nodes, {five} B with 5");
     assert!(three < 300, "{three} B");
     assert_eq!(five - three, 5 * 2 * 4, "5 vectors of 2 more f32");
 }
