@@ -202,14 +202,15 @@ struct Object<'a> {
 }
 
 impl Object<'_> {
-    /// `key` is the separator, the quoted name and the colon.
-    #[inline]
+    /// `key` is the separator, the quoted name and the colon. (Always inlined, so that the
+    /// key's copy is a few moves of a known length rather than a call.)
+    #[inline(always)]
     fn field(&mut self, key: &[u8], x: f64) {
         self.out.extend_from_slice(key);
         self.number(x);
     }
 
-    #[inline]
+    #[inline(always)]
     fn optional(&mut self, key: &[u8], x: Option<f64>) {
         if let Some(x) = x {
             self.field(key, x);
