@@ -5,9 +5,11 @@ Usage, from the repository's root, after `cargo bench`:
 
     python3 benches/table.py [target/criterion]
 
-Prints, as markdown: the machine, then every benchmark's mean time and its 95 % interval, then
-the ratios the targets are stated in (the runner against bare_loop, the trace against no trace,
-the controller step against 20 ns).
+Prints, as markdown: the machine, then every benchmark's median time and the 95 % interval of
+that median, then the ratios the targets are stated in (the runner against bare_loop, the trace
+against no trace, the controller step against 20 ns). The median, not the mean: on a virtual
+machine whose neighbours take its cores now and then, a few slow samples move the mean of a
+nanosecond benchmark by a quarter and the median hardly at all.
 """
 
 import json
@@ -18,7 +20,7 @@ import sys
 
 
 def estimates(root):
-    """{full_id: (mean, low, high)} in ns, from each benchmark's latest run."""
+    """{full_id: (median, low, high)} in ns, from each benchmark's latest run."""
     found = {}
     for folder, _, files in os.walk(root):
         if os.path.basename(folder) != "new" or "benchmark.json" not in files:
@@ -26,10 +28,10 @@ def estimates(root):
         with open(os.path.join(folder, "benchmark.json")) as f:
             full_id = json.load(f)["full_id"]
         with open(os.path.join(folder, "estimates.json")) as f:
-            mean = json.load(f)["mean"]
-        interval = mean["confidence_interval"]
+            median = json.load(f)["median"]
+        interval = median["confidence_interval"]
         found[full_id] = (
-            mean["point_estimate"],
+            median["point_estimate"],
             interval["lower_bound"],
             interval["upper_bound"],
         )
@@ -72,11 +74,11 @@ def main():
     if not found:
         sys.exit(f"no criterion results under {root}: run `cargo bench` first")
     print(f"Machine: {machine()}.\n")
-    print("| benchmark | mean | 95 % interval |")
+    print("| benchmark | median | 95 % interval |")
     print("| --- | ---: | ---: |")
     for full_id in sorted(found):
-        mean, low, high = found[full_id]
-        print(f"| `{full_id}` | {duration(mean)} | {duration(low)} to {duration(high)} |")
+        median, low, high = found[full_id]
+        print(f"| `{full_id}` | {duration(median)} | {duration(low)} to {duration(high)} |")
     ratios = [
         ("runner without a trace / bare_loop", "scenario/no-trace", "scenario/bare_loop", 1.2),
         ("runner with the MCAP trace / without", "scenario/mcap", "scenario/no-trace", 1.5),

@@ -18,8 +18,8 @@ use crate::real::Real;
 /// One `exp` per evaluation: the nodes are successive powers of one number.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JumpBasis<T> {
-    /// `1 / v_s` (s/mm).
-    inv_v_s: T,
+    /// `-1 / v_s` (s/mm), negated once here rather than at every evaluation (exact).
+    neg_inv_v_s: T,
 }
 
 impl<T: Real> JumpBasis<T> {
@@ -27,20 +27,20 @@ impl<T: Real> JumpBasis<T> {
     pub fn new(v_s: T) -> Result<Self, ConfigError> {
         let v_s = check::positive("v_s", v_s)?;
         Ok(Self {
-            inv_v_s: T::one() / v_s,
+            neg_inv_v_s: -(T::one() / v_s),
         })
     }
 
     /// The velocity scale `v_s` (mm/s).
     pub fn v_s(&self) -> T {
-        T::one() / self.inv_v_s
+        -T::one() / self.neg_inv_v_s
     }
 
     /// `Phi(v)` of eq. (3) at velocity `v` (mm/s). Every node lies in [0, 1].
     #[inline]
     pub fn eval<const N: usize>(&self, v: T) -> SVector<T, N> {
         // q = 1 - exp(-|v| / v_s);  phi_1 = 1, phi_(i+1) = phi_i * q
-        let q = T::one() - (-(v.abs() * self.inv_v_s)).exp();
+        let q = T::one() - (v.abs() * self.neg_inv_v_s).exp();
         let mut phi = SVector::<T, N>::zeros();
         let mut power = T::one();
         for node in phi.iter_mut() {

@@ -75,8 +75,11 @@ pub struct BacksteppingLaw<T> {
     model: NominalModel<T>,
     /// `1 / b0` (V s^2/mm).
     inv_b0: T,
-    /// `1 / (b0 k1)` (V s^2/mm).
-    inv_b0k1: T,
+    /// `-1 / b0` (V s^2/mm): the terms that enter with a minus sign are multiplied by it
+    /// (`-a * b` and `a * -b` are the same number).
+    neg_inv_b0: T,
+    /// `-1 / (b0 k1)` (V s^2/mm).
+    neg_inv_b0k1: T,
 }
 
 impl<T: Real> BacksteppingLaw<T> {
@@ -88,7 +91,8 @@ impl<T: Real> BacksteppingLaw<T> {
             gains,
             model,
             inv_b0: T::one() / model.b0,
-            inv_b0k1: T::one() / (model.b0 * gains.k1),
+            neg_inv_b0: -(T::one() / model.b0),
+            neg_inv_b0k1: -(T::one() / (model.b0 * gains.k1)),
         })
     }
 
@@ -128,10 +132,10 @@ impl<T: Real> BacksteppingLaw<T> {
         //     -(1/(b0 k1))[sigma1 + k2 e' - sigma2d' + xi2 theta]
         LawTerms {
             model: (m.a1 * v + m.a0 * x + a_ref) * self.inv_b0,
-            nn: -compensation * self.inv_b0,
-            robust: -robust * self.inv_b0,
-            surface: -(sv.sigma1 + g.k2 * e_dot - sv.sigma2d_dot + g.xi2 * sv.theta)
-                * self.inv_b0k1,
+            nn: compensation * self.neg_inv_b0,
+            robust: robust * self.neg_inv_b0,
+            surface: (sv.sigma1 + g.k2 * e_dot - sv.sigma2d_dot + g.xi2 * sv.theta)
+                * self.neg_inv_b0k1,
         }
     }
 
