@@ -22,6 +22,15 @@ fn text(bytes: &[u8]) -> String {
     String::from_utf8_lossy(bytes).into_owned()
 }
 
+/// The names of the files in `dir` (none: a failed run left nothing behind).
+fn files_in(dir: &Path) -> Vec<std::ffi::OsString> {
+    std::fs::read_dir(dir)
+        .expect("dir")
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name())
+        .collect()
+}
+
 /// Every field docs/design.md §5 names for `usm.Step`.
 const STEP_FIELDS: [&str; 18] = [
     "t",
@@ -335,10 +344,7 @@ fn a_write_error_mid_run_is_exit_1_and_leaves_nothing() {
     let err = text(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains("big."), "names the file: {err}");
-    let left: Vec<_> = std::fs::read_dir(dir.path())
-        .expect("dir")
-        .map(|e| e.expect("entry").file_name())
-        .collect();
+    let left = files_in(dir.path());
     assert!(left.is_empty(), "left behind: {left:?}");
 }
 
@@ -377,10 +383,7 @@ fn sigint_mid_run_is_exit_130_and_leaves_nothing() {
     assert!(killed.success());
     let out = child.wait_with_output().expect("waits");
     assert_eq!(out.status.code(), Some(130), "{}", text(&out.stderr));
-    let left: Vec<_> = std::fs::read_dir(dir.path())
-        .expect("dir")
-        .map(|e| e.expect("entry").file_name())
-        .collect();
+    let left = files_in(dir.path());
     assert!(left.is_empty(), "left behind: {left:?}");
 }
 
@@ -835,11 +838,7 @@ fn malformed_scenarios_exit_2_and_name_the_key() {
             assert!(!err.contains("panicked"), "{what}: {err}");
         }
         std::fs::remove_file(dir.path().join(&name)).expect("remove");
-        let left: Vec<_> = std::fs::read_dir(dir.path())
-            .expect("dir")
-            .filter_map(|e| e.ok())
-            .map(|e| e.file_name())
-            .collect();
+        let left = files_in(dir.path());
         assert!(
             left.is_empty(),
             "{what}: no trace from a bad scenario: {left:?}"

@@ -4,8 +4,8 @@
  *     tb <start address, hex> <instructions in the block> <times executed>
  *
  * so that instructions can be added up per function (measure.sh does, with the ELF's symbols).
- * The declarations of the plugin API it uses are written out here, so that it builds without
- * QEMU's headers.
+ * The plugin API it uses is declared in qemu_plugin_api.h, so that it builds without QEMU's
+ * headers.
  *
  * Build:  gcc -shared -fPIC -O2 -o tbcount.so tbcount.c
  * Run:    qemu-system-arm ... -plugin ./tbcount.so -d plugin -D tb.log -kernel firmware.elf */
@@ -15,19 +15,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 
-typedef uint64_t qemu_plugin_id_t;
-typedef struct qemu_info_t qemu_info_t;
-struct qemu_plugin_tb;
-enum qemu_plugin_op { QEMU_PLUGIN_INLINE_ADD_U64 };
-typedef void (*qemu_plugin_vcpu_tb_trans_cb_t)(qemu_plugin_id_t id, struct qemu_plugin_tb *tb);
-typedef void (*qemu_plugin_udata_cb_t)(qemu_plugin_id_t id, void *userdata);
-
-void qemu_plugin_register_vcpu_tb_trans_cb(qemu_plugin_id_t id, qemu_plugin_vcpu_tb_trans_cb_t cb);
-size_t qemu_plugin_tb_n_insns(const struct qemu_plugin_tb *tb);
-uint64_t qemu_plugin_tb_vaddr(const struct qemu_plugin_tb *tb);
-void qemu_plugin_register_vcpu_tb_exec_inline(struct qemu_plugin_tb *tb, enum qemu_plugin_op op, void *ptr, uint64_t imm);
-void qemu_plugin_register_atexit_cb(qemu_plugin_id_t id, qemu_plugin_udata_cb_t cb, void *userdata);
-void qemu_plugin_outs(const char *string);
+#include "qemu_plugin_api.h"
 
 __attribute__((visibility("default"))) int qemu_plugin_version = 1;
 
