@@ -20,9 +20,9 @@ use core::f64::consts::TAU;
 pub struct BareResult {
     /// `e_ss = max |x - x_d|` over `t >= 1 s` (mm).
     pub e_ss: f64,
-    /// The weights `W` after the last sample (mm/s^2).
+    /// The weights `W` the last sample used (mm/s^2), as the runner's metrics report them.
     pub w: [f64; 3],
-    /// The robust gain `km` after the last sample (mm/s^2).
+    /// The robust gain `km` the last sample used (mm/s^2).
     pub km: f64,
 }
 
@@ -66,7 +66,7 @@ pub fn run(samples: u64) -> BareResult {
         } else {
             alpha0 + alpha1 * (-beta1 * s).exp()
         };
-        let fmag = coulomb_stribeck + alpha2 * (1.0 - (-beta2 * s).exp());
+        let fmag = coulomb_stribeck - alpha2 * (-beta2 * s).exp_m1();
         (v, f_ext + fmag * sign(v))
     };
 
@@ -75,6 +75,7 @@ pub fn run(samples: u64) -> BareResult {
     let mut w = [0.0_f64; 3];
     let mut km = 0.0_f64;
     let mut e_ss = 0.0_f64;
+    let (mut w_used, mut km_used) = (w, km);
     for k in 0..samples {
         let t = k as f64 * ts;
         // x_d = sin(2 pi t) mm and its derivatives
@@ -103,6 +104,7 @@ pub fn run(samples: u64) -> BareResult {
         let robust = -(km * sign(theta)) * inv_b0;
         let surface = -(sigma1 + k2 * e_dot - sigma2d_dot + xi2 * theta) * inv_b0k1;
         let u = model + nn + robust + surface;
+        (w_used, km_used) = (w, km);
         // eq. (20), (21), explicit Euler
         let drive = sign_v * theta;
         for i in 0..3 {
@@ -136,5 +138,9 @@ pub fn run(samples: u64) -> BareResult {
             }
         }
     }
-    BareResult { e_ss, w, km }
+    BareResult {
+        e_ss,
+        w: w_used,
+        km: km_used,
+    }
 }

@@ -1,6 +1,6 @@
 //! The flat loop that `cargo bench` measures the runner against computes the same run: its
-//! `e_ss` on the paper scenario equals the runner's on `configs/paper.toml` to the last digit
-//! the metrics table prints, and so do the final weights and `km`.
+//! `e_ss`, final weights and `km` on the paper scenario equal the runner's on
+//! `configs/paper.toml` to the last digit the metrics table prints, and to the bit.
 
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
@@ -38,9 +38,14 @@ fn bare_loop_computes_the_runners_paper_scenario() {
     for (i, (b, p)) in bare.w.iter().zip(w).enumerate() {
         assert_eq!(number(Some(*b)), number(Some(*p)), "w{i}");
     }
-    assert_eq!(number(Some(bare.km)), number(Some(m.km.expect("km"))), "km");
+    let km = m.km.expect("km");
+    assert_eq!(number(Some(bare.km)), number(Some(km)), "km");
     // The same evaluation order and functions: not only the printed digits agree.
-    assert_eq!(bare.e_ss, e_ss, "e_ss to the bit");
+    assert_eq!(bare.e_ss.to_bits(), e_ss.to_bits(), "e_ss to the bit");
+    for (i, (b, p)) in bare.w.iter().zip(w).enumerate() {
+        assert_eq!(b.to_bits(), p.to_bits(), "w{i} to the bit: {b} vs {p}");
+    }
+    assert_eq!(bare.km.to_bits(), km.to_bits(), "km to the bit");
 }
 
 /// The loop is the paper's: e_ss is in the band the project reports for the paper scenario

@@ -233,7 +233,7 @@ fn lugre_in_the_simulator_reaches_the_curve_at_terminal_speed() {
         let mut sim = Simulator::new(
             &plant,
             &DisturbanceConfig::None,
-            &SimConfig::dopri(1e-9, 1e-13),
+            &SimConfig::dopri(1e-9, 1e-12),
             1e-4,
             &RandomStreams::new(0),
         )
@@ -250,8 +250,7 @@ fn lugre_in_the_simulator_reaches_the_curve_at_terminal_speed() {
             r.next.v
         );
         // The reported F at one sample amplifies the bristle's integration error dz by
-        // sigma0 (sigma1 |v| / g - 1), about 4e7 at 2 mm/s and 1e8 at 5 mm/s: a looser bound,
-        // met with a margin because atol = 1e-13 mm keeps dz near 1e-13 (F within ~1e-5).
+        // sigma0 (sigma1 |v| / g - 1), about 4e7 at 2 mm/s: a looser bound.
         assert!(
             (r.friction + fmag_paper(target)).abs() < 1e-4,
             "F {} vs {}",

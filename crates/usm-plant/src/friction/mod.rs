@@ -144,9 +144,10 @@ impl FrictionSign {
 ///
 /// The simulator evaluates `Fmag` at every integrator stage, so its cost is the simulator's.
 /// Above a speed fixed when the curve is built, the Stribeck term `alpha1 exp(-beta1 |v|)` is
-/// below a quarter of the rounding unit of `alpha0`, the sum it joins: adding it cannot change
-/// the sum's bits, and [`StribeckCurve::magnitude`] does not compute it there (its `exp` is one
-/// of the two that an evaluation costs).
+/// below an eighth of the unit in the last place of `alpha0`, the sum it joins: adding it
+/// cannot change the sum's bits, and [`StribeckCurve::magnitude`] does not compute it there
+/// (its `exp` is one of the two that an evaluation costs). The viscous term is computed as
+/// `-alpha2 expm1(-beta2 |v|)`, exact to the rounding of `expm1` even where it is small.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StribeckCurve {
     alpha0: f64,
@@ -228,12 +229,13 @@ impl StribeckCurve {
         let s = v.abs();
         // Fmag = alpha0 + alpha1 e^(-beta1 |v|) + alpha2 (1 - e^(-beta2 |v|))
         let coulomb_stribeck = if s > self.stribeck_negligible_above {
-            // alpha1 e^(-beta1 |v|) < ulp(alpha0) / 4: the sum is alpha0 to the bit
+            // alpha1 e^(-beta1 |v|) <= ulp(alpha0) / 8: the sum is alpha0 to the bit
             self.alpha0
         } else {
             self.alpha0 + self.alpha1 * (-self.beta1 * s).exp()
         };
-        coulomb_stribeck + self.alpha2 * (1.0 - (-self.beta2 * s).exp())
+        // alpha2 (1 - e^(-beta2 |v|)) = -alpha2 expm1(-beta2 |v|)
+        coulomb_stribeck - self.alpha2 * (-self.beta2 * s).exp_m1()
     }
 
     /// Static friction `alpha0 + alpha1` (mm/s^2), `Fmag(0+)`.
@@ -254,11 +256,12 @@ impl Default for StribeckCurve {
 }
 
 /// The speed `|v|` (mm/s) above which `alpha1 exp(-beta1 |v|)`, as computed, is below half the
-/// rounding unit of `alpha0`, so that `alpha0 + alpha1 exp(-beta1 |v|)` rounds to `alpha0`:
-/// where `alpha1 e^(-beta1 |v|) <= ulp(alpha0) / 8`, i.e.
-/// `|v| >= ln(8 alpha1 / ulp(alpha0)) / beta1`. The factor 8 leaves a margin of 4 for the
-/// rounding of `exp`, of the product and of this bound itself (each a few units in 1e-16).
-/// Infinite (never) when `alpha0` or `beta1` is 0; 0 (always) when `alpha1` is 0.
+/// unit in the last place of `alpha0`, so that `alpha0 + alpha1 exp(-beta1 |v|)` rounds to
+/// `alpha0`: where the exact term is at most `ulp(alpha0) / 8`, i.e.
+/// `|v| >= ln(8 alpha1 / ulp(alpha0)) / beta1`. The factor 8 (a quarter of the half unit)
+/// leaves room for the rounding of `exp`, of the product and of this bound itself (each a few
+/// units in 1e-16). Infinite (never) when `alpha0` or `beta1` is 0, or `alpha0` is so large
+/// that its unit in the last place is not finite; 0 (always) when `alpha1` is 0.
 fn negligible_above(alpha0: f64, alpha1: f64, beta1: f64) -> f64 {
     if alpha1 == 0.0 {
         return 0.0;
@@ -267,6 +270,10 @@ fn negligible_above(alpha0: f64, alpha1: f64, beta1: f64) -> f64 {
         return f64::INFINITY;
     }
     let ulp = alpha0.next_up() - alpha0;
+    if !ulp.is_finite() {
+        // alpha0 = f64::MAX: alpha0 + alpha1 e^.. can overflow; never skip
+        return f64::INFINITY;
+    }
     let bound = (8.0 * alpha1 / ulp).ln() / beta1;
     if bound.is_nan() {
         f64::INFINITY
@@ -400,11 +407,13 @@ mod tests {
             (0.0, 1.0, 1.0, 5.0, 5.0),
             (1.0, 0.0, 1.0, 5.0, 5.0),
             (1.0, 1.0, 1.0, 0.0, 5.0),
+            (f64::MAX, 1e300, 0.0, 1.0, 0.0),
         ];
         for (alpha0, alpha1, alpha2, beta1, beta2) in curves {
             let c = StribeckCurve::new(alpha0, alpha1, alpha2, beta1, beta2).expect("valid");
             let cutoff = c.stribeck_negligible_above;
             let mut speeds: Vec<f64> = (0..=4000).map(|i| f64::from(i) * 1e-2).collect();
+            speeds.push(1e-300);
             if cutoff.is_finite() {
                 for i in -200..=200 {
                     speeds.push(cutoff * (1.0 + f64::from(i) * 1e-4));
@@ -412,8 +421,7 @@ mod tests {
                 speeds.push(cutoff.next_up());
             }
             for s in speeds {
-                let full =
-                    alpha0 + alpha1 * (-beta1 * s).exp() + alpha2 * (1.0 - (-beta2 * s).exp());
+                let full = alpha0 + alpha1 * (-beta1 * s).exp() - alpha2 * (-beta2 * s).exp_m1();
                 for v in [s, -s] {
                     assert_eq!(
                         c.magnitude(v).to_bits(),
