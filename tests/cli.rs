@@ -129,7 +129,7 @@ fn run_paper_writes_the_promised_trace() {
         .iter()
         .map(|c| c.compression.clone())
         .collect();
-    assert!(!chunk_compression.is_empty() && chunk_compression.iter().all(|c| c == "lz4"));
+    assert!(!chunk_compression.is_empty() && chunk_compression.iter().all(|c| c == "zstd"));
 
     let records = steps(&bytes);
     assert_eq!(records.len(), 50_001);
@@ -303,7 +303,11 @@ fn trace_compression_is_a_setting() {
             vec!["trace.compression=\"zstd\"", "trace.level=0"],
             "1 to 22",
         ),
-        (vec!["trace.level=13"], "0 to 12"),
+        (
+            vec!["trace.compression=\"lz4\"", "trace.level=13"],
+            "0 to 12",
+        ),
+        (vec!["trace.level=23"], "1 to 22"),
         (
             vec!["trace.compression=\"none\"", "trace.level=1"],
             "no level",
@@ -321,6 +325,37 @@ fn trace_compression_is_a_setting() {
             err.contains("trace.") && err.contains(expected),
             "{set:?}: {err}"
         );
+    }
+}
+
+/// A resolved scenario (as `check --json` prints it and a trace stores it) leaves the
+/// compression level to the compression, so it re-runs under another compression with one
+/// `--set`.
+#[test]
+fn a_resolved_scenario_takes_another_compression() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let paper = configs().join("paper.toml");
+    let out = usm(
+        &["check", paper.to_str().expect("utf-8"), "--json"],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    std::fs::write(dir.path().join("resolved.json"), &out.stdout).expect("written");
+    for compression in ["lz4", "none", "zstd"] {
+        let set = format!("trace.compression=\"{compression}\"");
+        let out = usm(
+            &[
+                "run",
+                "resolved.json",
+                "--no-trace",
+                "--set",
+                "duration=0.01",
+                "--set",
+                &set,
+            ],
+            dir.path(),
+        );
+        assert!(out.status.success(), "{compression}: {}", text(&out.stderr));
     }
 }
 
@@ -389,15 +424,17 @@ fn sigint_mid_run_is_exit_130_and_leaves_nothing() {
 
 /// The official `mcap` Python reader (`pip install mcap`, which brings LZ4 and zstd) reads a
 /// trace of each compression as the README's snippet does: the scenario metadata, every step
-/// message, and the same e_ss as the run printed. Without the package the test says so and is
-/// skipped, unless USM_REQUIRE_PYTHON_MCAP=1 (CI sets it), when it fails.
+/// message, and the same e_ss as the run printed. The Python is `USM_PYTHON` (default
+/// `python3`). Without the package the test says so and is skipped, unless
+/// USM_REQUIRE_PYTHON_MCAP=1 (CI sets it), when it fails.
 #[test]
 fn the_python_mcap_reader_reads_the_trace() {
-    let probe = Command::new("python3")
+    let python = std::env::var("USM_PYTHON").unwrap_or_else(|_| "python3".to_owned());
+    let probe = Command::new(&python)
         .args(["-c", "import mcap.reader"])
         .output();
     if !probe.is_ok_and(|o| o.status.success()) {
-        let why = "python3 with the mcap package (pip install mcap) is not available";
+        let why = format!("{python} with the mcap package (pip install mcap) is not available");
         assert!(
             std::env::var("USM_REQUIRE_PYTHON_MCAP").as_deref() != Ok("1"),
             "{why}, and USM_REQUIRE_PYTHON_MCAP=1"
@@ -437,7 +474,7 @@ print(json.dumps({"name": scenario["name"], "steps": len(steps), "e_ss": e_ss}))
         );
         assert!(out.status.success(), "{}", text(&out.stderr));
         let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
-        let read = Command::new("python3")
+        let read = Command::new(&python)
             .args(["-c", script, "p.mcap"])
             .current_dir(dir.path())
             .output()

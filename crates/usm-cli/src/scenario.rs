@@ -80,8 +80,8 @@ pub struct ControllerSection<const N: usize> {
 /// ```toml
 /// [trace]
 /// every = 1                 # keep every sample
-/// compression = "lz4"       # or "zstd" (smaller, slower to write), "none"
-/// level = 0                 # lz4: 0 (fast) or 1..=12 (high compression); zstd: 1..=22
+/// compression = "zstd"      # or "lz4" (faster to compress, 70 % larger), "none"
+/// level = 1                 # zstd: 1..=22; lz4: 0 (fast) or 1..=12 (high compression)
 /// chunk_size = 1048576      # bytes of messages per MCAP chunk, before compression
 /// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -90,9 +90,9 @@ pub struct TraceConfig {
     /// Keep every `every`-th controller sample (>= 1); default 1 (all). The metrics always use
     /// every sample.
     pub every: u64,
-    /// Compression of the MCAP file's chunks; default `"lz4"`.
+    /// Compression of the MCAP file's chunks; default `"zstd"`.
     pub compression: Compression,
-    /// Compression level: lz4 0 (fast mode) to 12, zstd 1 to 22; default lz4 0, zstd 1. Not
+    /// Compression level: zstd 1 to 22, lz4 0 (fast mode) to 12; default zstd 1, lz4 0. Not
     /// with `compression = "none"`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub level: Option<u32>,
@@ -247,11 +247,6 @@ impl<const N: usize> Scenario<N> {
             && c.u_max.is_none()
         {
             (c.u_min, c.u_max) = (u_min, u_max);
-        }
-        if self.trace.compression != Compression::None {
-            self.trace
-                .level
-                .get_or_insert(self.trace.compression.default_level());
         }
         let Some(ts) = self.sample_time().filter(|ts| ts.is_finite() && *ts > 0.0) else {
             return;

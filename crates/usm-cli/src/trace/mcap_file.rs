@@ -34,10 +34,7 @@ impl McapTrace {
         options: &McapOptions,
     ) -> Result<Self, TraceError> {
         let (pending, file) = PendingFile::create(path)?;
-        let mcap_err = |source| TraceError::Mcap {
-            path: path.to_owned(),
-            source,
-        };
+        let mcap_err = |source| TraceError::from_mcap(path, source);
         let compression = match options.compression {
             Compression::Zstd => Some(mcap::Compression::Zstd),
             Compression::Lz4 => Some(mcap::Compression::Lz4),
@@ -91,10 +88,7 @@ impl McapTrace {
     }
 
     fn mcap_err(&self, source: mcap::McapError) -> TraceError {
-        TraceError::Mcap {
-            path: self.pending.target().to_owned(),
-            source,
-        }
+        TraceError::from_mcap(self.pending.target(), source)
     }
 
     /// Appends one sample, stamped `time_ns` (simulated ns).

@@ -3,7 +3,8 @@
 //!
 //! Each file is written under a temporary name beside its final one and renamed only once it is
 //! complete, so a failed or interrupted run never leaves a half trace under the final name. The
-//! records are encoded on a thread of their own ([`TraceWriter`]), beside the simulation.
+//! files are written by a thread of their own ([`TraceWriter`]), beside the simulation, whose
+//! thread encodes each record's JSON.
 
 mod csv_file;
 mod mcap_file;
@@ -221,19 +222,40 @@ pub enum TraceError {
     /// The thread that writes the trace could not be started.
     #[error("cannot start the trace writer: {0}")]
     Thread(std::io::Error),
-    /// The thread that writes the trace stopped before the trace was complete.
-    #[error("the trace writer stopped before the trace was complete")]
-    WriterStopped,
+    /// The thread that writes the trace stopped before the trace was complete (it panicked).
+    #[error("cannot write {files}: the trace writer stopped before the trace was complete")]
+    WriterStopped {
+        /// The trace files.
+        files: String,
+    },
+}
+
+impl TraceError {
+    /// The MCAP writer's error on `path`; an I/O error keeps the system's reason (the writer's own
+    /// message for it does not say it).
+    fn from_mcap(path: &std::path::Path, source: mcap::McapError) -> Self {
+        match source {
+            mcap::McapError::Io(source) => TraceError::Io {
+                path: path.to_owned(),
+                source,
+            },
+            source => TraceError::Mcap {
+                path: path.to_owned(),
+                source,
+            },
+        }
+    }
 }
 
 /// How the MCAP trace's chunks are compressed, `[trace] compression`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Compression {
-    /// Zstandard (`"zstd"`): smaller files, slower to write.
-    Zstd,
-    /// LZ4 (`"lz4"`, the default): fast to write and read.
+    /// Zstandard (`"zstd"`, the default, at level 1): files about 40 % smaller than LZ4's, as
+    /// fast to write beside the simulation.
     #[default]
+    Zstd,
+    /// LZ4 (`"lz4"`): the fastest to compress and to read.
     Lz4,
     /// None (`"none"`): the largest files.
     None,

@@ -22,33 +22,49 @@ const BATCH: usize = 512;
 /// Batches in flight (in the channel) before the simulation waits for the writer.
 const IN_FLIGHT: usize = 4;
 
-/// Records handed over together.
+/// Records handed over together: for the MCAP file, each record's time stamp and JSON message;
+/// for the CSV, the records themselves (only when there is one).
 #[derive(Default)]
 struct Batch {
-    /// Each record and its time stamp (simulated ns).
-    records: Vec<(u64, StepRecord)>,
+    /// Each record's time stamp (simulated ns).
+    times: Vec<u64>,
     /// The records' JSON messages back to back, when there is an MCAP file.
     json: Vec<u8>,
     /// Where each message ends in `json`.
     ends: Vec<usize>,
+    /// The records, when there is a CSV file.
+    records: Vec<StepRecord>,
 }
 
 impl Batch {
-    fn with_capacity(records: usize, encode: bool) -> Self {
+    fn with_capacity(records: usize, sinks: Kept) -> Self {
         // A message is about 500 bytes (18 numbers of up to 24 characters, and their names).
-        let messages = if encode { records } else { 0 };
+        let messages = if sinks.json { records } else { 0 };
         Self {
-            records: Vec::with_capacity(records),
+            times: Vec::with_capacity(records),
             json: Vec::with_capacity(messages * 640),
             ends: Vec::with_capacity(messages),
+            records: Vec::with_capacity(if sinks.records { records } else { 0 }),
         }
     }
 
+    fn len(&self) -> usize {
+        self.times.len()
+    }
+
     fn clear(&mut self) {
-        self.records.clear();
+        self.times.clear();
         self.json.clear();
         self.ends.clear();
+        self.records.clear();
     }
+}
+
+/// What a batch keeps of each record: its JSON (for an MCAP file), the record (for a CSV file).
+#[derive(Clone, Copy, Debug)]
+struct Kept {
+    json: bool,
+    records: bool,
 }
 
 enum Message {
@@ -75,13 +91,13 @@ impl Sinks {
     fn write(&mut self, batch: &Batch) -> Result<(), TraceError> {
         if let Some(mcap) = self.mcap.as_mut() {
             let mut start = 0;
-            for (&(time_ns, _), &end) in batch.records.iter().zip(&batch.ends) {
+            for (&time_ns, &end) in batch.times.iter().zip(&batch.ends) {
                 mcap.write_encoded_step(time_ns, &batch.json[start..end])?;
                 start = end;
             }
         }
         if let Some(csv) = self.csv.as_mut() {
-            for (_, record) in &batch.records {
+            for record in &batch.records {
                 csv.write_step(record)?;
             }
         }
@@ -89,7 +105,8 @@ impl Sinks {
     }
 
     fn finish(self, time_ns: u64, metrics: &Metrics) -> Result<Written, TraceError> {
-        // Both are complete before either is renamed into place.
+        // Both are complete before either is renamed into place: an error in writing either
+        // leaves neither.
         let mcap = self
             .mcap
             .map(|m| m.complete(time_ns, metrics))
@@ -105,15 +122,18 @@ impl Sinks {
 /// A run's trace files being written by a thread of their own.
 ///
 /// [`TraceWriter::push`] queues a record; [`TraceWriter::finish`] writes the metrics, completes
-/// the files and renames them into place. Dropped before `finish` (a failed or interrupted run),
-/// it stops the thread and waits for it, and the temporary files are removed: nothing appears
-/// under the final names.
+/// both files and then renames each into place. Dropped before `finish` (a failed or
+/// interrupted run), it stops the thread and waits for it, and the temporary files are removed:
+/// nothing appears under the final names. (If the second rename of `finish` fails, the first
+/// file is in place already.)
 pub struct TraceWriter {
     sender: Option<SyncSender<Message>>,
     recycled: Receiver<Batch>,
     batch: Batch,
-    /// Whether records are encoded as JSON (there is an MCAP file).
-    encode: bool,
+    /// What a batch keeps of each record.
+    kept: Kept,
+    /// The files, as errors name them.
+    files: String,
     thread: Option<JoinHandle<Result<Written, TraceError>>>,
 }
 
@@ -135,7 +155,16 @@ impl TraceWriter {
                 .transpose()?,
             csv: csv.map(CsvTrace::create).transpose()?,
         };
-        let encode = sinks.mcap.is_some();
+        let kept = Kept {
+            json: sinks.mcap.is_some(),
+            records: sinks.csv.is_some(),
+        };
+        let files = mcap
+            .into_iter()
+            .chain(csv)
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(" and ");
         let (sender, messages) = mpsc::sync_channel(IN_FLIGHT);
         let (recycle, recycled) = mpsc::channel();
         let thread = std::thread::Builder::new()
@@ -145,8 +174,9 @@ impl TraceWriter {
         Ok(Some(Self {
             sender: Some(sender),
             recycled,
-            batch: Batch::with_capacity(BATCH, encode),
-            encode,
+            batch: Batch::with_capacity(BATCH, kept),
+            kept,
+            files,
             thread: Some(thread),
         }))
     }
@@ -154,12 +184,16 @@ impl TraceWriter {
     /// Queues one record stamped `time_ns` (simulated ns). An error is the writer's: the trace
     /// cannot be completed.
     pub fn push(&mut self, time_ns: u64, record: StepRecord) -> Result<(), TraceError> {
-        if self.encode {
-            encode_step(&record, &mut self.batch.json)?;
-            self.batch.ends.push(self.batch.json.len());
+        let batch = &mut self.batch;
+        batch.times.push(time_ns);
+        if self.kept.json {
+            encode_step(&record, &mut batch.json)?;
+            batch.ends.push(batch.json.len());
         }
-        self.batch.records.push((time_ns, record));
-        if self.batch.records.len() == BATCH {
+        if self.kept.records {
+            batch.records.push(record);
+        }
+        if batch.len() == BATCH {
             self.hand_over()?;
         }
         Ok(())
@@ -171,7 +205,7 @@ impl TraceWriter {
         let next = self
             .recycled
             .try_recv()
-            .unwrap_or_else(|_| Batch::with_capacity(BATCH, self.encode));
+            .unwrap_or_else(|_| Batch::with_capacity(BATCH, self.kept));
         let full = std::mem::replace(&mut self.batch, next);
         self.send(Message::Records(full))
     }
@@ -185,7 +219,7 @@ impl TraceWriter {
             Ok(())
         } else {
             // The thread has stopped: it failed, and says why.
-            Err(self.stop().err().unwrap_or(TraceError::WriterStopped))
+            Err(self.stop().err().unwrap_or_else(|| self.stopped()))
         }
     }
 
@@ -194,14 +228,20 @@ impl TraceWriter {
         self.sender = None;
         match self.thread.take().map(JoinHandle::join) {
             Some(Ok(result)) => result,
-            Some(Err(_)) | None => Err(TraceError::WriterStopped),
+            Some(Err(_)) | None => Err(self.stopped()),
+        }
+    }
+
+    fn stopped(&self) -> TraceError {
+        TraceError::WriterStopped {
+            files: self.files.clone(),
         }
     }
 
     /// Writes the metrics message (stamped `time_ns`), completes the files and moves them to
     /// their final names.
     pub fn finish(mut self, time_ns: u64, metrics: &Metrics) -> Result<Written, TraceError> {
-        if !self.batch.records.is_empty() {
+        if self.batch.len() > 0 {
             self.hand_over()?;
         }
         self.send(Message::Finish {
@@ -238,5 +278,8 @@ fn serve(
             Message::Finish { time_ns, metrics } => return sinks.finish(time_ns, &metrics),
         }
     }
-    Err(TraceError::WriterStopped)
+    // Nobody reads this: the run that dropped the channel has its own error.
+    Err(TraceError::WriterStopped {
+        files: String::new(),
+    })
 }
