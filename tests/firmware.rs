@@ -8,25 +8,24 @@
 //!
 //! # How the firmware's line is compared with the host's
 //!
-//! When the host computes `exp` with the same code as the firmware, the two lines must be
-//! identical, and the test asserts so: both run the same Rust source in IEEE-754 binary32, every
-//! `+ - * /` rounded to nearest on either FPU (the Cortex-M4F's FPv4-SP at its reset settings:
-//! round to nearest, no flush-to-zero, no default NaN; x86-64's SSE likewise), Rust never fuses
-//! `a * b + c` into an FMA nor reorders floating-point operations, the start-up work in `f64`
-//! (the plant's discretisation, the reference's coefficients) is IEEE-754 binary64 on both (in
-//! software on the M4), and the only transcendental function in the loop, `expf`, is the same
-//! function, the `libm` crate's, which nalgebra calls in a `no_std` build. So every value is
-//! bit for bit the same, and so is the printed line.
+//! The firmware's line must be identical to the line of the same loop run on the host by the
+//! demo's example `host`, built in the demo's own workspace: both run the same Rust source in
+//! IEEE-754 binary32, every `+ - * /` rounded to nearest on either FPU (the Cortex-M4F's FPv4-SP
+//! at its reset settings: round to nearest, no flush-to-zero, no default NaN; x86-64's SSE
+//! likewise), Rust never fuses `a * b + c` into an FMA nor reorders floating-point operations,
+//! the start-up work in `f64` (the plant's discretisation, the reference's coefficients) is
+//! IEEE-754 binary64 on both (in software on the M4), and the only transcendental function in
+//! the loop, `expf`, is the same function, the `libm` crate's, which nalgebra calls in a
+//! `no_std` build. So every value is bit for bit the same, and so is the printed line.
 //!
-//! The host's nalgebra does not always use the `libm` crate: when any crate of the same build
-//! turns on `num-traits/std` (the workspace-wide `cargo test --workspace --all-features` does,
-//! through proptest), `exp` is std's, the system libm's `expf`, which rounds differently at
-//! some arguments. The test checks which `exp` it has. With a different one the two runs are two
+//! The loop run inside this test binary is another matter: this workspace turns on `ismc-nn`'s
+//! `std` feature, so nalgebra's `exp` here is the platform's (glibc's `expf`), which rounds
+//! differently at some arguments (the test checks which `exp` it has). Then the two runs are two
 //! f32 roundings of the same loop, neither more right than the other, and the test asserts that
 //! the firmware's numbers are as close to the `f64` run as the host's `f32` run is: within twice
 //! the host's distance from the `f64` run (each `f32` run is within about that distance of the
 //! `f64` one, so two of them are within twice it of each other), plus the resolution of the
-//! printed digits. Measured: the lines are identical both ways.
+//! printed digits.
 //!
 //! Without QEMU (`qemu-system-arm`) or the `thumbv7em-none-eabihf` target the firmware test says
 //! it is skipped and why, and passes, unless `USM_REQUIRE_QEMU=1`: then it fails.
@@ -196,6 +195,56 @@ fn build_firmware(steps: u32) -> PathBuf {
     target_dir.join("thumbv7em-none-eabihf/release/m4-demo")
 }
 
+/// The demo's example `host` (the firmware's loop on the host, in the demo's own workspace, with
+/// the firmware's `expf`), built and run for `steps` samples; returns its result line.
+fn demo_host_line(steps: u32) -> String {
+    let demo = Path::new(env!("CARGO_MANIFEST_DIR")).join("firmware/m4-demo");
+    let target_dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("m4-demo-host");
+    let rustc = std::env::var_os("RUSTC").unwrap_or_else(|| "rustc".into());
+    let version = Command::new(rustc).arg("-vV").output().expect("rustc runs");
+    let version = String::from_utf8_lossy(&version.stdout).into_owned();
+    let host = version
+        .lines()
+        .find_map(|l| l.strip_prefix("host: "))
+        .expect("rustc -vV names the host");
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    let mut command = Command::new(cargo);
+    command
+        .current_dir(&demo)
+        .args([
+            "run",
+            "--quiet",
+            "--release",
+            "--example",
+            "host",
+            "--target",
+            host,
+        ])
+        .arg("--target-dir")
+        .arg(&target_dir)
+        .arg("--")
+        .arg(steps.to_string());
+    for var in [
+        "RUSTFLAGS",
+        "CARGO_ENCODED_RUSTFLAGS",
+        "CARGO_BUILD_RUSTFLAGS",
+        "CARGO_BUILD_TARGET",
+        "CARGO_TARGET_DIR",
+        "CARGO_BUILD_TARGET_DIR",
+    ] {
+        command.env_remove(var);
+    }
+    let out = command
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run cargo for {}: {e}", demo.display()));
+    assert!(
+        out.status.success(),
+        "the demo's host example fails:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).trim_end().to_owned()
+}
+
 /// Runs `elf` under QEMU (mps2-an386, semihosting) with a timeout; returns its exit status and
 /// its standard output.
 fn run_qemu(elf: &Path) -> (std::process::ExitStatus, String) {
@@ -233,8 +282,9 @@ fn run_qemu(elf: &Path) -> (std::process::ExitStatus, String) {
     (status, text)
 }
 
-/// The firmware on QEMU prints the host's line (see the module documentation for when they must
-/// be identical and what is asserted otherwise), and exits with success.
+/// The firmware on QEMU prints, to the character, the line of the same loop on the host with the
+/// same `expf` (the demo's example), exits with success, and is within rounding of the loop run
+/// here with the platform's `exp` (see the module documentation).
 #[test]
 fn firmware_on_qemu_prints_the_host_line() {
     if let Some(why) = missing_tools() {
@@ -254,11 +304,17 @@ fn firmware_on_qemu_prints_the_host_line() {
         .collect();
     assert_eq!(results.len(), 1, "one result line expected:\n{stdout}");
     let m4 = results[0];
+    let demo_host = demo_host_line(STEPS);
+    println!("M4F (QEMU):                 {m4}");
+    println!("host, the firmware's expf:  {demo_host}");
+    assert_eq!(
+        m4, demo_host,
+        "the firmware's line and the host's, with the same expf"
+    );
 
     let single = run(&paper_config::<f32>());
     let host = line(&single);
-    println!("M4F (QEMU): {m4}");
-    println!("host f32:   {host}");
+    println!("host, this build's exp:     {host}");
     if host_exp_is_the_firmwares() {
         println!("the host's exp is the firmware's: the lines must be identical");
         assert_eq!(m4, host);

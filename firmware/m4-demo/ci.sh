@@ -30,7 +30,7 @@ step "m4-demo: clippy (firmware: 3 nodes, 5 nodes, plant only; library and tests
 cargo clippy --release -- -D warnings
 cargo clippy --release --features nodes5 -- -D warnings
 cargo clippy --release --features plant-only -- -D warnings
-cargo clippy --lib --tests --target "$host" -- -D warnings
+cargo clippy --lib --tests --examples --target "$host" -- -D warnings
 
 step "m4-demo: library tests on $host"
 cargo test --lib --target "$host"
