@@ -1,5 +1,6 @@
 //! One plant step: one controller sample of eq. (1) (10 RK4 substeps, friction and disturbance
-//! at every stage), per friction model.
+//! at every stage), per friction model, through `Simulator::specialise` as the runner steps it
+//! (the model's own type, no dispatch at a stage).
 //!
 //! The plant is driven by the model feed-forward of the paper's reference `x_d = sin(2 pi t)`
 //! mm on plant (26), cycled over one period, so that it moves back and forth through `v = 0`
@@ -10,9 +11,32 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use usm_plant::{
-    DisturbanceConfig, FrictionConfig, KarnoppParams, LuGreParams, PlantParams, RandomStreams,
-    SimConfig, Simulator, StribeckParams,
+    DisturbanceConfig, Friction, FrictionConfig, KarnoppParams, LuGreParams, PlantParams,
+    RandomStreams, SimConfig, Simulator, Specialised, StribeckParams,
 };
+
+/// Benches the steps of a specialised simulator under the drive `u`, cycled.
+struct Steps<'a> {
+    c: &'a mut Criterion,
+    name: String,
+    u: &'a [f64],
+}
+
+impl Specialised for Steps<'_> {
+    type Output = ();
+
+    fn call<F: Friction>(self, mut sim: Simulator<F>) {
+        let u = self.u;
+        let mut k = 0;
+        self.c.bench_function(&self.name, |b| {
+            b.iter(|| {
+                let report = sim.step(black_box(u[k])).expect("the plant stays finite");
+                k = if k + 1 == u.len() { 0 } else { k + 1 };
+                report
+            })
+        });
+    }
+}
 
 fn feedforward() -> Vec<f64> {
     let tau = std::f64::consts::TAU;
@@ -50,7 +74,7 @@ fn plant_steps(c: &mut Criterion) {
             ..PlantParams::default()
         };
         let streams = RandomStreams::new(0);
-        let mut sim = Simulator::new(
+        let sim = Simulator::new(
             &plant,
             &DisturbanceConfig::None,
             &SimConfig::rk4(10),
@@ -58,13 +82,10 @@ fn plant_steps(c: &mut Criterion) {
             &streams,
         )
         .expect("a valid plant");
-        let mut k = 0;
-        c.bench_function(&format!("plant/{name}"), |b| {
-            b.iter(|| {
-                let report = sim.step(black_box(u[k])).expect("the plant stays finite");
-                k = if k + 1 == u.len() { 0 } else { k + 1 };
-                report
-            })
+        sim.specialise(Steps {
+            c,
+            name: format!("plant/{name}"),
+            u: &u,
         });
     }
 }

@@ -1,41 +1,75 @@
-//! The trace's parts: encoding one record as its JSON message (and, for comparison, what a
-//! single-precision encoding would cost), and writing the paper scenario's 50001 records to an
-//! MCAP file with each compression, level and chunk size (the file sizes are printed).
+//! The trace's parts, on the paper scenario's own 50001 records (`configs/paper.toml` run once,
+//! its CSV trace read back): encoding one record as its JSON message (and, for comparison, what
+//! a single-precision encoding would cost), and writing them all to an MCAP file on one thread
+//! with each compression, level and chunk size (the file sizes are printed).
 
 use std::hint::black_box;
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use usm_cli::metrics::MetricsAccumulator;
+use usm_cli::parse::{self, Format};
+use usm_cli::runner::{Run, TraceTargets};
 use usm_cli::trace::{Compression, McapOptions, McapTrace, StepRecord, Weights, encode_step};
 
-/// Records shaped like the paper scenario's: smooth signals with full-precision values.
-fn records(n: usize) -> Vec<StepRecord> {
-    let tau = std::f64::consts::TAU;
-    (0..n)
-        .map(|k| {
-            let t = k as f64 * 1e-4;
-            let (s, c) = (tau * t).sin_cos();
-            let e = 1.3e-6 * (7.0 * tau * t).sin();
+/// The paper scenario's trace records: `configs/paper.toml` run by the runner with a CSV trace,
+/// read back (the CSV holds every number exactly).
+fn paper_records() -> Vec<StepRecord> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let bytes = std::fs::read(root.join("configs/paper.toml")).expect("configs/paper.toml");
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    let csv = dir.path().join("paper.csv");
+    let stop = AtomicBool::new(false);
+    let targets = TraceTargets {
+        mcap: None,
+        csv: Some(csv.clone()),
+    };
+    let run = Run {
+        controller: None,
+        base_dir: &root.join("configs"),
+        targets: &targets,
+        stop: &stop,
+    };
+    parse::parse(&bytes, Format::Toml, &[], run)
+        .expect("configs/paper.toml parses")
+        .expect("configs/paper.toml runs");
+    let text = std::fs::read_to_string(&csv).expect("the CSV trace");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("a header").split(',').collect();
+    let column = |name: &str| header.iter().position(|h| *h == name);
+    let w: Vec<usize> = (0..).map_while(|i| column(&format!("w{i}"))).collect();
+    lines
+        .map(|line| {
+            let row: Vec<f64> = line
+                .split(',')
+                .map(|x| x.parse().expect("a number"))
+                .collect();
+            let get = |name: &str| row[column(name).unwrap_or_else(|| panic!("no {name}"))];
+            let opt = |name: &str| column(name).map(|i| row[i]);
+            let weights: Vec<f64> = w.iter().map(|&i| row[i]).collect();
             StepRecord {
-                t,
-                x_ref: s,
-                v_ref: tau * c,
-                a_ref: -tau * tau * s,
-                x: s + e,
-                v: tau * c + 1e-4 * s,
-                x_meas: s + e,
-                v_est: None,
-                e,
-                u: 0.2 * c + 1e-3 * s,
-                u_cmd: 0.2 * c + 1e-3 * s,
-                friction: 1.5 + 0.5 * c.abs(),
-                disturbance: 0.0,
-                sigma1: Some(3e-5 * s),
-                theta: Some(1e-3 * c),
-                km: Some(0.0178 * t / 5.0),
-                w: Weights::new(&[0.51 * t / 5.0, 0.51 * t / 5.0, 0.38 * t / 5.0]),
-                f_nn: Some(1.4 * t / 5.0),
+                t: get("t"),
+                x_ref: get("x_ref"),
+                v_ref: get("v_ref"),
+                a_ref: get("a_ref"),
+                x: get("x"),
+                v: get("v"),
+                x_meas: get("x_meas"),
+                v_est: opt("v_est"),
+                e: get("e"),
+                u: get("u"),
+                u_cmd: get("u_cmd"),
+                friction: get("friction"),
+                disturbance: get("disturbance"),
+                sigma1: opt("sigma1"),
+                theta: opt("theta"),
+                km: opt("km"),
+                w: (!weights.is_empty())
+                    .then(|| Weights::new(&weights))
+                    .flatten(),
+                f_nn: opt("f_nn"),
             }
         })
         .collect()
@@ -94,7 +128,8 @@ fn encode_step_f32(r: &StepRecord, out: &mut Vec<u8>) {
 }
 
 fn trace(c: &mut Criterion) {
-    let records = records(50_001);
+    let records = paper_records();
+    assert_eq!(records.len(), 50_001);
     let mut buffer = Vec::with_capacity(1024);
     let mut k = 0;
     let (mut f64_bytes, mut f32_bytes) = (0, 0);
