@@ -160,70 +160,13 @@ fn missing_tools() -> Option<String> {
     }
 }
 
-/// Builds the firmware for `steps` samples, in a target directory of its own (not the
-/// workspace's, whose lock the running `cargo test` may hold), with the environment of this
-/// `cargo test` cleared of what would change the firmware's build (host RUSTFLAGS, target
-/// overrides). Returns the ELF.
-fn build_firmware(steps: u32) -> PathBuf {
+/// `cargo` in the demo's folder, with the environment of this `cargo test` cleared of what would
+/// change the demo's build (host RUSTFLAGS, target and target-directory overrides).
+fn demo_cargo() -> Command {
     let demo = Path::new(env!("CARGO_MANIFEST_DIR")).join("firmware/m4-demo");
-    let target_dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("m4-demo");
-    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-    let mut build = Command::new(cargo);
-    build
-        .current_dir(&demo)
-        .args(["build", "--release", "--target-dir"])
-        .arg(&target_dir)
-        .env("M4_DEMO_STEPS", steps.to_string());
-    for var in [
-        "RUSTFLAGS",
-        "CARGO_ENCODED_RUSTFLAGS",
-        "CARGO_BUILD_RUSTFLAGS",
-        "CARGO_BUILD_TARGET",
-        "CARGO_TARGET_DIR",
-        "CARGO_BUILD_TARGET_DIR",
-    ] {
-        build.env_remove(var);
-    }
-    let out = build
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run cargo for {}: {e}", demo.display()));
-    assert!(
-        out.status.success(),
-        "the firmware does not build:\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    target_dir.join("thumbv7em-none-eabihf/release/m4-demo")
-}
-
-/// The demo's example `host` (the firmware's loop on the host, in the demo's own workspace, with
-/// the firmware's `expf`), built and run for `steps` samples; returns its result line.
-fn demo_host_line(steps: u32) -> String {
-    let demo = Path::new(env!("CARGO_MANIFEST_DIR")).join("firmware/m4-demo");
-    let target_dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("m4-demo-host");
-    let rustc = std::env::var_os("RUSTC").unwrap_or_else(|| "rustc".into());
-    let version = Command::new(rustc).arg("-vV").output().expect("rustc runs");
-    let version = String::from_utf8_lossy(&version.stdout).into_owned();
-    let host = version
-        .lines()
-        .find_map(|l| l.strip_prefix("host: "))
-        .expect("rustc -vV names the host");
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let mut command = Command::new(cargo);
-    command
-        .current_dir(&demo)
-        .args([
-            "run",
-            "--quiet",
-            "--release",
-            "--example",
-            "host",
-            "--target",
-            host,
-        ])
-        .arg("--target-dir")
-        .arg(&target_dir)
-        .arg("--")
-        .arg(steps.to_string());
+    command.current_dir(demo);
     for var in [
         "RUSTFLAGS",
         "CARGO_ENCODED_RUSTFLAGS",
@@ -234,15 +177,63 @@ fn demo_host_line(steps: u32) -> String {
     ] {
         command.env_remove(var);
     }
+    command
+}
+
+/// Runs `command` (a `demo_cargo`); returns its standard output, or fails with its errors.
+fn demo_output(mut command: Command, what: &str) -> String {
     let out = command
         .output()
-        .unwrap_or_else(|e| panic!("cannot run cargo for {}: {e}", demo.display()));
+        .unwrap_or_else(|e| panic!("cannot run cargo for the demo: {e}"));
     assert!(
         out.status.success(),
-        "the demo's host example fails:\n{}",
+        "{what} fails:\n{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    String::from_utf8_lossy(&out.stdout).trim_end().to_owned()
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// Builds the firmware for `steps` samples, in a target directory of its own (not the
+/// workspace's, whose lock the running `cargo test` may hold). Returns the ELF.
+fn build_firmware(steps: u32) -> PathBuf {
+    let target_dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("m4-demo");
+    let mut build = demo_cargo();
+    build
+        .args(["build", "--release", "--target-dir"])
+        .arg(&target_dir)
+        .env("M4_DEMO_STEPS", steps.to_string());
+    demo_output(build, "the firmware's build");
+    target_dir.join("thumbv7em-none-eabihf/release/m4-demo")
+}
+
+/// The demo's example `host` (the firmware's loop on the host, in the demo's own workspace, with
+/// the firmware's `expf`), built and run for `steps` samples; returns its result line.
+fn demo_host_line(steps: u32) -> String {
+    let target_dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("m4-demo-host");
+    let rustc = std::env::var_os("RUSTC").unwrap_or_else(|| "rustc".into());
+    let version = Command::new(rustc).arg("-vV").output().expect("rustc runs");
+    let version = String::from_utf8_lossy(&version.stdout).into_owned();
+    let host = version
+        .lines()
+        .find_map(|l| l.strip_prefix("host: "))
+        .expect("rustc -vV names the host");
+    let mut run = demo_cargo();
+    run.args([
+        "run",
+        "--quiet",
+        "--release",
+        "--example",
+        "host",
+        "--target",
+        host,
+    ])
+    .arg("--target-dir")
+    .arg(&target_dir)
+    .arg("--")
+    .arg(steps.to_string());
+    demo_output(run, "the demo's host example")
+        .trim_end()
+        .to_owned()
 }
 
 /// Runs `elf` under QEMU (mps2-an386, semihosting) with a timeout; returns its exit status and
