@@ -384,7 +384,7 @@ impl<T: Real, const N: usize> Controller<T> for IsmcNn<T, N> {
             &mut velocity_state,
             x,
             measurement.v,
-            state.missed + 1,
+            state.missed.saturating_add(1),
         ) else {
             return self.fault(state, Flags::FAULT_INPUT);
         };

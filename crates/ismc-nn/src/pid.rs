@@ -265,7 +265,7 @@ impl<T: Real> Controller<T> for Pid<T> {
             &mut velocity_state,
             x,
             measurement.v,
-            state.missed + 1,
+            state.missed.saturating_add(1),
         ) else {
             return self.fault(state, Flags::FAULT_INPUT);
         };
