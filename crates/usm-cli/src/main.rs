@@ -179,7 +179,11 @@ impl WithScenario for Task<'_> {
     type Output = Result<(), Failure>;
 
     fn call<const N: usize>(self, mut scenario: Scenario<N>, source: &Source) -> Self::Output {
-        scenario.resolve(&self.stem, &self.base_dir);
+        // Only the name here: the runner resolves the other defaults for the controller that
+        // runs (those depending on its sample time differ between controllers).
+        if scenario.name.is_empty() {
+            scenario.name.clone_from(&self.stem);
+        }
         let file = &self.file;
         match self.command {
             Command::Run {
@@ -255,6 +259,7 @@ impl WithScenario for Task<'_> {
                     runner::check(&scenario, source, kind, &self.base_dir)
                         .map_err(|e| Failure::scenario(e, file))?;
                 }
+                scenario.resolve(&self.stem, &self.base_dir);
                 let text = if json {
                     serde_json::to_string_pretty(&scenario).map_err(|e| Failure {
                         code: 1,

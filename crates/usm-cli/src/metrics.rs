@@ -3,11 +3,16 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::scenario::ControllerKind;
+
 /// The scores of one run, over the controller samples `k = 0..n` (error `e = x - x_d` in mm,
 /// control `u` in V, sample time `Ts` in s).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Metrics {
+    /// The controller that ran; none for metrics not made by a run (e.g. accumulated by hand).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub controller: Option<ControllerKind>,
     /// Number of controller samples scored.
     pub samples: u64,
     /// Root mean square error `sqrt(sum e_k^2 / n)` (mm).
@@ -102,6 +107,7 @@ impl MetricsAccumulator {
     pub fn finish(&self, w: Option<Vec<f64>>, km: Option<f64>) -> Metrics {
         let n = self.n.max(1) as f64;
         Metrics {
+            controller: None,
             samples: self.n,
             e_rms: (self.sum_e2 / n).sqrt(),
             e_max: self.e_max,

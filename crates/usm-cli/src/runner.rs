@@ -156,6 +156,8 @@ struct Parts<const N: usize> {
     sensor: Sensor,
     actuator: Actuator,
     samples: u64,
+    /// The scenario resolved for the controller that runs: what the trace stores.
+    resolved: Scenario<N>,
 }
 
 /// Checks the scenario-level fields and builds every part of a run of `kind`, so that every
@@ -166,10 +168,13 @@ fn build<const N: usize>(
     kind: ControllerKind,
     base_dir: &Path,
 ) -> Result<Parts<N>, ScenarioError> {
-    let mut scenario = scenario.clone();
-    let name = scenario.name.clone();
-    scenario.resolve(&name, base_dir);
-    let scenario = &scenario;
+    // The run's controller is the resolved scenario's: the defaults that depend on its sample
+    // time are its own, and the scenario stored in the trace re-runs what ran.
+    let mut resolved = scenario.clone();
+    resolved.controller.kind = kind;
+    let name = resolved.name.clone();
+    resolved.resolve(&name, base_dir);
+    let scenario = &resolved;
     if !(scenario.duration.is_finite() && scenario.duration > 0.0) {
         return Err(source.error_at(
             "duration",
@@ -286,6 +291,7 @@ fn build<const N: usize>(
         sensor,
         actuator,
         samples,
+        resolved,
     })
 }
 
@@ -299,11 +305,14 @@ pub fn check<const N: usize>(
     build(scenario, source, kind, base_dir).map(|_| ())
 }
 
-/// Runs `scenario` with controller `kind`, streaming the trace to `targets`. A relative CSV
-/// reference path is taken relative to `base_dir`. Every part is built and checked before the
-/// first sample; a trace file appears under its final name only when complete. Setting `stop`
-/// (e.g. from a Ctrl-C handler) ends the run at the next sample with
-/// [`RunError::Interrupted`], and no trace.
+/// Runs `scenario` with controller `kind`, streaming the trace to `targets`. `kind` replaces
+/// the scenario's `controller.kind` before its defaults are resolved ([`Scenario::resolve`]), so
+/// that the defaults depending on the sample time are those of `kind`, and the scenario stored
+/// in the trace and the metrics name the controller that ran. A relative CSV reference path is
+/// taken relative to `base_dir`. Every part is built and checked before the first sample; a
+/// trace file appears under its final name only when complete. Setting `stop` (e.g. from a
+/// Ctrl-C handler) ends the run at the next sample with [`RunError::Interrupted`], and no
+/// trace.
 pub fn run<const N: usize>(
     scenario: &Scenario<N>,
     source: &Source,
@@ -315,7 +324,7 @@ pub fn run<const N: usize>(
     // The trace's weights are held by value, up to MAX_NODES of them.
     const { assert!(N <= crate::scenario::MAX_NODES) };
     let parts = build(scenario, source, kind, base_dir)?;
-    let scenario_json = serde_json::to_string(scenario).map_err(TraceError::from)?;
+    let scenario_json = serde_json::to_string(&parts.resolved).map_err(TraceError::from)?;
     let mut trace = TraceWriter::start(
         targets.mcap.as_deref(),
         targets.csv.as_deref(),
@@ -346,7 +355,8 @@ pub fn run<const N: usize>(
         stop,
     };
     // The loop is compiled for each friction model and controller: no dispatch per stage.
-    let (metrics, records) = sim.specialise(samples_loop)?;
+    let (mut metrics, records) = sim.specialise(samples_loop)?;
+    metrics.controller = Some(kind);
     let end_ns = time_ns(samples.saturating_sub(1), ts);
     let Written { mcap, csv } = match trace {
         Some(trace) => trace.finish(end_ns, &metrics)?,
