@@ -1,6 +1,6 @@
 //! `usm-cli` end to end on which controller ran: `--controller` is what the trace, its metrics
 //! and a re-run of its scenario say; defaults that depend on the sample time follow the
-//! controller that runs.
+//! controller that runs; a diverging closed loop is an error, not a result.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -211,4 +211,103 @@ fn compare_and_check_resolve_each_controller_on_its_own() {
     assert_eq!(compare["results"][0]["controller"], "pid");
     assert_eq!(compare["results"][0]["metrics"], run["metrics"]);
     assert_eq!(run["metrics"]["samples"], 4001, "0.02 s / 5 us + 1");
+}
+
+/// The time `t = ... s` a divergence message names.
+fn time_in(message: &str) -> f64 {
+    let at = message.find("t = ").expect("names the time") + 4;
+    let rest = &message[at..];
+    let end = rest.find(" s").expect("the time in s");
+    rest[..end].parse().expect("a number")
+}
+
+/// `--set controller.ismc-nn.ts=0.1` on the paper scenario: the loop is unstable at that rate
+/// (the state passes 1e170 mm within 5 s). Exit 1, a message with the time (a sample time:
+/// a multiple of 0.1 s, inside the 5 s run), the setting used and what to try; no trace and no
+/// temporary file; no metrics on stdout, also with --json.
+#[test]
+fn a_diverging_run_is_exit_1_and_leaves_nothing() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let paper = configs().join("paper.toml");
+    for json in [false, true] {
+        let mut args = vec![
+            "run",
+            paper.to_str().expect("utf-8"),
+            "--set",
+            "controller.ismc-nn.ts=0.1",
+            "-o",
+            "d.mcap",
+            "--csv",
+            "d.csv",
+        ];
+        if json {
+            args.push("--json");
+        }
+        let out = usm(&args, dir.path());
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(out.stdout.is_empty(), "printed: {}", text(&out.stdout));
+        assert!(err.contains("diverged"), "{err}");
+        let t = time_in(&err);
+        assert!(t > 0.0 && t <= 5.0, "t = {t}: {err}");
+        assert!(((t / 0.1) - (t / 0.1).round()).abs() < 1e-9, "t = {t}");
+        assert!(err.contains("controller.ismc-nn.ts = 0.1"), "{err}");
+        // 1e6 (1 mm + the sine's 1 mm amplitude + x0 = 0)
+        assert!(err.contains("position x = "), "{err}");
+        assert!(err.contains("bound 2.000e6 mm"), "{err}");
+        assert!(err.contains("smaller"), "says what to try: {err}");
+        let left = files_in(dir.path());
+        assert!(left.is_empty(), "left behind: {left:?}");
+    }
+}
+
+/// `compare` with one controller diverging: the others' results are printed, the diverged one is
+/// named with its time, and the exit status is 1. Here ISMC-NN and ISMC diverge at
+/// ts = 0.1 s, and the PID (at its own 1e-4 s) runs.
+#[test]
+fn compare_reports_a_diverged_controller_and_the_others() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let paper_pid = configs().join("paper-pid.toml");
+    let paper_pid = paper_pid.to_str().expect("utf-8");
+    let set = [
+        "--set",
+        "controller.ismc-nn.ts=0.1",
+        "--set",
+        "duration=1.5",
+    ];
+    let mut args = vec!["compare", paper_pid, "--json"];
+    args.extend_from_slice(&set);
+    let out = usm(&args, dir.path());
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    let report = json_of(&out);
+    let results = report["results"].as_array().expect("results");
+    let by_name = |name: &str| {
+        results
+            .iter()
+            .find(|r| r["controller"] == name)
+            .unwrap_or_else(|| panic!("no {name} in {report}"))
+    };
+    let pid = by_name("pid");
+    assert!(
+        pid["metrics"]["e_ss"].as_f64().expect("e_ss") < 1e-2,
+        "{pid}"
+    );
+    for name in ["ismc-nn", "ismc"] {
+        let r = by_name(name);
+        assert!(r.get("metrics").is_none(), "{r}");
+        let t = r["diverged"]["t"].as_f64().expect("diverged at t");
+        assert!(t > 0.0 && t <= 1.5, "{r}");
+        assert!(err.contains(&format!("{name}: ")), "{err}");
+    }
+
+    // The table too, and the same exit status.
+    let mut args = vec!["compare", paper_pid];
+    args.extend_from_slice(&set);
+    let out = usm(&args, dir.path());
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out.stderr));
+    let table = text(&out.stdout);
+    assert!(table.contains("pid"), "{table}");
+    assert!(table.contains("diverged"), "{table}");
+    assert!(files_in(dir.path()).is_empty());
 }

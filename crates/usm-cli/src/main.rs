@@ -2,7 +2,8 @@
 //! metrics, and compares controllers.
 //!
 //! Exit status: 0 on success, 2 for a bad scenario or bad arguments (nothing was simulated),
-//! 1 when a file cannot be read or written or the simulation fails, 130 when interrupted.
+//! 1 when a file cannot be read or written or the simulation fails or diverges (`compare`: when
+//! any controller diverges, after printing the others' metrics), 130 when interrupted.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -237,22 +238,42 @@ impl WithScenario for Task<'_> {
                     runner::check(&scenario, source, kind, &self.base_dir)
                         .map_err(|e| Failure::scenario(e, file))?;
                 }
+                // A controller that diverges does not stop the others: their results are
+                // printed, the diverged one named with its time, and the exit status is 1.
                 let mut outcomes = Vec::new();
+                let mut diverged = Vec::new();
                 for &kind in &kinds {
-                    let outcome = runner::run(
+                    match runner::run(
                         &scenario,
                         source,
                         kind,
                         &self.base_dir,
                         &TraceTargets::default(),
                         self.stop,
-                    )
-                    .map_err(|e| Failure::run(e, file))?;
-                    warn_faults(&outcome);
-                    outcomes.push(outcome);
+                    ) {
+                        Ok(outcome) => {
+                            warn_faults(&outcome);
+                            outcomes.push(outcome);
+                        }
+                        Err(err @ RunError::Diverged { t, .. }) => {
+                            diverged.push((kind, t, err.to_string()))
+                        }
+                        Err(err) => return Err(Failure::run(err, file)),
+                    }
                 }
-                print_compare(&scenario.name, &outcomes, json);
-                Ok(())
+                print_compare(&scenario.name, &outcomes, &diverged, json);
+                match diverged.len() {
+                    0 => Ok(()),
+                    n => Err(Failure {
+                        code: 1,
+                        message: diverged
+                            .iter()
+                            .map(|(kind, _, message)| format!("{kind}: {message}"))
+                            .chain([format!("{n} of {} controllers diverged", kinds.len())])
+                            .collect::<Vec<_>>()
+                            .join("\nerror: "),
+                    }),
+                }
             }
             Command::Check { json, .. } => {
                 for kind in available(&scenario) {
@@ -334,11 +355,24 @@ fn print_run(name: &str, outcome: &RunOutcome, json: bool) {
     }
 }
 
-fn print_compare(name: &str, outcomes: &[RunOutcome], json: bool) {
+/// `compare`'s results; `diverged`: the controllers whose runs diverged, with the time (s) and
+/// the message.
+fn print_compare(
+    name: &str,
+    outcomes: &[RunOutcome],
+    diverged: &[(ControllerKind, f64, String)],
+    json: bool,
+) {
     if json {
         let results: Vec<_> = outcomes
             .iter()
             .map(|o| serde_json::json!({ "controller": o.kind.name(), "metrics": o.metrics }))
+            .chain(diverged.iter().map(|(kind, t, message)| {
+                serde_json::json!({
+                    "controller": kind.name(),
+                    "diverged": { "t": t, "message": message },
+                })
+            }))
             .collect();
         println!(
             "{:#}",
@@ -352,5 +386,10 @@ fn print_compare(name: &str, outcomes: &[RunOutcome], json: bool) {
         .iter()
         .map(|o| (o.kind.name(), &o.metrics))
         .collect();
-    print!("{}", report::table(&columns));
+    if !columns.is_empty() {
+        print!("{}", report::table(&columns));
+    }
+    for (kind, t, _) in diverged {
+        println!("\n{kind}: diverged at t = {t} s (no metrics)");
+    }
 }

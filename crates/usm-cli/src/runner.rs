@@ -54,6 +54,35 @@ pub enum RunError {
          larger `sim.max_speed` for the stiffness check, or `sim.integrator = \"dopri\"`"
     )]
     Sim(#[from] SimError),
+    /// The closed loop diverged: the plant's position or velocity became non-finite or left the
+    /// bounds of [`DivergenceBounds`]. The run stops at that sample and writes no trace.
+    #[error(
+        "the closed loop diverged at t = {t} s: {quantity} = {value:.3e} {unit}, beyond the \
+         bound {bound:.3e} {unit} (a million times the reference's peak plus the initial \
+         state); {controller} with its sample time `controller.{section}.ts = {ts}` s is not \
+         stable on this plant: try a smaller `controller.{section}.ts` or smaller gains \
+         ({gains}); no trace was written"
+    )]
+    Diverged {
+        /// Simulated time (s) of the sample at which the state was found out of bounds.
+        t: f64,
+        /// What diverged: "position x" or "velocity x'".
+        quantity: &'static str,
+        /// Its value (mm or mm/s): beyond the bound, infinite or NaN.
+        value: f64,
+        /// Its unit: "mm" or "mm/s".
+        unit: &'static str,
+        /// The bound it passed (mm or mm/s).
+        bound: f64,
+        /// The controller that ran.
+        controller: ControllerKind,
+        /// The scenario section of its settings ("ismc-nn" or "pid").
+        section: &'static str,
+        /// Its sample time (s).
+        ts: f64,
+        /// Its gains, as the scenario names them.
+        gains: &'static str,
+    },
     /// The run was stopped before its end; no trace was written.
     #[error("interrupted at t = {t} s: no trace was written")]
     Interrupted {
@@ -140,6 +169,63 @@ fn check_velocity<const N: usize>(
     Ok(())
 }
 
+/// The bounds beyond which a run counts as diverged (docs/design.md §5): the plant's state must
+/// stay finite with
+///
+/// ```text
+/// |x| <= 1e6 (1 mm   + max |x_d| + |x0|)
+/// |x'| <= 1e6 (1 mm/s + max |x_d'| + |v0|)
+/// ```
+///
+/// the peaks taken over the run at 100 001 evenly spaced times. A loop that tracks
+/// its reference stays orders of magnitude inside; one that does not grows without bound (an
+/// unstable sample time or gain) and would otherwise overflow the metrics to `inf`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DivergenceBounds {
+    /// Bound on `|x|` (mm).
+    pub x: f64,
+    /// Bound on `|x'|` (mm/s).
+    pub v: f64,
+}
+
+/// How many times the reference's peak a state may reach before the run counts as diverged.
+pub const DIVERGENCE_FACTOR: f64 = 1e6;
+
+impl DivergenceBounds {
+    /// The bounds for `reference` over `duration` (s), from the initial state `x0` (mm),
+    /// `v0` (mm/s).
+    pub fn new(reference: &Trajectory, duration: f64, x0: f64, v0: f64) -> Self {
+        // Independent of the sample time, so that every controller of a scenario has the same
+        // bounds.
+        let points = 100_000_u64;
+        let (mut x_peak, mut v_peak) = (0.0_f64, 0.0_f64);
+        for i in 0..=points {
+            let r = reference.sample(duration * i as f64 / points as f64);
+            // f64::max ignores a NaN sample of the reference
+            x_peak = x_peak.max(r.x.abs());
+            v_peak = v_peak.max(r.v.abs());
+        }
+        Self {
+            x: DIVERGENCE_FACTOR * (1.0 + x_peak + x0.abs()),
+            v: DIVERGENCE_FACTOR * (1.0 + v_peak + v0.abs()),
+        }
+    }
+
+    /// Which part of the state `(x, v)` is out of bounds, if any: its name, value and unit,
+    /// and the bound.
+    fn check(&self, x: f64, v: f64) -> Option<(&'static str, f64, &'static str, f64)> {
+        // A NaN is out of bounds: it is not <= anything.
+        let inside = |value: f64, bound: f64| value.abs() <= bound;
+        if !inside(x, self.x) {
+            Some(("position x", x, "mm", self.x))
+        } else if !inside(v, self.v) {
+            Some(("velocity x'", v, "mm/s", self.v))
+        } else {
+            None
+        }
+    }
+}
+
 /// A built controller of any kind.
 enum Built<const N: usize> {
     IsmcNn(ismc_nn::IsmcNn<f64, N>),
@@ -156,6 +242,7 @@ struct Parts<const N: usize> {
     sensor: Sensor,
     actuator: Actuator,
     samples: u64,
+    bounds: DivergenceBounds,
     /// The scenario resolved for the controller that runs: what the trace stores.
     resolved: Scenario<N>,
 }
@@ -282,6 +369,12 @@ fn build<const N: usize>(
     // Sensor::new and Actuator::new name their section themselves.
     let sensor = Sensor::new(&scenario.sensor, &streams).map_err(|e| plant_error(source, e))?;
     let actuator = Actuator::new(&scenario.actuator).map_err(|e| plant_error(source, e))?;
+    let bounds = DivergenceBounds::new(
+        &reference,
+        scenario.duration,
+        scenario.plant.x0,
+        scenario.plant.v0,
+    );
     Ok(Parts {
         controller,
         mcap_options,
@@ -291,6 +384,7 @@ fn build<const N: usize>(
         sensor,
         actuator,
         samples,
+        bounds,
         resolved,
     })
 }
@@ -312,6 +406,7 @@ pub fn check<const N: usize>(
 /// taken relative to `base_dir`. Every part is built and checked before the first sample; a
 /// trace file appears under its final name only when complete. Setting `stop` (e.g. from a
 /// Ctrl-C handler) ends the run at the next sample with [`RunError::Interrupted`], and no
+/// trace; a state beyond [`DivergenceBounds`] ends it with [`RunError::Diverged`], and no
 /// trace.
 pub fn run<const N: usize>(
     scenario: &Scenario<N>,
@@ -339,6 +434,7 @@ pub fn run<const N: usize>(
         mut sensor,
         mut actuator,
         samples,
+        bounds,
         ..
     } = parts;
     let samples_loop = Loop {
@@ -353,6 +449,8 @@ pub fn run<const N: usize>(
         every: scenario.trace.every,
         records: 0,
         stop,
+        bounds,
+        kind,
     };
     // The loop is compiled for each friction model and controller: no dispatch per stage.
     let (mut metrics, records) = sim.specialise(samples_loop)?;
@@ -435,6 +533,10 @@ struct Loop<'a, const N: usize> {
     /// Records handed to the trace.
     records: u64,
     stop: &'a AtomicBool,
+    /// A state beyond these ends the run as diverged.
+    bounds: DivergenceBounds,
+    /// The controller that runs, for the divergence message.
+    kind: ControllerKind,
 }
 
 impl<const N: usize> Specialised for Loop<'_, N> {
@@ -451,6 +553,33 @@ impl<const N: usize> Specialised for Loop<'_, N> {
 }
 
 impl<const N: usize> Loop<'_, N> {
+    /// [`RunError::Diverged`] if the plant's state `x` (mm), `v` (mm/s) at sample `k` is beyond
+    /// the run's bounds.
+    #[inline]
+    fn check_divergence(&self, k: u64, x: f64, v: f64) -> Result<(), RunError> {
+        let Some((quantity, value, unit, bound)) = self.bounds.check(x, v) else {
+            return Ok(());
+        };
+        let (section, gains) = match self.kind {
+            ControllerKind::IsmcNn => ("ismc-nn", "k1, k2, xi1, xi2, l, gamma"),
+            ControllerKind::Ismc => ("ismc-nn", "k1, k2, xi1, xi2, gamma"),
+            ControllerKind::Pid => ("pid", "kp, ki, kd"),
+        };
+        Err(RunError::Diverged {
+            // The sample's time rounded to the ns, as the trace logs it: 0.3, not
+            // 0.30000000000000004.
+            t: time_ns(k, self.ts) as f64 / 1e9,
+            quantity,
+            value,
+            unit,
+            bound,
+            controller: self.kind,
+            section,
+            ts: self.ts,
+            gains,
+        })
+    }
+
     /// The loop of docs/design.md §2: at sample k, measure, step the controller with the
     /// reference at t_k, apply u_k through the actuator, integrate the plant over
     /// [t_k, t_k + Ts).
@@ -465,6 +594,7 @@ impl<const N: usize> Loop<'_, N> {
         for k in 0..self.samples {
             let plant = sim.state();
             let t = k as f64 * self.ts;
+            self.check_divergence(k, plant.x, plant.v)?;
             let r = self.reference.sample(t);
             let measured = self.sensor.measure(plant.x, plant.v);
             let out = controller.step(
@@ -533,5 +663,33 @@ impl<const N: usize> Loop<'_, N> {
             }
         }
         Ok(self.metrics.finish(last_w, last_km))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The default reference x_d = sin(2 pi t) mm has peaks 1 mm and 2 pi mm/s; from x0 = 0.5 mm,
+    /// v0 = -1 mm/s the bounds are 1e6 (1 + 1 + 0.5) mm and 1e6 (1 + 2 pi + 1) mm/s. A NaN or an
+    /// infinite state is out of them, a state just inside is not.
+    #[test]
+    fn divergence_bounds_of_the_default_sine() {
+        let reference = usm_plant::ReferenceConfig::default()
+            .build_with_base(Path::new("."))
+            .expect("the default reference");
+        let b = DivergenceBounds::new(&reference, 5.0, 0.5, -1.0);
+        assert!((b.x - 2.5e6).abs() < 1e-3, "{b:?}");
+        let v = 1e6 * (2.0 + 2.0 * std::f64::consts::PI);
+        // 100 000 points over 5 periods hit the sine's peak speed (at t = k / 2) exactly.
+        assert!((b.v - v).abs() < 1e-3, "{b:?}");
+        assert_eq!(b.check(2.4e6, -v * 0.999), None);
+        assert_eq!(b.check(-2.6e6, 0.0).map(|c| c.0), Some("position x"));
+        assert_eq!(b.check(f64::NAN, 0.0).map(|c| c.0), Some("position x"));
+        assert_eq!(
+            b.check(0.0, f64::NEG_INFINITY).map(|c| c.0),
+            Some("velocity x'")
+        );
+        assert_eq!(b.check(0.0, f64::NAN).map(|c| c.0), Some("velocity x'"));
     }
 }
