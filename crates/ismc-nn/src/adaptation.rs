@@ -23,7 +23,7 @@ pub(crate) struct Adaptation<T, const N: usize> {
     w_decay: SVector<T, N>,
     /// Whether any `lambda_i` is non-zero (without leakage, `W * 1` is skipped: it is exact).
     leaky: bool,
-    /// `Ts gamma` (dimensionless).
+    /// `Ts gamma` (1/s): `km` (mm/s^2) moves by `Ts gamma |theta|`, `theta` in mm/s.
     ts_gamma: T,
     /// `1 - Ts km_leak`, in [0, 1].
     km_decay: T,

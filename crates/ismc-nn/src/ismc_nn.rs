@@ -62,7 +62,8 @@ pub struct IsmcNnConfig<T, const N: usize> {
     /// `ts * lambda_i <= 1`. Default 0 (eq. (20)).
     #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::zeros"))]
     pub lambda: SVector<T, N>,
-    /// Adaptation rate `gamma` of the robust gain, eq. (21) (1/s), > 0. Paper: 0.1.
+    /// Adaptation rate `gamma` of the robust gain, eq. (21) (1/s^2: `km` in mm/s^2 per `theta`
+    /// in mm/s, per second), > 0. Paper: 0.1.
     pub gamma: T,
     /// Initial weights `W(0)` (mm/s^2). Default 0 (the paper).
     #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::zeros"))]

@@ -47,6 +47,10 @@ impl<T: Real> NominalModel<T> {
 /// robust  = -km s(theta) / b0                 s = sign, or sat(theta / phi) in a boundary layer
 /// surface = -(sigma1 + k2 e' - sigma2d' + xi2 theta) / (b0 k1)
 /// ```
+///
+/// In `surface`, `k2 e'`, `sigma2d'` and `xi2 theta` are accelerations (mm/s^2) and `sigma1` is
+/// a position (mm): as in the paper, `sigma1` enters with an implied coefficient of 1 1/s^2
+/// (its Lyapunov function `V3 = sigma1^2 / 2 + theta^2 / 2` adds mm^2 to mm^2/s^2 the same way).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct LawTerms<T> {
     /// Model term `(a1 x' + a0 x + x_d'') / b0` (V): cancels the nominal dynamics.

@@ -51,7 +51,8 @@ pub struct PidConfig<T> {
     /// Derivative gain `kd` (V s/mm), >= 0. Default 0.
     #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::zero"))]
     pub kd: T,
-    /// Set-point weight `c` of the reference velocity in the derivative term, in [0, 1].
+    /// Set-point weight `c` of the reference velocity in the derivative term (dimensionless),
+    /// in [0, 1].
     /// Default 0 (derivative of the measurement alone).
     #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::zero"))]
     pub derivative_setpoint_weight: T,
