@@ -80,7 +80,7 @@ pub enum RunError {
         section: &'static str,
         /// Its sample time (s).
         ts: f64,
-        /// Its gains, as the scenario names them.
+        /// The gains to lower, as the scenario names them.
         gains: &'static str,
     },
     /// The run was stopped before its end; no trace was written.
@@ -561,8 +561,9 @@ impl<const N: usize> Loop<'_, N> {
             return Ok(());
         };
         let (section, gains) = match self.kind {
-            ControllerKind::IsmcNn => ("ismc-nn", "k1, k2, xi1, xi2, l, gamma"),
-            ControllerKind::Ismc => ("ismc-nn", "k1, k2, xi1, xi2, gamma"),
+            // k1 divides the surface term of eq. (22): a larger one is the gentler.
+            ControllerKind::IsmcNn => ("ismc-nn", "k2, xi1, xi2, l, gamma, or a larger k1"),
+            ControllerKind::Ismc => ("ismc-nn", "k2, xi1, xi2, gamma, or a larger k1"),
             ControllerKind::Pid => ("pid", "kp, ki, kd"),
         };
         Err(RunError::Diverged {
