@@ -2,6 +2,7 @@
 
 use crate::delay::DelayLine;
 use crate::error::{ConfigError, finite, non_negative};
+use crate::faults::ActuatorFaults;
 
 /// Actuator parameters, `[actuator]`; every field optional. The defaults are an ideal
 /// actuator (no limits, no delay, no dead zone).
@@ -28,6 +29,11 @@ pub struct ActuatorParams {
     pub delay: usize,
     /// Half-width of the dead zone (V), finite and `>= 0`; default 0.
     pub dead_zone: f64,
+    /// `[actuator.faults]`: an output stuck at a voltage, a dead actuator; default none.
+    /// Checked and applied by [`ActuatorFaults::build`], which needs the run's sample time
+    /// and length.
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "ActuatorFaults::is_none"))]
+    pub faults: ActuatorFaults,
 }
 
 impl ActuatorParams {

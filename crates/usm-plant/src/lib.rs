@@ -62,6 +62,7 @@ pub mod actuator;
 pub mod delay;
 pub mod disturbance;
 pub mod error;
+pub mod faults;
 pub mod friction;
 pub mod integrate;
 pub mod plant;
@@ -76,6 +77,10 @@ pub use disturbance::{
     SineDisturbance, StepDisturbance, SumDisturbance,
 };
 pub use error::{ConfigError, SimError};
+pub use faults::{
+    ActuatorFaultEvents, ActuatorFaultInjector, ActuatorFaults, Dropouts, Interval,
+    SensorFaultEvents, SensorFaultInjector, SensorFaults, Spikes, StuckOutput,
+};
 pub use friction::{
     Friction, FrictionConfig, FrictionEval, FrictionModel, FrictionSign, Karnopp, KarnoppParams,
     LuGre, LuGreParams, NoFriction, Stribeck, StribeckCurve, StribeckParams,

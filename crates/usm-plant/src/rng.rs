@@ -22,6 +22,10 @@ impl StreamId {
     pub const SENSOR_POSITION: Self = Self(1);
     /// The sensor's velocity noise.
     pub const SENSOR_VELOCITY: Self = Self(2);
+    /// The sensor's position spikes (`[sensor.faults] spikes`).
+    pub const SENSOR_SPIKES: Self = Self(3);
+    /// The sensor's lost samples (`[sensor.faults] dropouts`).
+    pub const SENSOR_DROPOUTS: Self = Self(4);
     /// The `k`-th random-noise disturbance term (0-based, in the order the terms appear in the
     /// disturbance tree, depth first) uses `DISTURBANCE_NOISE_BASE + k`.
     pub const DISTURBANCE_NOISE_BASE: u64 = 0x100;

@@ -2,6 +2,7 @@
 
 use crate::delay::DelayLine;
 use crate::error::{ConfigError, non_negative};
+use crate::faults::SensorFaults;
 use crate::rng::{Gaussian, RandomStreams, StreamId};
 
 /// Sensor parameters, `[sensor]`; every field optional. The defaults are an ideal sensor that
@@ -32,6 +33,10 @@ pub struct SensorParams {
     pub measure_velocity: bool,
     /// Standard deviation of the Gaussian velocity noise (mm/s), finite and `>= 0`; default 0.
     pub velocity_noise_std: f64,
+    /// `[sensor.faults]`: a stuck encoder, spikes, lost samples; default none. Checked and
+    /// applied by [`SensorFaults::build`], which needs the run's sample time and length.
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "SensorFaults::is_none"))]
+    pub faults: SensorFaults,
 }
 
 impl Default for SensorParams {
@@ -42,6 +47,7 @@ impl Default for SensorParams {
             delay: 0,
             measure_velocity: true,
             velocity_noise_std: 0.0,
+            faults: SensorFaults::default(),
         }
     }
 }

@@ -76,6 +76,7 @@ fn actuator_dead_zone_saturation_and_delay() {
         u_max: Some(2.0),
         delay: 0,
         dead_zone: 0.1,
+        ..ActuatorParams::default()
     })
     .expect("valid");
     for (cmd, out, sat) in [
