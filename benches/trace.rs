@@ -12,7 +12,9 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use usm_cli::metrics::MetricsAccumulator;
 use usm_cli::parse::{self, Format};
 use usm_cli::runner::{Run, TraceTargets};
-use usm_cli::trace::{Compression, McapOptions, McapTrace, StepRecord, Weights, encode_step};
+use usm_cli::trace::{
+    Compression, Faults, McapOptions, McapTrace, Reported, StepRecord, Weights, encode_step,
+};
 
 /// The paper scenario's trace records: `configs/paper.toml` run by the runner with a CSV trace,
 /// read back (the CSV holds every number exactly).
@@ -47,7 +49,8 @@ fn paper_records() -> Vec<StepRecord> {
                 .map(|x| x.parse().expect("a number"))
                 .collect();
             let get = |name: &str| row[column(name).unwrap_or_else(|| panic!("no {name}"))];
-            let opt = |name: &str| column(name).map(|i| row[i]);
+            let opt =
+                |name: &str| column(name).map_or(Reported::Absent, |i| Reported::Value(row[i]));
             let weights: Vec<f64> = w.iter().map(|&i| row[i]).collect();
             StepRecord {
                 t: get("t"),
@@ -56,7 +59,7 @@ fn paper_records() -> Vec<StepRecord> {
                 a_ref: get("a_ref"),
                 x: get("x"),
                 v: get("v"),
-                x_meas: get("x_meas"),
+                x_meas: Some(get("x_meas")),
                 v_est: opt("v_est"),
                 e: get("e"),
                 u: get("u"),
@@ -65,11 +68,12 @@ fn paper_records() -> Vec<StepRecord> {
                 disturbance: get("disturbance"),
                 sigma1: opt("sigma1"),
                 theta: opt("theta"),
-                km: opt("km"),
+                km: opt("km").value(),
                 w: (!weights.is_empty())
                     .then(|| Weights::new(&weights))
                     .flatten(),
                 f_nn: opt("f_nn"),
+                faults: Faults(get("faults") as u8),
             }
         })
         .collect()
@@ -88,15 +92,15 @@ fn encode_step_f32(r: &StepRecord, out: &mut Vec<u8>) {
         ("a_ref", Some(r.a_ref)),
         ("x", Some(r.x)),
         ("v", Some(r.v)),
-        ("x_meas", Some(r.x_meas)),
-        ("v_est", r.v_est),
+        ("x_meas", r.x_meas),
+        ("v_est", r.v_est.value()),
         ("e", Some(r.e)),
         ("u", Some(r.u)),
         ("u_cmd", Some(r.u_cmd)),
         ("friction", Some(r.friction)),
         ("disturbance", Some(r.disturbance)),
-        ("sigma1", r.sigma1),
-        ("theta", r.theta),
+        ("sigma1", r.sigma1.value()),
+        ("theta", r.theta.value()),
         ("km", r.km),
     ];
     let mut first = true;
@@ -120,7 +124,7 @@ fn encode_step_f32(r: &StepRecord, out: &mut Vec<u8>) {
         }
         out.push(b']');
     }
-    if let Some(x) = r.f_nn {
+    if let Some(x) = r.f_nn.value() {
         out.extend_from_slice(b",\"f_nn\":");
         let _ = CompactFormatter.write_f32(out, x as f32);
     }

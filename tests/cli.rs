@@ -203,7 +203,8 @@ fn run_paper_writes_the_promised_trace() {
             "w0",
             "w1",
             "w2",
-            "f_nn"
+            "f_nn",
+            "faults"
         ]
     );
     let rows: Vec<&str> = lines.collect();
@@ -215,6 +216,8 @@ fn run_paper_writes_the_promised_trace() {
                 Some(i) if i.chars().all(|c| c.is_ascii_digit()) => {
                     value["w"][i.parse::<usize>().expect("index")].as_f64()
                 }
+                // The faults' bits, omitted from the JSON when there are none.
+                _ if *name == "faults" => Some(value[*name].as_f64().unwrap_or(0.0)),
                 _ => value[*name].as_f64(),
             };
             assert_eq!(Some(number), expected, "column {name}");

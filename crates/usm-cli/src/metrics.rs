@@ -31,12 +31,48 @@ pub struct Metrics {
     /// Samples at which the controller output its safe value instead of the law's (a
     /// non-finite or missing input, or a numeric fault).
     pub faults: u64,
+    /// Samples at which each injected sensor or actuator fault acted (`[sensor.faults]`,
+    /// `[actuator.faults]`); all zero without faults.
+    #[serde(default)]
+    pub fault_samples: FaultCounts,
     /// The network weights at the end (mm/s^2), for controllers that have them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub w: Option<Vec<f64>>,
     /// The robust gain `km` at the end (mm/s^2), for controllers that have it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub km: Option<f64>,
+}
+
+/// Samples at which each kind of injected fault acted.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FaultCounts {
+    /// Samples at which the encoder held its last reading (`stuck`).
+    pub stuck_samples: u64,
+    /// Spikes added to the measured position (`spikes`).
+    pub spikes: u64,
+    /// Samples whose measurement arrived as NaN (`dropouts.nan_rate`).
+    pub sensor_nan: u64,
+    /// Samples without a measurement (`dropouts.missing_rate`).
+    pub sensor_missing: u64,
+    /// Samples at which the applied voltage was stuck at a set value (`saturated`).
+    pub actuator_saturated: u64,
+    /// Samples at which the applied voltage was 0 V (`dead`).
+    pub actuator_dead: u64,
+}
+
+impl FaultCounts {
+    /// Each count with its name, as the table and `--json` give them.
+    pub fn named(&self) -> [(&'static str, u64); 6] {
+        [
+            ("stuck_samples", self.stuck_samples),
+            ("spikes", self.spikes),
+            ("sensor_nan", self.sensor_nan),
+            ("sensor_missing", self.sensor_missing),
+            ("actuator_saturated", self.actuator_saturated),
+            ("actuator_dead", self.actuator_dead),
+        ]
+    }
 }
 
 /// Accumulates [`Metrics`] one sample at a time, in constant memory.
@@ -55,6 +91,7 @@ pub struct MetricsAccumulator {
     u_prev: Option<f64>,
     saturated: u64,
     faults: u64,
+    fault_samples: FaultCounts,
 }
 
 impl MetricsAccumulator {
@@ -74,6 +111,7 @@ impl MetricsAccumulator {
             u_prev: None,
             saturated: 0,
             faults: 0,
+            fault_samples: FaultCounts::default(),
         }
     }
 
@@ -98,6 +136,19 @@ impl MetricsAccumulator {
         self.faults += u64::from(fault);
     }
 
+    /// Counts the injected faults of one sample: the encoder stuck, a spike, a NaN or missing
+    /// measurement, the actuator stuck at a voltage or dead.
+    pub fn push_injected(&mut self, f: crate::trace::Faults) {
+        use crate::trace::Faults as F;
+        let c = &mut self.fault_samples;
+        c.stuck_samples += u64::from(f.contains(F::STUCK));
+        c.spikes += u64::from(f.contains(F::SPIKE));
+        c.sensor_nan += u64::from(f.contains(F::SENSOR_NAN));
+        c.sensor_missing += u64::from(f.contains(F::SENSOR_MISSING));
+        c.actuator_saturated += u64::from(f.contains(F::ACTUATOR_SATURATED));
+        c.actuator_dead += u64::from(f.contains(F::ACTUATOR_DEAD));
+    }
+
     /// The metrics so far, with the final weights and robust gain if the controller has them.
     pub fn finish(&self, w: Option<Vec<f64>>, km: Option<f64>) -> Metrics {
         let n = self.n.max(1) as f64;
@@ -112,6 +163,7 @@ impl MetricsAccumulator {
             u_tv: self.tv / (n * self.ts),
             sat_frac: self.saturated as f64 / n,
             faults: self.faults,
+            fault_samples: self.fault_samples,
             w,
             km,
         }

@@ -2,7 +2,7 @@
 
 use std::fmt::Write;
 
-use crate::metrics::Metrics;
+use crate::metrics::{FaultCounts, Metrics};
 
 /// One row of the table: name, unit, and how to read it from the metrics.
 struct Row {
@@ -88,6 +88,19 @@ pub fn table(columns: &[(&str, &Metrics)]) -> String {
         line.extend(columns.iter().map(|(_, m)| number((row.value)(m))));
         line.push(row.unit.to_owned());
         cells.push(line);
+    }
+    // The injected faults' counts, only those some run has.
+    for (i, (name, _)) in FaultCounts::default().named().iter().enumerate() {
+        let counts: Vec<u64> = columns
+            .iter()
+            .map(|(_, m)| m.fault_samples.named()[i].1)
+            .collect();
+        if counts.iter().any(|&n| n > 0) {
+            let mut line = vec![(*name).to_owned()];
+            line.extend(counts.iter().map(|&n| number(Some(n as f64))));
+            line.push("samples".to_owned());
+            cells.push(line);
+        }
     }
     let nodes = columns
         .iter()

@@ -6,14 +6,16 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use ismc_nn::{Controller, Measurement, Reference as Ref, Telemetry};
 use usm_plant::{
-    Actuator, ConfigError, Friction, RandomStreams, Reference, Sensor, SimError, Simulator,
-    Specialised, Trajectory,
+    Actuator, ActuatorFaultInjector, ConfigError, Friction, RandomStreams, Reference, Sensor,
+    SensorFaultInjector, SimError, Simulator, Specialised, Trajectory,
 };
 
 use crate::metrics::{Metrics, MetricsAccumulator};
 use crate::parse::{ScenarioError, Source, WithScenario};
 use crate::scenario::{ControllerKind, Scenario};
-use crate::trace::{McapOptions, StepRecord, TraceError, TraceWriter, Weights, Written};
+use crate::trace::{
+    Faults, McapOptions, Reported, StepRecord, TraceError, TraceWriter, Weights, Written,
+};
 
 /// Where a run writes its traces.
 #[derive(Clone, Debug, Default)]
@@ -155,6 +157,8 @@ struct Parts<const N: usize> {
     reference: Trajectory,
     sensor: Sensor,
     actuator: Actuator,
+    sensor_faults: SensorFaultInjector,
+    actuator_faults: ActuatorFaultInjector,
     samples: u64,
 }
 
@@ -277,6 +281,21 @@ fn build<const N: usize>(
     // Sensor::new and Actuator::new name their section themselves.
     let sensor = Sensor::new(&scenario.sensor, &streams).map_err(|e| plant_error(source, e))?;
     let actuator = Actuator::new(&scenario.actuator).map_err(|e| plant_error(source, e))?;
+    let sensor_faults = scenario
+        .sensor
+        .faults
+        .build(ts, samples, &streams)
+        .map_err(|e| plant_error(source, e.within("sensor.faults")))?;
+    let actuator_faults = scenario
+        .actuator
+        .faults
+        .build(
+            ts,
+            samples,
+            scenario.actuator.u_min,
+            scenario.actuator.u_max,
+        )
+        .map_err(|e| plant_error(source, e.within("actuator.faults")))?;
     Ok(Parts {
         controller,
         mcap_options,
@@ -285,6 +304,8 @@ fn build<const N: usize>(
         reference,
         sensor,
         actuator,
+        sensor_faults,
+        actuator_faults,
         samples,
     })
 }
@@ -329,6 +350,8 @@ pub fn run<const N: usize>(
         reference,
         mut sensor,
         mut actuator,
+        mut sensor_faults,
+        actuator_faults,
         samples,
         ..
     } = parts;
@@ -337,6 +360,8 @@ pub fn run<const N: usize>(
         reference: &reference,
         sensor: &mut sensor,
         actuator: &mut actuator,
+        sensor_faults: &mut sensor_faults,
+        actuator_faults: &actuator_faults,
         ts,
         samples,
         metrics: MetricsAccumulator::new(ts, scenario.metrics.t_settle),
@@ -415,6 +440,8 @@ struct Loop<'a, const N: usize> {
     reference: &'a Trajectory,
     sensor: &'a mut Sensor,
     actuator: &'a mut Actuator,
+    sensor_faults: &'a mut SensorFaultInjector,
+    actuator_faults: &'a ActuatorFaultInjector,
     ts: f64,
     samples: u64,
     metrics: MetricsAccumulator,
@@ -457,6 +484,7 @@ impl<const N: usize> Loop<'_, N> {
             let t = k as f64 * self.ts;
             let r = self.reference.sample(t);
             let measured = self.sensor.measure(plant.x, plant.v);
+            let (received, sensor_fault) = self.sensor_faults.apply(k, measured);
             let out = controller.step(
                 &mut state,
                 &Ref {
@@ -464,9 +492,10 @@ impl<const N: usize> Loop<'_, N> {
                     v: r.v,
                     a: r.a,
                 },
-                &Measurement {
-                    x: measured.x,
-                    v: measured.v,
+                &match received {
+                    Some(m) => Measurement { x: m.x, v: m.v },
+                    // No sample arrived: the controller's input for "no valid position".
+                    None => Measurement::position(f64::NAN),
                 },
             );
             if self.stop.load(Ordering::Relaxed) {
@@ -474,12 +503,12 @@ impl<const N: usize> Loop<'_, N> {
             }
             let u_cmd = out.u();
             let applied = self.actuator.apply(u_cmd);
-            let u = applied.u;
+            let (u, actuator_fault) = self.actuator_faults.apply(k, applied.u);
             let (friction, disturbance) = if k + 1 < self.samples {
-                let report = sim.step(applied.u)?;
+                let report = sim.step(u)?;
                 (report.friction, report.disturbance)
             } else {
-                let forces = sim.forces(applied.u);
+                let forces = sim.forces(u);
                 (forces.friction, forces.disturbance)
             };
             let e = plant.x - r.x;
@@ -491,9 +520,28 @@ impl<const N: usize> Loop<'_, N> {
                 flags.is_saturated() || applied.saturated,
                 flags.is_fault(),
             );
+            let faults = Faults::default()
+                .with(Faults::STUCK, sensor_fault.stuck)
+                .with(Faults::SPIKE, sensor_fault.spike)
+                .with(Faults::SENSOR_NAN, sensor_fault.nan)
+                .with(Faults::SENSOR_MISSING, sensor_fault.missing)
+                .with(Faults::ACTUATOR_SATURATED, actuator_fault.saturated)
+                .with(Faults::ACTUATOR_DEAD, actuator_fault.dead)
+                .with(
+                    Faults::FAULT_INPUT,
+                    flags.contains(ismc_nn::Flags::FAULT_INPUT),
+                )
+                .with(
+                    Faults::FAULT_NUMERIC,
+                    flags.contains(ismc_nn::Flags::FAULT_NUMERIC),
+                );
+            self.metrics.push_injected(faults);
             if let Some(trace) = self.trace.as_deref_mut()
                 && k % self.every == 0
             {
+                // At a safe output the controller computed none of its values but its state
+                // (km, W): they are missing, not zeros.
+                let missing = flags.is_fault();
                 let record = StepRecord {
                     t,
                     x_ref: r.x,
@@ -501,18 +549,19 @@ impl<const N: usize> Loop<'_, N> {
                     a_ref: r.a,
                     x: plant.x,
                     v: plant.v,
-                    x_meas: measured.x,
-                    v_est: out.velocity_estimate(),
+                    x_meas: received.map(|m| m.x),
+                    v_est: Reported::new(out.velocity_estimate(), missing),
                     e,
                     u,
                     u_cmd,
                     friction,
                     disturbance,
-                    sigma1: out.sigma1(),
-                    theta: out.theta(),
+                    sigma1: Reported::new(out.sigma1(), missing),
+                    theta: Reported::new(out.theta(), missing),
                     km: out.km(),
                     w: out.weights().and_then(Weights::new),
-                    f_nn: out.f_nn(),
+                    f_nn: Reported::new(out.f_nn(), missing),
+                    faults,
                 };
                 trace.push(time_ns(k, self.ts), record)?;
                 self.records += 1;

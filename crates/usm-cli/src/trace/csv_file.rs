@@ -1,4 +1,5 @@
-//! The CSV trace: the columns of [`StepRecord`], `w` as `w0, w1, ...`.
+//! The CSV trace: the columns of [`StepRecord`], `w` as `w0, w1, ...`; a value missing at a
+//! sample is an empty cell.
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -32,12 +33,12 @@ struct Columns {
 impl Columns {
     fn of(record: &StepRecord) -> Self {
         Self {
-            v_est: record.v_est.is_some(),
-            sigma1: record.sigma1.is_some(),
-            theta: record.theta.is_some(),
+            v_est: !record.v_est.is_absent(),
+            sigma1: !record.sigma1.is_absent(),
+            theta: !record.theta.is_absent(),
             km: record.km.is_some(),
             w: record.w.map(|w| w.as_slice().len()),
-            f_nn: record.f_nn.is_some(),
+            f_nn: !record.f_nn.is_absent(),
         }
     }
 
@@ -94,34 +95,36 @@ impl CsvTrace {
             first: true,
         };
         let result = (|| {
-            for x in [r.t, r.x_ref, r.v_ref, r.a_ref, r.x, r.v, r.x_meas] {
+            for x in [r.t, r.x_ref, r.v_ref, r.a_ref, r.x, r.v] {
                 row.number(x)?;
             }
+            // No measurement: an empty cell (a NaN measurement is `NaN`).
+            row.value(r.x_meas)?;
             if columns.v_est {
-                row.number(r.v_est.unwrap_or(f64::NAN))?;
+                row.value(r.v_est.value())?;
             }
             for x in [r.e, r.u, r.u_cmd, r.friction, r.disturbance] {
                 row.number(x)?;
             }
             for (present, x) in [
-                (columns.sigma1, r.sigma1),
-                (columns.theta, r.theta),
+                (columns.sigma1, r.sigma1.value()),
+                (columns.theta, r.theta.value()),
                 (columns.km, r.km),
             ] {
                 if present {
-                    row.number(x.unwrap_or(f64::NAN))?;
+                    row.value(x)?;
                 }
             }
             if let Some(n) = columns.w {
                 let w = r.w.as_ref().map_or(&[][..], |w| w.as_slice());
                 for i in 0..n {
-                    row.number(w.get(i).copied().unwrap_or(f64::NAN))?;
+                    row.value(w.get(i).copied())?;
                 }
             }
             if columns.f_nn {
-                row.number(r.f_nn.unwrap_or(f64::NAN))?;
+                row.value(r.f_nn.value())?;
             }
-            row.out.write_all(b"\n")
+            write!(row.out, ",{}\n", r.faults.0)
         })();
         result.map_err(|e| self.pending.io_error(e))
     }
@@ -149,6 +152,20 @@ struct Row<'a> {
 }
 
 impl Row<'_> {
+    /// Appends a number, or an empty cell for a value missing at this sample.
+    fn value(&mut self, x: Option<f64>) -> std::io::Result<()> {
+        match x {
+            Some(x) => self.number(x),
+            None => {
+                if !self.first {
+                    self.out.write_all(b",")?;
+                }
+                self.first = false;
+                Ok(())
+            }
+        }
+    }
+
     /// Appends a number: finite ones as serde_json writes them (shortest round trip), others as
     /// `NaN`, `inf`, `-inf`.
     fn number(&mut self, x: f64) -> std::io::Result<()> {

@@ -9,8 +9,9 @@ use serde_json::ser::{CompactFormatter, Formatter};
 
 use super::pending::PendingFile;
 use super::{
-    Compression, METRICS_SCHEMA, METRICS_TOPIC, McapOptions, SCENARIO_KEY, SCENARIO_METADATA,
-    STEP_SCHEMA, STEP_TOPIC, StepRecord, TraceError, metrics_schema, step_schema,
+    Compression, METRICS_SCHEMA, METRICS_TOPIC, McapOptions, Reported, SCENARIO_KEY,
+    SCENARIO_METADATA, STEP_SCHEMA, STEP_TOPIC, StepRecord, TraceError, metrics_schema,
+    step_schema,
 };
 use crate::metrics::Metrics;
 
@@ -165,15 +166,15 @@ pub fn encode_step(record: &StepRecord, out: &mut Vec<u8>) -> Result<(), TraceEr
     json.field(b",\"a_ref\":", r.a_ref);
     json.field(b",\"x\":", r.x);
     json.field(b",\"v\":", r.v);
-    json.field(b",\"x_meas\":", r.x_meas);
-    json.optional(b",\"v_est\":", r.v_est);
+    json.nullable(b",\"x_meas\":", r.x_meas);
+    json.reported(b",\"v_est\":", r.v_est);
     json.field(b",\"e\":", r.e);
     json.field(b",\"u\":", r.u);
     json.field(b",\"u_cmd\":", r.u_cmd);
     json.field(b",\"friction\":", r.friction);
     json.field(b",\"disturbance\":", r.disturbance);
-    json.optional(b",\"sigma1\":", r.sigma1);
-    json.optional(b",\"theta\":", r.theta);
+    json.reported(b",\"sigma1\":", r.sigma1);
+    json.reported(b",\"theta\":", r.theta);
     json.optional(b",\"km\":", r.km);
     if let Some(w) = &r.w {
         json.out.extend_from_slice(b",\"w\":[");
@@ -185,7 +186,19 @@ pub fn encode_step(record: &StepRecord, out: &mut Vec<u8>) -> Result<(), TraceEr
         }
         json.out.push(b']');
     }
-    json.optional(b",\"f_nn\":", r.f_nn);
+    json.reported(b",\"f_nn\":", r.f_nn);
+    if !r.faults.is_empty() {
+        json.out.extend_from_slice(b",\"faults\":");
+        // An integer below 256: at most three digits.
+        let n = r.faults.0;
+        if n >= 100 {
+            json.out.push(b'0' + n / 100);
+        }
+        if n >= 10 {
+            json.out.push(b'0' + n / 10 % 10);
+        }
+        json.out.push(b'0' + n % 10);
+    }
     json.out.push(b'}');
     Ok(())
 }
@@ -208,6 +221,22 @@ impl Object<'_> {
     fn optional(&mut self, key: &[u8], x: Option<f64>) {
         if let Some(x) = x {
             self.field(key, x);
+        }
+    }
+
+    /// `null` for `None`.
+    #[inline(always)]
+    fn nullable(&mut self, key: &[u8], x: Option<f64>) {
+        self.field(key, x.unwrap_or(f64::NAN));
+    }
+
+    /// Omitted when absent, `null` when missing.
+    #[inline(always)]
+    fn reported(&mut self, key: &[u8], x: Reported) {
+        match x {
+            Reported::Absent => {}
+            Reported::Missing => self.field(key, f64::NAN),
+            Reported::Value(x) => self.field(key, x),
         }
     }
 

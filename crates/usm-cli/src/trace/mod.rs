@@ -35,7 +35,9 @@ pub const SCENARIO_METADATA: &str = "scenario";
 pub const SCENARIO_KEY: &str = "json";
 
 /// One controller sample `k` of a trace: the state at `t_k` and the `u_k` applied on
-/// `[t_k, t_k + Ts)`. Fields a controller does not have are `None` and omitted from the trace.
+/// `[t_k, t_k + Ts)`. Fields a controller does not have are omitted from the trace; values it
+/// did not compute at this sample (it output its safe value) are missing: `null` in JSON, an
+/// empty cell in CSV, never a zero that looks real.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct StepRecord {
     /// Simulated time `t_k` (s).
@@ -50,11 +52,12 @@ pub struct StepRecord {
     pub x: f64,
     /// True velocity `x'` (mm/s).
     pub v: f64,
-    /// Measured position, after the sensor model (mm).
-    pub x_meas: f64,
+    /// Measured position, after the sensor model and its faults (mm); `None` (null) when no
+    /// measurement arrived.
+    pub x_meas: Option<f64>,
     /// The controller's velocity estimate (mm/s), when it estimates one.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub v_est: Option<f64>,
+    #[serde(skip_serializing_if = "Reported::is_absent")]
+    pub v_est: Reported,
     /// Tracking error `e = x - x_d` of eq. (7), on the true position (mm).
     pub e: f64,
     /// The control `u_k` applied to the plant on `[t_k, t_k + Ts)` (V), after the actuator.
@@ -66,20 +69,131 @@ pub struct StepRecord {
     /// Disturbance `d(t_k)` (mm/s^2).
     pub disturbance: f64,
     /// Sliding variable `sigma1` of eq. (8) (mm).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub sigma1: Option<f64>,
+    #[serde(skip_serializing_if = "Reported::is_absent")]
+    pub sigma1: Reported,
     /// Backstepping error `theta` (mm/s).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub theta: Option<f64>,
+    #[serde(skip_serializing_if = "Reported::is_absent")]
+    pub theta: Reported,
     /// Robust gain `km` (mm/s^2).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub km: Option<f64>,
     /// Network weights `W` (mm/s^2).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub w: Option<Weights>,
-    /// Network output `F_NN = W.Phi` (mm/s^2).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub f_nn: Option<f64>,
+    /// Network output `F_NN = W.Phi` of eq. (19) (mm/s^2).
+    #[serde(skip_serializing_if = "Reported::is_absent")]
+    pub f_nn: Reported,
+    /// The faults at this sample; omitted when there are none.
+    #[serde(skip_serializing_if = "Faults::is_empty")]
+    pub faults: Faults,
+}
+
+/// A value a controller computes at each sample, if it has it at all.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum Reported {
+    /// The controller has no such value (the PID has no `sigma1`): omitted from the trace.
+    #[default]
+    Absent,
+    /// The controller has it but did not compute it at this sample (it output its safe value):
+    /// `null` in JSON, an empty cell in CSV.
+    Missing,
+    /// The value (in the field's unit).
+    Value(f64),
+}
+
+impl Reported {
+    /// `Absent` for `None`, `Missing` if `missing`, else the value.
+    pub fn new(value: Option<f64>, missing: bool) -> Self {
+        match value {
+            None => Self::Absent,
+            Some(_) if missing => Self::Missing,
+            Some(x) => Self::Value(x),
+        }
+    }
+
+    /// Whether the controller has no such value.
+    pub fn is_absent(&self) -> bool {
+        matches!(self, Self::Absent)
+    }
+
+    /// The value, if there is one at this sample.
+    pub fn value(self) -> Option<f64> {
+        match self {
+            Self::Value(x) => Some(x),
+            Self::Absent | Self::Missing => None,
+        }
+    }
+}
+
+impl Serialize for Reported {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Self::Value(x) => serializer.serialize_f64(*x),
+            Self::Absent | Self::Missing => serializer.serialize_none(),
+        }
+    }
+}
+
+/// The faults of one sample, as bits (an integer in the trace, 0 = none): what the sensor and
+/// the actuator suffered, and whether the controller output its safe value.
+///
+/// | bit | value | name | meaning |
+/// | --- | --- | --- | --- |
+/// | 0 | 1 | `stuck` | the encoder held its last reading (`[sensor.faults] stuck`) |
+/// | 1 | 2 | `spike` | a spike was added to the measured position |
+/// | 2 | 4 | `sensor_nan` | the measurement arrived as NaN |
+/// | 3 | 8 | `sensor_missing` | no measurement arrived |
+/// | 4 | 16 | `actuator_saturated` | the applied voltage was stuck at a set value |
+/// | 5 | 32 | `actuator_dead` | the applied voltage was 0 V (a dead actuator) |
+/// | 6 | 64 | `fault_input` | the controller output its safe value: an input was not finite or missing |
+/// | 7 | 128 | `fault_numeric` | the controller output its safe value: a computed value was not finite |
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct Faults(pub u8);
+
+impl Faults {
+    /// The encoder held its last reading.
+    pub const STUCK: Self = Self(1 << 0);
+    /// A spike was added to the measured position.
+    pub const SPIKE: Self = Self(1 << 1);
+    /// The measurement arrived as NaN.
+    pub const SENSOR_NAN: Self = Self(1 << 2);
+    /// No measurement arrived.
+    pub const SENSOR_MISSING: Self = Self(1 << 3);
+    /// The applied voltage was stuck at a set value.
+    pub const ACTUATOR_SATURATED: Self = Self(1 << 4);
+    /// The applied voltage was 0 V.
+    pub const ACTUATOR_DEAD: Self = Self(1 << 5);
+    /// The controller output its safe value: an input was not finite, or missing.
+    pub const FAULT_INPUT: Self = Self(1 << 6);
+    /// The controller output its safe value: a computed value was not finite.
+    pub const FAULT_NUMERIC: Self = Self(1 << 7);
+
+    /// Whether no fault happened.
+    pub fn is_empty(&self) -> bool {
+        self.0 == 0
+    }
+
+    /// Whether every fault of `other` happened.
+    pub fn contains(self, other: Self) -> bool {
+        self.0 & other.0 == other.0
+    }
+
+    /// `other` added if `on`.
+    #[must_use]
+    pub fn with(self, other: Self, on: bool) -> Self {
+        if on { Self(self.0 | other.0) } else { self }
+    }
+
+    /// Whether the controller output its safe value.
+    pub fn is_safe_output(self) -> bool {
+        self.0 & (Self::FAULT_INPUT.0 | Self::FAULT_NUMERIC.0) != 0
+    }
+}
+
+impl Serialize for Faults {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_u8(self.0)
+    }
 }
 
 /// The network weights `W` of one sample (mm/s^2), up to [`MAX_NODES`] of them, held by
@@ -114,7 +228,7 @@ impl Serialize for Weights {
 }
 
 /// The field names of [`StepRecord`], in order (`w` stands for the array).
-pub const STEP_FIELDS: [&str; 18] = [
+pub const STEP_FIELDS: [&str; 19] = [
     "t",
     "x_ref",
     "v_ref",
@@ -133,11 +247,14 @@ pub const STEP_FIELDS: [&str; 18] = [
     "km",
     "w",
     "f_nn",
+    "faults",
 ];
 
 /// The JSON Schema of `usm.Step`, with every field's unit in its description.
 pub fn step_schema() -> serde_json::Value {
     let number = |d: &str| serde_json::json!({ "type": "number", "description": d });
+    // null: not computed at this sample (a fault), or, for x_meas, no measurement arrived.
+    let nullable = |d: &str| serde_json::json!({ "type": ["number", "null"], "description": d });
     serde_json::json!({
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "title": STEP_SCHEMA,
@@ -150,19 +267,25 @@ pub fn step_schema() -> serde_json::Value {
             "a_ref": number("reference acceleration x_d'' (mm/s^2)"),
             "x": number("true position (mm)"),
             "v": number("true velocity (mm/s)"),
-            "x_meas": number("measured position (mm)"),
-            "v_est": number("controller's velocity estimate (mm/s)"),
+            "x_meas": nullable("measured position (mm); null: no measurement arrived"),
+            "v_est": nullable("controller's velocity estimate (mm/s); null: not computed"),
             "e": number("tracking error x - x_d (mm)"),
             "u": number("control applied to the plant, after the actuator (V)"),
             "u_cmd": number("controller's command, before the actuator (V)"),
             "friction": number("friction force F (mm/s^2)"),
             "disturbance": number("disturbance d (mm/s^2)"),
-            "sigma1": number("sliding variable sigma1, eq. (8) (mm)"),
-            "theta": number("backstepping error theta (mm/s)"),
+            "sigma1": nullable("sliding variable sigma1, eq. (8) (mm); null: not computed"),
+            "theta": nullable("backstepping error theta (mm/s); null: not computed"),
             "km": number("robust gain km (mm/s^2)"),
             "w": { "type": "array", "items": { "type": "number" },
                    "description": "network weights W (mm/s^2)" },
-            "f_nn": number("network output W.Phi (mm/s^2)"),
+            "f_nn": nullable("network output W.Phi (mm/s^2); null: not computed"),
+            "faults": { "type": "integer", "minimum": 1, "maximum": 255,
+                        "description": "faults at this sample, bits (omitted when none): \
+                            1 encoder stuck, 2 spike, 4 measurement NaN, 8 measurement missing, \
+                            16 actuator stuck at a voltage, 32 actuator dead, \
+                            64 controller safe output on a bad input, \
+                            128 controller safe output on a numeric fault" },
         },
         "required": ["t", "x_ref", "v_ref", "a_ref", "x", "v", "x_meas", "e", "u", "u_cmd",
                      "friction", "disturbance"],
@@ -188,6 +311,9 @@ pub fn metrics_schema() -> serde_json::Value {
             "u_tv": number("total variation of u per second (V/s)"),
             "sat_frac": number("fraction of samples with u limited"),
             "faults": { "type": "integer", "description": "samples with the controller's safe output" },
+            "fault_samples": { "type": "object",
+                               "description": "samples with each injected fault",
+                               "additionalProperties": { "type": "integer" } },
             "w": { "type": "array", "items": { "type": "number" },
                    "description": "final network weights (mm/s^2)" },
             "km": number("final robust gain (mm/s^2)"),
@@ -321,18 +447,19 @@ mod tests {
             a_ref: -t.sin(),
             x: 0.9 * t.sin(),
             v: 0.9 * t.cos(),
-            x_meas: 0.9 * t.sin(),
-            v_est: None,
+            x_meas: Some(0.9 * t.sin()),
+            v_est: Reported::Absent,
             e: -0.1 * t.sin(),
             u: 0.1 * k as f64,
             u_cmd: 0.1 * k as f64,
             friction: -1.0,
             disturbance: 0.0,
-            sigma1: Some(1.0 / 3.0),
-            theta: Some(-2.5),
+            sigma1: Reported::Value(1.0 / 3.0),
+            theta: Reported::Value(-2.5),
             km: Some(0.01),
             w: Weights::new(w),
-            f_nn: Some(1.5),
+            f_nn: Reported::Value(1.5),
+            faults: Faults::default(),
         }
     }
 
@@ -418,22 +545,33 @@ mod tests {
             f64::NEG_INFINITY,
         ];
         let mut buffer = Vec::new();
-        for k in 0..512_usize {
+        for k in 0..1024_usize {
             let pick = |i: usize| awkward[(k * 7 + i * 3) % awkward.len()];
             let some = |bit: usize, x: f64| (k >> bit & 1 == 1).then_some(x);
+            // Absent, missing, or a value, by two bits of k.
+            let reported = |bit: usize, x: f64| match (k >> bit & 1, k >> (bit + 4) & 1) {
+                (0, _) => Reported::Absent,
+                (1, 0) => Reported::Value(x),
+                _ => Reported::Missing,
+            };
             let w: Vec<f64> = (0..k % 9).map(pick).collect();
             let mut r = record(k, &w);
             r.x = pick(0);
             r.e = pick(1);
             r.u = pick(2);
             r.friction = pick(3);
-            r.v_est = some(0, pick(4));
-            r.sigma1 = some(1, pick(5));
-            r.theta = some(2, pick(6));
+            r.v_est = reported(0, pick(4));
+            r.sigma1 = reported(1, pick(5));
+            r.theta = reported(2, pick(6));
             r.km = some(3, pick(7));
-            r.f_nn = some(4, pick(8));
+            r.f_nn = reported(4, pick(8));
+            r.x_meas = (k % 5 != 0).then(|| pick(9));
             if k >> 5 & 1 == 1 {
                 r.w = None;
+            }
+            if k >> 6 & 1 == 1 {
+                // Every width of the integer: 1, 2 and 3 digits.
+                r.faults = Faults([1, 64, 255, 8, 130, 37][k % 6]);
             }
             buffer.clear();
             encode_step(&r, &mut buffer).expect("encodes");
@@ -534,7 +672,7 @@ mod tests {
         assert_eq!(
             lines.next(),
             Some(
-                "t,x_ref,v_ref,a_ref,x,v,x_meas,e,u,u_cmd,friction,disturbance,sigma1,theta,km,w0,w1,f_nn"
+                "t,x_ref,v_ref,a_ref,x,v,x_meas,e,u,u_cmd,friction,disturbance,sigma1,theta,km,w0,w1,f_nn,faults"
             )
         );
         let row: Vec<f64> = lines
