@@ -32,7 +32,10 @@ pub struct ActuatorParams {
     /// `[actuator.faults]`: an output stuck at a voltage, a dead actuator; default none.
     /// Checked and applied by [`ActuatorFaults::build`], which needs the run's sample time
     /// and length.
-    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "ActuatorFaults::is_none"))]
+    #[cfg_attr(
+        feature = "serde",
+        serde(skip_serializing_if = "ActuatorFaults::is_none")
+    )]
     pub faults: ActuatorFaults,
 }
 

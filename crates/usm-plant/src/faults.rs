@@ -249,8 +249,8 @@ impl ActuatorFaults {
                     format!(
                         "an interval that does not overlap saturated[{i}] \
                          ([{}, {}) s): the actuator cannot be dead and stuck at once",
-                        a0 as f64 * ts,
-                        a1 as f64 * ts
+                        seconds(a0 as f64 * ts),
+                        seconds(a1 as f64 * ts)
                     ),
                 ));
             }
@@ -263,6 +263,12 @@ impl ActuatorFaults {
             dead,
         })
     }
+}
+
+/// A time (s) as a person reads it: `k Ts` to 12 significant digits (2.502, not
+/// 2.5020000000000002).
+fn seconds(t: f64) -> f64 {
+    format!("{t:.11e}").parse().unwrap_or(t)
 }
 
 /// Checks that `p` is a probability.
@@ -287,7 +293,8 @@ fn windows(
     ts: f64,
     samples: u64,
 ) -> Result<Vec<(u64, u64)>, ConfigError> {
-    let end = samples as f64 * ts;
+    let end = seconds(samples as f64 * ts);
+    let last = seconds(samples.saturating_sub(1) as f64 * ts);
     let mut out: Vec<(u64, u64)> = Vec::new();
     for (i, (t0, duration)) in intervals.enumerate() {
         let name = |field: &str| format!("{key}[{i}].{field}");
@@ -308,7 +315,7 @@ fn windows(
                 duration,
                 format!(
                     "an interval that ends by the end of the run: t0 + duration <= {end} s \
-                     (t0 = {t0} s)"
+                     (t0 = {t0} s; the last sample is at {last} s)"
                 ),
             ));
         }
@@ -323,7 +330,7 @@ fn windows(
                     "a start at or after the end of {key}[{}] ({} s): intervals in time order, \
                      not overlapping",
                     i - 1,
-                    prev_end as f64 * ts
+                    seconds(prev_end as f64 * ts)
                 ),
             ));
         }
@@ -381,7 +388,11 @@ impl SensorFaultInjector {
             let bits = rng.next_u64();
             if unit_open0(bits) <= s.rate {
                 // The lowest bit, which unit_open0 does not use, gives the sign.
-                out.x += if bits & 1 == 1 { s.amplitude } else { -s.amplitude };
+                out.x += if bits & 1 == 1 {
+                    s.amplitude
+                } else {
+                    -s.amplitude
+                };
                 events.spike = true;
             }
         }
@@ -475,7 +486,9 @@ mod tests {
             stuck: vec![interval(0.010, 0.005)],
             ..SensorFaults::default()
         };
-        let mut f = faults.build(TS, 100, &RandomStreams::new(1)).expect("valid");
+        let mut f = faults
+            .build(TS, 100, &RandomStreams::new(1))
+            .expect("valid");
         let mut held = Vec::new();
         for k in 0..100u64 {
             let x = k as f64; // a reading that changes every sample
@@ -577,7 +590,10 @@ mod tests {
         };
         assert_eq!(param(sensor(spikes(1.5, 1.0))), "spikes.rate");
         assert_eq!(param(sensor(spikes(f64::NAN, 1.0))), "spikes.rate");
-        assert_eq!(param(sensor(spikes(0.1, f64::INFINITY))), "spikes.amplitude");
+        assert_eq!(
+            param(sensor(spikes(0.1, f64::INFINITY))),
+            "spikes.amplitude"
+        );
         let drop = |nan_rate, missing_rate| SensorFaults {
             dropouts: Some(Dropouts {
                 nan_rate,

@@ -35,7 +35,10 @@ pub struct SensorParams {
     pub velocity_noise_std: f64,
     /// `[sensor.faults]`: a stuck encoder, spikes, lost samples; default none. Checked and
     /// applied by [`SensorFaults::build`], which needs the run's sample time and length.
-    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "SensorFaults::is_none"))]
+    #[cfg_attr(
+        feature = "serde",
+        serde(skip_serializing_if = "SensorFaults::is_none")
+    )]
     pub faults: SensorFaults,
 }
 
