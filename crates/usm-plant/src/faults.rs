@@ -582,7 +582,7 @@ mod tests {
     #[test]
     fn bad_settings_are_errors_that_name_the_key() {
         let streams = RandomStreams::new(0);
-        let sensor = |f: SensorFaults| f.build(TS, 1000, &streams).err().expect("refused");
+        let sensor = |f: SensorFaults| f.build(TS, 1000, &streams).expect_err("refused");
         let param = |e: ConfigError| e.param().expect("names a key").to_owned();
         let spikes = |rate, amplitude| SensorFaults {
             spikes: Some(Spikes { rate, amplitude }),
@@ -624,8 +624,7 @@ mod tests {
         );
         let actuator = |f: ActuatorFaults| {
             f.build(TS, 1000, Some(-5.0), Some(5.0))
-                .err()
-                .expect("refused")
+                .expect_err("refused")
         };
         let sat = |u| ActuatorFaults {
             saturated: vec![StuckOutput {

@@ -124,7 +124,7 @@ impl CsvTrace {
             if columns.f_nn {
                 row.value(r.f_nn.value())?;
             }
-            write!(row.out, ",{}\n", r.faults.0)
+            writeln!(row.out, ",{}", r.faults.0)
         })();
         result.map_err(|e| self.pending.io_error(e))
     }
