@@ -397,6 +397,11 @@ fn bad_fault_settings_are_refused_with_the_key() {
             "sign",
             "",
         ),
+        (
+            "sensor.faults.spikes=0.1",
+            "sensor.faults.spikes",
+            "{ rate = ..., amplitude = ... }",
+        ),
     ] {
         let out = usm(&["check", file, "--set", set], dir.path());
         let stderr = text(&out.stderr);

@@ -25,7 +25,10 @@ use crate::sensor::Measurement;
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(deny_unknown_fields)
+    serde(
+        deny_unknown_fields,
+        expecting = "an interval { t0 = ..., duration = ... } in seconds"
+    )
 )]
 pub struct Interval {
     /// Start (s), finite and `>= 0`; rounded to the nearest controller sample.
@@ -44,7 +47,10 @@ pub struct Interval {
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(deny_unknown_fields)
+    serde(
+        deny_unknown_fields,
+        expecting = "an interval with a voltage { t0 = ..., duration = ..., u = ... } in s, s, V"
+    )
 )]
 pub struct StuckOutput {
     /// Start (s), as [`Interval::t0`].
@@ -62,7 +68,10 @@ pub struct StuckOutput {
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(deny_unknown_fields)
+    serde(
+        deny_unknown_fields,
+        expecting = "spikes { rate = ..., amplitude = ... }: a probability per sample and mm"
+    )
 )]
 pub struct Spikes {
     /// Probability of a spike at each sample, in `[0, 1]`.
@@ -78,7 +87,11 @@ pub struct Spikes {
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(deny_unknown_fields, default)
+    serde(
+        deny_unknown_fields,
+        default,
+        expecting = "dropouts { nan_rate = ..., missing_rate = ... }: probabilities per sample"
+    )
 )]
 pub struct Dropouts {
     /// Probability that a sample's measurement is NaN, in `[0, 1]`; default 0.
@@ -100,7 +113,11 @@ pub struct Dropouts {
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(deny_unknown_fields, default)
+    serde(
+        deny_unknown_fields,
+        default,
+        expecting = "a table of sensor faults: stuck, spikes, dropouts"
+    )
 )]
 pub struct SensorFaults {
     /// Intervals over which the position reading holds the value it had at the sample before
@@ -129,7 +146,11 @@ pub struct SensorFaults {
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(deny_unknown_fields, default)
+    serde(
+        deny_unknown_fields,
+        default,
+        expecting = "a table of actuator faults: saturated, dead"
+    )
 )]
 pub struct ActuatorFaults {
     /// Intervals over which the applied voltage is stuck at a given `u`. In time order, not
