@@ -311,3 +311,222 @@ fn compare_reports_a_diverged_controller_and_the_others() {
     assert!(table.contains("diverged"), "{table}");
     assert!(files_in(dir.path()).is_empty());
 }
+
+/// Runs the binary, but gives up after `secs` seconds: a run that should be refused before it
+/// simulates must not be left to simulate for hours.
+fn usm_within(args: &[&str], dir: &Path, secs: u64) -> Output {
+    use std::process::Stdio;
+    let mut child = Command::new(BIN)
+        .args(args)
+        .current_dir(dir)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    let start = std::time::Instant::now();
+    while child.try_wait().expect("wait").is_none() {
+        if start.elapsed().as_secs() >= secs {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("usm-cli {args:?} still ran after {secs} s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    child.wait_with_output().expect("output")
+}
+
+/// The number just before `suffix` in `message`, e.g. 171 in "about 171 GB as MCAP".
+fn number_before(message: &str, suffix: &str) -> f64 {
+    let end = message
+        .find(suffix)
+        .unwrap_or_else(|| panic!("no {suffix:?} in: {message}"));
+    let start = message[..end].rfind(' ').map_or(0, |i| i + 1);
+    message[start..end]
+        .parse()
+        .unwrap_or_else(|e| panic!("{:?}: {e}", &message[start..end]))
+}
+
+/// The smallest `trace.every` that keeps at most `max` of `samples` samples (samples 0,
+/// every, 2 every, ...), by search: independent of the program's arithmetic.
+fn smallest_every(samples: u64, max: u64) -> u64 {
+    (1..)
+        .find(|every| samples.div_ceil(*every) <= max)
+        .expect("some every")
+}
+
+/// `duration = 5e4` s at the paper's ts = 1e-4 s with `trace.every = 1`: 5e8 + 1 samples (5e9
+/// RK4 steps, under the limit of 1e10), all of them records, a trace of about 80 GB of MCAP and
+/// 180 GB of CSV. Refused with exit 2
+/// before anything is simulated or written (within seconds, no file left), at `trace.every`,
+/// with the records, the estimated sizes (within 25 % of those of a short run of the same
+/// scenario scaled up) and what to do.
+#[test]
+fn a_trace_over_the_record_limit_is_refused_before_simulating() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let paper = configs().join("paper.toml");
+    let paper = paper.to_str().expect("utf-8");
+
+    // The bytes per record of this scenario's traces, from a run of 0.5 s: 5001 records.
+    let out = usm(
+        &[
+            "run",
+            paper,
+            "--set",
+            "duration=0.5",
+            "-o",
+            "short.mcap",
+            "--csv",
+            "short.csv",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let per_record = |name: &str| {
+        std::fs::metadata(dir.path().join(name))
+            .expect("written")
+            .len() as f64
+            / 5001.0
+    };
+    let (mcap_per_record, csv_per_record) = (per_record("short.mcap"), per_record("short.csv"));
+    std::fs::remove_file(dir.path().join("short.mcap")).expect("remove");
+    std::fs::remove_file(dir.path().join("short.csv")).expect("remove");
+
+    let samples = 500_000_001_u64; // t = 0, 1e-4, ..., 5e4 s
+    let out = usm_within(
+        &[
+            "run",
+            paper,
+            "--set",
+            "duration=5e4",
+            "-o",
+            "long.mcap",
+            "--csv",
+            "long.csv",
+        ],
+        dir.path(),
+        30,
+    );
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(out.stdout.is_empty(), "printed: {}", text(&out.stdout));
+    assert!(err.contains("trace.every"), "names the key: {err}");
+    assert!(err.contains(&samples.to_string()), "the records: {err}");
+    assert!(err.contains("100000000 records"), "the limit: {err}");
+    let every = smallest_every(samples, 100_000_000);
+    assert_eq!(every, 6);
+    assert!(err.contains(&format!("trace.every = {every}")), "{err}");
+    assert!(err.contains("--no-trace"), "{err}");
+    assert!(err.contains("shorter `duration`"), "{err}");
+    for (suffix, per_record) in [
+        (" GB as MCAP", mcap_per_record),
+        (" GB as CSV", csv_per_record),
+    ] {
+        let estimate = number_before(&err, suffix) * 1e9;
+        let expected = per_record * samples as f64;
+        assert!(
+            (estimate / expected - 1.0).abs() < 0.25,
+            "{suffix}: {estimate:e} B estimated, {expected:e} B expected: {err}"
+        );
+    }
+    let left = files_in(dir.path());
+    assert!(left.is_empty(), "left behind: {left:?}");
+
+    // A CSV alone is a trace too.
+    let out = usm_within(
+        &[
+            "run",
+            paper,
+            "--set",
+            "duration=5e4",
+            "--no-trace",
+            "--csv",
+            "long.csv",
+        ],
+        dir.path(),
+        30,
+    );
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains(" GB as CSV"), "{err}");
+    assert!(!err.contains(" GB as MCAP"), "no MCAP was asked for: {err}");
+    assert!(files_in(dir.path()).is_empty());
+}
+
+/// The PID of paper-pid.toml with kp = 1e6 V/mm diverges within a millisecond. Over 5e4 s it
+/// has 5e8 + 1 samples: with a trace, refused (exit 2); with `--no-trace`, in `compare` (which
+/// writes no trace) and in `check`, the trace's limit does not apply: the run starts, and ends
+/// at the divergence (exit 1), long before its end.
+#[test]
+fn no_trace_and_compare_are_not_held_to_the_trace_limit() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let pid = configs().join("paper-pid.toml");
+    let pid = pid.to_str().expect("utf-8");
+    let set = ["--set", "duration=5e4", "--set", "controller.pid.kp=1e6"];
+    let with = |args: &[&str]| {
+        let mut all = args.to_vec();
+        all.extend_from_slice(&set);
+        usm_within(&all, dir.path(), 60)
+    };
+    let traced = with(&["run", pid, "-o", "pid.mcap"]);
+    assert_eq!(traced.status.code(), Some(2), "{}", text(&traced.stderr));
+    assert!(text(&traced.stderr).contains("trace.every"));
+
+    for args in [
+        &["run", pid, "--no-trace"][..],
+        &["compare", pid, "--controllers", "pid"][..],
+    ] {
+        let out = with(args);
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains("diverged at t = "), "{args:?}: {err}");
+        assert!(!err.contains("trace.every"), "{args:?}: {err}");
+    }
+    let check = with(&["check", pid]);
+    assert!(check.status.success(), "{}", text(&check.stderr));
+    assert!(files_in(dir.path()).is_empty());
+}
+
+/// What `run` checks before simulating, through the library: at `trace.every = 3` and
+/// ts = 1e-4 s, 29999.9997 s is samples k = 0 ..= 299 999 997 and records k = 0, 3, ...,
+/// 299 999 997: 1e8, the limit, accepted; 30000 s is k = 0 ..= 3e8 and 1e8 + 1 records,
+/// refused, for an MCAP or a CSV trace, and accepted without a trace.
+#[test]
+fn the_record_limit_at_its_boundary() {
+    use usm_cli::parse::{self, Format, Override, ScenarioError, Source, WithScenario};
+    use usm_cli::runner::{self, MAX_TRACE_RECORDS, TraceTargets};
+    use usm_cli::scenario::Scenario;
+
+    struct CheckRun<'a>(&'a TraceTargets);
+    impl WithScenario for CheckRun<'_> {
+        type Output = Result<(), ScenarioError>;
+        fn call<const N: usize>(self, scenario: Scenario<N>, source: &Source) -> Self::Output {
+            let kind = scenario.controller.kind;
+            runner::check_run(&scenario, source, kind, Path::new("."), self.0)
+        }
+    }
+    assert_eq!(MAX_TRACE_RECORDS, 100_000_000);
+    let bytes = std::fs::read(configs().join("paper.toml")).expect("paper.toml");
+    let check = |duration: &str, targets: &TraceTargets| {
+        let set: Vec<Override> = [format!("duration={duration}"), "trace.every=3".to_owned()]
+            .iter()
+            .map(|s| s.parse().expect("override"))
+            .collect();
+        parse::parse(&bytes, Format::Toml, &set, CheckRun(targets)).expect("parses")
+    };
+    let mcap = TraceTargets {
+        mcap: Some("t.mcap".into()),
+        csv: None,
+    };
+    let csv = TraceTargets {
+        mcap: None,
+        csv: Some("t.csv".into()),
+    };
+    for targets in [&mcap, &csv] {
+        check("29999.9997", targets).expect("1e8 records: at the limit");
+        let err = check("30000", targets).expect_err("1e8 + 1 records");
+        assert_eq!(err.path.as_deref(), Some("trace.every"), "{err}");
+        assert!(err.message.contains("100000001 records"), "{err}");
+        assert!(err.message.contains("trace.every = 4"), "{err}");
+    }
+    check("30000", &TraceTargets::default()).expect("no trace: no limit");
+}

@@ -13,7 +13,9 @@ use usm_plant::{
 use crate::metrics::{Metrics, MetricsAccumulator};
 use crate::parse::{ScenarioError, Source, WithScenario};
 use crate::scenario::{ControllerKind, Scenario};
-use crate::trace::{McapOptions, StepRecord, TraceError, TraceWriter, Weights, Written};
+use crate::trace::{
+    Compression, McapOptions, StepRecord, TraceError, TraceWriter, Weights, Written,
+};
 
 /// Where a run writes its traces.
 #[derive(Clone, Debug, Default)]
@@ -226,6 +228,108 @@ impl DivergenceBounds {
     }
 }
 
+/// The most records a trace may hold: 1e8. A run whose trace would hold more is refused before
+/// it simulates ([`check_run`]), so that a long `duration` at a short sample time cannot fill
+/// the disk: a run of 1e9 samples (the most a run may have) with `trace.every = 1` would write
+/// about 160 GB of MCAP and 350 GB of CSV.
+///
+/// A record of configs/paper.toml (ISMC-NN with 3 nodes, 19 numbers) takes 163 bytes of MCAP
+/// with zstd (the default), 288 with LZ4, 522 uncompressed, and 353 bytes of CSV; one of
+/// configs/realistic.toml (20 numbers) 169, 295, 531 and 354; one of configs/paper-pid.toml
+/// (12 numbers) 107, 180, 348 and 214 (each measured on 50 001 records). So 1e8 records of the
+/// paper scenario are about 16 GB of MCAP (52 GB uncompressed) and 35 GB of CSV: 2.8 h of
+/// samples at Ts = 1e-4 s with `trace.every = 1`, 28 h with `trace.every = 10`. The limit
+/// applies only when a trace is written: not to `run --no-trace` without `--csv`, nor to
+/// `compare`.
+pub const MAX_TRACE_RECORDS: u64 = 100_000_000;
+
+/// The records a trace of `samples` controller samples holds when it keeps every `every`-th
+/// (`trace.every`): the samples k = 0, every, 2 every, ... below `samples`, that is
+/// ceil(samples / every). An `every` of 0 (refused by the scenario's checks) counts as 1.
+pub fn trace_records(samples: u64, every: u64) -> u64 {
+    samples.div_ceil(every.max(1))
+}
+
+/// The smallest `trace.every` that keeps a trace of `samples` samples within `max` records
+/// (`max` >= 1): ceil(samples / every) <= max exactly when every > (samples - 1) / max.
+fn every_within(samples: u64, max: u64) -> u64 {
+    samples.saturating_sub(1) / max.max(1) + 1
+}
+
+/// The numbers one trace record of `kind` holds: t, the reference's x, v, a, the plant's x and
+/// v, the measured x, e, u, u_cmd, the friction and the disturbance; the velocity estimate when
+/// the controller estimates one; ISMC's sigma1, theta and km; ISMC-NN's N weights and F_NN.
+fn record_numbers<const N: usize>(scenario: &Scenario<N>, kind: ControllerKind) -> u64 {
+    let estimated = |velocity: Option<&ismc_nn::VelocitySource<f64>>| {
+        u64::from(matches!(
+            velocity,
+            Some(ismc_nn::VelocitySource::Estimated { .. })
+        ))
+    };
+    let ismc = scenario.controller.ismc_nn.as_ref().map(|c| &c.velocity);
+    let pid = scenario.controller.pid.as_ref().map(|c| &c.velocity);
+    12 + match kind {
+        ControllerKind::IsmcNn => estimated(ismc) + 3 + N as u64 + 1,
+        ControllerKind::Ismc => estimated(ismc) + 3,
+        ControllerKind::Pid => estimated(pid),
+    }
+}
+
+/// Bytes a number of a record takes in an MCAP trace compressed with `compression`, and in a
+/// CSV trace: the figures of [`MAX_TRACE_RECORDS`] per number, rounded up, for estimates.
+fn bytes_per_number(compression: Option<Compression>) -> f64 {
+    match compression {
+        Some(Compression::Zstd) => 9.0,
+        Some(Compression::Lz4) => 16.0,
+        Some(Compression::None) => 30.0,
+        // CSV
+        None => 19.0,
+    }
+}
+
+/// A trace of more than [`MAX_TRACE_RECORDS`] records is refused at `trace.every`, with its
+/// records, its estimated sizes and what to do; without a trace there is no limit.
+fn check_trace_size<const N: usize>(
+    parts: &Parts<N>,
+    source: &Source,
+    kind: ControllerKind,
+    targets: &TraceTargets,
+) -> Result<(), ScenarioError> {
+    let every = parts.resolved.trace.every;
+    let records = trace_records(parts.samples, every);
+    if records <= MAX_TRACE_RECORDS || (targets.mcap.is_none() && targets.csv.is_none()) {
+        return Ok(());
+    }
+    let numbers = record_numbers(&parts.resolved, kind) as f64;
+    let gb = |format| records as f64 * numbers * bytes_per_number(format) / 1e9;
+    let compression = parts.mcap_options.compression;
+    let mut sizes = Vec::new();
+    if targets.mcap.is_some() {
+        sizes.push(format!(
+            "{:.0} GB as MCAP ({})",
+            gb(Some(compression)),
+            compression.name()
+        ));
+    }
+    if targets.csv.is_some() {
+        sizes.push(format!("{:.0} GB as CSV", gb(None)));
+    }
+    Err(source.error_at(
+        "trace.every",
+        format!(
+            "found {every}, which keeps {records} records of the {samples} samples \
+             (duration = {duration} s at ts = {ts} s), about {sizes}: a trace holds at most \
+             {MAX_TRACE_RECORDS} records; expected trace.every = {needed} or more, a shorter \
+             `duration`, or --no-trace (without --csv) to run without a trace",
+            samples = parts.samples,
+            duration = ismc_nn::Number(parts.resolved.duration),
+            ts = parts.ts,
+            sizes = sizes.join(" and "),
+            needed = every_within(parts.samples, MAX_TRACE_RECORDS),
+        ),
+    ))
+}
+
 /// A built controller of any kind.
 enum Built<const N: usize> {
     IsmcNn(ismc_nn::IsmcNn<f64, N>),
@@ -399,14 +503,28 @@ pub fn check<const N: usize>(
     build(scenario, source, kind, base_dir).map(|_| ())
 }
 
+/// Checks everything [`run`] checks before its first sample, without simulating: [`check`],
+/// and a trace to `targets` within [`MAX_TRACE_RECORDS`] (no limit when `targets` has no file).
+pub fn check_run<const N: usize>(
+    scenario: &Scenario<N>,
+    source: &Source,
+    kind: ControllerKind,
+    base_dir: &Path,
+    targets: &TraceTargets,
+) -> Result<(), ScenarioError> {
+    let parts = build(scenario, source, kind, base_dir)?;
+    check_trace_size(&parts, source, kind, targets)
+}
+
 /// Runs `scenario` with controller `kind`, streaming the trace to `targets`. `kind` replaces
 /// the scenario's `controller.kind` before its defaults are resolved ([`Scenario::resolve`]), so
 /// that the defaults depending on the sample time are those of `kind`, and the scenario stored
 /// in the trace and the metrics name the controller that ran. A relative CSV reference path is
-/// taken relative to `base_dir`. Every part is built and checked before the first sample; a
-/// trace file appears under its final name only when complete. Setting `stop` (e.g. from a
-/// Ctrl-C handler) ends the run at the next sample with [`RunError::Interrupted`], and no
-/// trace; a state beyond [`DivergenceBounds`] ends it with [`RunError::Diverged`], and no
+/// taken relative to `base_dir`. Every part is built and checked before the first sample
+/// ([`check_run`]: a trace beyond [`MAX_TRACE_RECORDS`] is refused then); a trace file
+/// appears under its final name only when complete. Setting `stop` (e.g. from a Ctrl-C
+/// handler) ends the run at the next sample with [`RunError::Interrupted`], and no trace; a
+/// state beyond [`DivergenceBounds`] ends it with [`RunError::Diverged`], and no
 /// trace.
 pub fn run<const N: usize>(
     scenario: &Scenario<N>,
@@ -419,6 +537,7 @@ pub fn run<const N: usize>(
     // The trace's weights are held by value, up to MAX_NODES of them.
     const { assert!(N <= crate::scenario::MAX_NODES) };
     let parts = build(scenario, source, kind, base_dir)?;
+    check_trace_size(&parts, source, kind, targets)?;
     let scenario_json = serde_json::to_string(&parts.resolved).map_err(TraceError::from)?;
     let mut trace = TraceWriter::start(
         targets.mcap.as_deref(),
@@ -670,6 +789,32 @@ impl<const N: usize> Loop<'_, N> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The records of a trace, counted by keeping the samples k with k % every == 0 one by one,
+    /// and the smallest `every` within a limit, found by trying each: both agree with the
+    /// arithmetic, at the boundaries too.
+    #[test]
+    fn trace_records_and_the_every_that_fits() {
+        for samples in 0..40_u64 {
+            for every in 1..12_u64 {
+                let kept = (0..samples).filter(|k| k % every == 0).count() as u64;
+                assert_eq!(trace_records(samples, every), kept, "{samples}, {every}");
+            }
+        }
+        assert_eq!(trace_records(50_001, 1), 50_001);
+        assert_eq!(trace_records(50_001, 10), 5_001);
+        for samples in 1..60_u64 {
+            for max in 1..8_u64 {
+                let smallest = (1..)
+                    .find(|&e| (0..samples).filter(|k| k % e == 0).count() as u64 <= max)
+                    .expect("every = samples keeps one");
+                assert_eq!(every_within(samples, max), smallest, "{samples}, {max}");
+            }
+        }
+        // 1e9 + 1 samples: every = 10 keeps 1e8 + 1 records, 11 keeps 90 909 091.
+        assert_eq!(trace_records(1_000_000_001, 10), MAX_TRACE_RECORDS + 1);
+        assert_eq!(every_within(1_000_000_001, MAX_TRACE_RECORDS), 11);
+    }
 
     /// The default reference x_d = sin(2 pi t) mm has peaks 1 mm and 2 pi mm/s; from x0 = 0.5 mm,
     /// v0 = -1 mm/s the bounds are 1e6 (1 + 1 + 0.5) mm and 1e6 (1 + 2 pi + 1) mm/s. A NaN or an
