@@ -530,3 +530,32 @@ fn the_record_limit_at_its_boundary() {
     }
     check("30000", &TraceTargets::default()).expect("no trace: no limit");
 }
+
+/// The divergence message says "no trace was written" only when a trace was asked for: not
+/// with `--no-trace`, nor in `compare`, which writes none.
+#[test]
+fn the_divergence_message_speaks_of_a_trace_only_when_one_was_asked_for() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let paper = configs().join("paper.toml");
+    let paper = paper.to_str().expect("utf-8");
+    let set = ["--set", "controller.ismc-nn.ts=0.1"];
+    for (args, asked) in [
+        (&["run", paper, "-o", "d.mcap"][..], true),
+        (&["run", paper, "--no-trace", "--csv", "d.csv"][..], true),
+        (&["run", paper, "--no-trace"][..], false),
+        (&["compare", paper, "--controllers", "ismc-nn"][..], false),
+    ] {
+        let mut all = args.to_vec();
+        all.extend_from_slice(&set);
+        let out = usm(&all, dir.path());
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains("diverged"), "{args:?}: {err}");
+        assert_eq!(
+            err.contains("no trace was written"),
+            asked,
+            "{args:?}: {err}"
+        );
+        assert!(files_in(dir.path()).is_empty());
+    }
+}

@@ -63,7 +63,8 @@ pub enum RunError {
          bound {bound:.3e} {unit} (a million times the reference's peak plus the initial \
          state); {controller} with its sample time `controller.{section}.ts = {ts}` s is not \
          stable on this plant: try a smaller `controller.{section}.ts` or smaller gains \
-         ({gains}); no trace was written"
+         ({gains}){}",
+        if *.trace { "; no trace was written" } else { "" }
     )]
     Diverged {
         /// Simulated time (s) of the sample at which the state was found out of bounds.
@@ -84,6 +85,8 @@ pub enum RunError {
         ts: f64,
         /// The gains to lower, as the scenario names them.
         gains: &'static str,
+        /// Whether a trace was asked for (and so not written).
+        trace: bool,
     },
     /// The run was stopped before its end; no trace was written.
     #[error("interrupted at t = {t} s: no trace was written")]
@@ -697,6 +700,7 @@ impl<const N: usize> Loop<'_, N> {
             section,
             ts: self.ts,
             gains,
+            trace: self.trace.is_some(),
         })
     }
 
