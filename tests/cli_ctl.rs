@@ -559,3 +559,39 @@ fn the_divergence_message_speaks_of_a_trace_only_when_one_was_asked_for() {
         assert!(files_in(dir.path()).is_empty());
     }
 }
+
+/// In `compare`, ISMC diverges at the `controller.ismc-nn.ts` it shares with ISMC-NN: its
+/// message says that it uses that section's settings; ISMC-NN's, whose own section it is,
+/// does not.
+#[test]
+fn ismc_s_divergence_says_whose_settings_it_uses() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let paper_pid = configs().join("paper-pid.toml");
+    let out = usm(
+        &[
+            "compare",
+            paper_pid.to_str().expect("utf-8"),
+            "--controllers",
+            "ismc-nn,ismc",
+            "--set",
+            "controller.ismc-nn.ts=0.1",
+            "--set",
+            "duration=1.5",
+        ],
+        dir.path(),
+    );
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    let line = |name: &str| {
+        err.lines()
+            .find(|l| l.starts_with(&format!("error: {name}: ")))
+            .unwrap_or_else(|| panic!("no {name} line in: {err}"))
+    };
+    let shared = "ISMC uses the settings of [controller.ismc-nn]";
+    assert!(line("ismc").contains(shared), "{err}");
+    assert!(
+        line("ismc").contains("controller.ismc-nn.ts = 0.1"),
+        "{err}"
+    );
+    assert!(!line("ismc-nn").contains(shared), "{err}");
+}

@@ -61,9 +61,10 @@ pub enum RunError {
     #[error(
         "the closed loop diverged at t = {t} s: {quantity} = {value:.3e} {unit}, beyond the \
          bound {bound:.3e} {unit} (a million times the reference's peak plus the initial \
-         state); {controller} with its sample time `controller.{section}.ts = {ts}` s is not \
+         state); {controller}{} with its sample time `controller.{section}.ts = {ts}` s is not \
          stable on this plant: try a smaller `controller.{section}.ts` or smaller gains \
          ({gains}){}",
+        shared_settings(.controller),
         if *.trace { "; no trace was written" } else { "" }
     )]
     Diverged {
@@ -94,6 +95,17 @@ pub enum RunError {
         /// Simulated time (s) of the sample at which the run stopped.
         t: f64,
     },
+}
+
+/// ISMC has no section of its own: said in its divergence message, which points to
+/// `controller.ismc-nn`.
+fn shared_settings(kind: &ControllerKind) -> &'static str {
+    match kind {
+        ControllerKind::Ismc => {
+            " (ISMC uses the settings of [controller.ismc-nn], without the network)"
+        }
+        ControllerKind::IsmcNn | ControllerKind::Pid => "",
+    }
 }
 
 /// Turns a plant-side configuration error into a scenario error at its key path.
