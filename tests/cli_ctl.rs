@@ -595,3 +595,30 @@ fn ismc_s_divergence_says_whose_settings_it_uses() {
     );
     assert!(!line("ismc-nn").contains(shared), "{err}");
 }
+
+/// kp = 1.7e308 V/mm: the first error of 6e-4 mm asks for 1e305 V, and the plant's state
+/// overflows to NaN within the next sample, from a state inside the divergence bounds. The
+/// message gives the unstable loop as a cause beside a stiff friction model.
+#[test]
+fn a_state_that_overflows_within_a_sample_names_an_unstable_loop_too() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let pid = configs().join("paper-pid.toml");
+    let out = usm(
+        &[
+            "run",
+            pid.to_str().expect("utf-8"),
+            "--no-trace",
+            "--set",
+            "controller.pid.kp=1.7e308",
+            "--set",
+            "duration=0.01",
+        ],
+        dir.path(),
+    );
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("non-finite state"), "{err}");
+    assert!(err.contains("sim.substeps"), "{err}");
+    assert!(err.contains("the closed loop is unstable"), "{err}");
+    assert!(err.contains("gains and its sample time `ts`"), "{err}");
+}

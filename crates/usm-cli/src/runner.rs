@@ -51,10 +51,7 @@ pub enum RunError {
     #[error("{0}")]
     Trace(#[from] TraceError),
     /// The simulation diverged or was fed a non-finite input.
-    #[error(
-        "the simulation failed: {0}; a stiff friction model may need more `sim.substeps`, a \
-         larger `sim.max_speed` for the stiffness check, or `sim.integrator = \"dopri\"`"
-    )]
+    #[error("the simulation failed: {0}{advice}", advice = sim_advice(.0))]
     Sim(#[from] SimError),
     /// The closed loop diverged: the plant's position or velocity became non-finite or left the
     /// bounds of [`DivergenceBounds`]. The run stops at that sample and writes no trace.
@@ -95,6 +92,20 @@ pub enum RunError {
         /// Simulated time (s) of the sample at which the run stopped.
         t: f64,
     },
+}
+
+/// What to try after a simulation error: a state that became non-finite within one sample
+/// comes from an integration too coarse for a stiff friction model, or from a closed loop so
+/// unstable that it overflows before the next divergence check.
+fn sim_advice(err: &SimError) -> &'static str {
+    match err {
+        SimError::NonFiniteState { .. } => {
+            "; a stiff friction model may need more `sim.substeps`, a larger `sim.max_speed` \
+             for the stiffness check, or `sim.integrator = \"dopri\"`; or the closed loop is \
+             unstable: see the controller's gains and its sample time `ts`"
+        }
+        SimError::NonFiniteInput { .. } => "",
+    }
 }
 
 /// ISMC has no section of its own: said in its divergence message, which points to
