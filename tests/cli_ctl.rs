@@ -1,6 +1,7 @@
 //! `usm-cli` end to end on which controller ran: `--controller` is what the trace, its metrics
 //! and a re-run of its scenario say; defaults that depend on the sample time follow the
-//! controller that runs; a diverging closed loop is an error, not a result.
+//! controller that runs; a diverging closed loop is an error, not a result, whose message says
+//! what to try; a trace beyond its size limit is refused before the run simulates.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
