@@ -556,7 +556,7 @@ fn unwritable_output_is_exit_1_and_says_why() {
     assert_eq!(out.status.code(), Some(1));
     let err = text(&out.stderr);
     assert!(
-        err.contains("/nonexistent-dir/trace.mcap") && err.contains("No such file"),
+        err.contains("/nonexistent-dir/trace.mcap") && err.contains("does not exist"),
         "{err}"
     );
 }

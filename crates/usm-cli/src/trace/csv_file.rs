@@ -12,10 +12,52 @@ use super::{STEP_FIELDS, StepRecord, TraceError};
 /// A CSV trace being written: the columns of [`StepRecord`] that the run has, `w` as
 /// `w0, w1, ...`, one row per kept sample. Numbers are written as the MCAP trace's JSON writes
 /// them (the shortest decimal that reads back to the same `f64`), so the two agree to the bit.
+///
+/// The file is written under a temporary name and renamed when complete; to [`STDOUT`] it is
+/// streamed as it is written, with no file.
 pub struct CsvTrace {
-    out: BufWriter<File>,
-    pending: PendingFile,
+    out: BufWriter<Sink>,
+    /// The temporary file; `None` when the CSV goes to stdout.
+    pending: Option<PendingFile>,
     columns: Option<Columns>,
+}
+
+/// The path that stands for stdout as a CSV trace's path: `-`. (A file named `-` is `./-`.)
+pub const STDOUT: &str = "-";
+
+/// Where a CSV trace's bytes go.
+enum Sink {
+    /// The temporary file.
+    File(File),
+    /// Stdout.
+    Stdout(std::io::Stdout),
+}
+
+impl Write for Sink {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        match self {
+            Sink::File(f) => f.write(buf),
+            Sink::Stdout(s) => s.write(buf),
+        }
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        match self {
+            Sink::File(f) => f.flush(),
+            Sink::Stdout(s) => s.flush(),
+        }
+    }
+}
+
+/// Where a CSV trace's errors point.
+fn io_error(pending: Option<&PendingFile>, source: std::io::Error) -> TraceError {
+    match pending {
+        Some(p) => p.io_error(source),
+        None => TraceError::Io {
+            path: PathBuf::from("stdout"),
+            source,
+        },
+    }
 }
 
 /// Which optional columns a CSV trace has, fixed by its first row.
@@ -67,11 +109,17 @@ impl Columns {
 }
 
 impl CsvTrace {
-    /// Starts the CSV trace at `path`.
+    /// Starts the CSV trace at `path`, or on stdout when `path` is [`STDOUT`] (`-`). An existing
+    /// `path` that is not a regular file is refused (see [`super::final_path`] for links).
     pub fn create(path: &Path) -> Result<Self, TraceError> {
-        let (pending, file) = PendingFile::create(path)?;
+        let (out, pending) = if path == Path::new(STDOUT) {
+            (Sink::Stdout(std::io::stdout()), None)
+        } else {
+            let (pending, file) = PendingFile::create(path)?;
+            (Sink::File(file), Some(pending))
+        };
         Ok(Self {
-            out: BufWriter::with_capacity(1 << 16, file),
+            out: BufWriter::with_capacity(1 << 16, out),
             pending,
             columns: None,
         })
@@ -83,7 +131,8 @@ impl CsvTrace {
             Some(c) => c,
             None => {
                 let c = Columns::of(record);
-                writeln!(self.out, "{}", c.header()).map_err(|e| self.pending.io_error(e))?;
+                writeln!(self.out, "{}", c.header())
+                    .map_err(|e| io_error(self.pending.as_ref(), e))?;
                 self.columns = Some(c);
                 c
             }
@@ -123,28 +172,36 @@ impl CsvTrace {
             }
             row.out.write_all(b"\n")
         })();
-        result.map_err(|e| self.pending.io_error(e))
+        result.map_err(|e| io_error(self.pending.as_ref(), e))
     }
 
-    /// Flushes the file and moves it to its final name, which it returns.
+    /// Flushes the file and moves it to its final name, which it returns ([`STDOUT`] for
+    /// stdout).
     pub fn finish(self) -> Result<PathBuf, TraceError> {
-        self.complete()?.commit()
+        match self.complete()? {
+            Some(pending) => pending.commit(),
+            None => Ok(PathBuf::from(STDOUT)),
+        }
     }
 
-    /// As [`CsvTrace::finish`], but leaves the complete file under its temporary name.
-    pub(super) fn complete(self) -> Result<PendingFile, TraceError> {
+    /// As [`CsvTrace::finish`], but leaves the complete file under its temporary name, synced
+    /// to the disk; `None` for stdout, flushed.
+    pub(super) fn complete(self) -> Result<Option<PendingFile>, TraceError> {
         let CsvTrace { out, pending, .. } = self;
-        let file = out
+        let sink = out
             .into_inner()
-            .map_err(|e| pending.io_error(e.into_error()))?;
-        file.sync_all().map_err(|e| pending.io_error(e))?;
+            .map_err(|e| io_error(pending.as_ref(), e.into_error()))?;
+        match (sink, &pending) {
+            (Sink::File(file), Some(p)) => file.sync_all().map_err(|e| p.io_error(e))?,
+            (mut sink, p) => sink.flush().map_err(|e| io_error(p.as_ref(), e))?,
+        }
         Ok(pending)
     }
 }
 
 /// One CSV row being written.
 struct Row<'a> {
-    out: &'a mut BufWriter<File>,
+    out: &'a mut BufWriter<Sink>,
     first: bool,
 }
 

@@ -5,14 +5,23 @@
 //! complete, so a failed or interrupted run never leaves a half trace under the final name. The
 //! files are written by a thread of their own ([`TraceWriter`]), beside the simulation, whose
 //! thread encodes each record's JSON.
+//!
+//! An output path that is a symbolic link is written through to the end of its chain (the
+//! temporary file goes beside that final file; [`final_path`]); an existing regular file is
+//! replaced and its mode kept; a new file gets 0666 less the umask; any other existing path (a
+//! folder, a named pipe, a device, a socket) is refused with [`TraceError::Target`] before the
+//! trace starts, checked again before the rename, and left as it is. The MCAP and CSV files are
+//! renamed together, all or nothing as far as the filesystem allows ([`TraceWriter::finish`]).
+//! A CSV path of [`STDOUT`] (`-`) streams the CSV to stdout.
 
 mod csv_file;
 mod mcap_file;
 mod pending;
 mod writer;
 
-pub use csv_file::CsvTrace;
+pub use csv_file::{CsvTrace, STDOUT};
 pub use mcap_file::{McapTrace, encode_step};
+pub use pending::final_path;
 pub use writer::{TraceWriter, Written};
 
 use std::path::PathBuf;
@@ -208,6 +217,15 @@ pub enum TraceError {
         /// What the system said.
         source: std::io::Error,
     },
+    /// An output path cannot take a trace: not a regular file, or its folder cannot take a new
+    /// file. Found before the trace is started (and checked again before it is renamed).
+    #[error("cannot create the trace {path}: {reason}")]
+    Target {
+        /// The path as given (and where its symbolic links lead).
+        path: String,
+        /// Why, in words.
+        reason: String,
+    },
     /// The MCAP writer failed.
     #[error("cannot write MCAP {path}: {source}")]
     Mcap {
@@ -312,7 +330,7 @@ mod tests {
     use super::*;
     use crate::metrics::MetricsAccumulator;
 
-    fn record(k: usize, w: &[f64]) -> StepRecord {
+    pub(super) fn record(k: usize, w: &[f64]) -> StepRecord {
         let t = k as f64 * 1e-3;
         StepRecord {
             t,

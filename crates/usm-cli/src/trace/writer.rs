@@ -11,9 +11,9 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc::{self, Receiver, Sender, SyncSender};
 use std::thread::JoinHandle;
 
-use super::csv_file::CsvTrace;
+use super::csv_file::{CsvTrace, STDOUT};
 use super::mcap_file::McapTrace;
-use super::pending::PendingFile;
+use super::pending::commit_all;
 use super::{McapOptions, StepRecord, TraceError, encode_step};
 use crate::metrics::Metrics;
 
@@ -77,7 +77,7 @@ enum Message {
 pub struct Written {
     /// The MCAP file, if one was asked for.
     pub mcap: Option<PathBuf>,
-    /// The CSV file, if one was asked for.
+    /// The CSV file, if one was asked for; [`STDOUT`] (`-`) when it went to stdout.
     pub csv: Option<PathBuf>,
 }
 
@@ -106,26 +106,36 @@ impl Sinks {
 
     fn finish(self, time_ns: u64, metrics: &Metrics) -> Result<Written, TraceError> {
         // Both are complete before either is renamed into place: an error in writing either
-        // leaves neither.
+        // leaves neither; then both are renamed together, all or nothing (`commit_all`). A CSV
+        // on stdout has been written out by then, whatever happens to the MCAP file.
         let mcap = self
             .mcap
             .map(|m| m.complete(time_ns, metrics))
             .transpose()?;
+        let has_mcap = mcap.is_some();
+        // `None`: no CSV; `Some(None)`: the CSV went to stdout; `Some(Some(_))`: to a file.
         let csv = self.csv.map(CsvTrace::complete).transpose()?;
-        Ok(Written {
-            mcap: mcap.map(PendingFile::commit).transpose()?,
-            csv: csv.map(PendingFile::commit).transpose()?,
-        })
+        let csv_on_stdout = matches!(csv, Some(None));
+        let mut paths = commit_all(mcap.into_iter().chain(csv.flatten()).collect())?.into_iter();
+        let mcap = if has_mcap { paths.next() } else { None };
+        let csv = if csv_on_stdout {
+            Some(PathBuf::from(STDOUT))
+        } else {
+            paths.next()
+        };
+        Ok(Written { mcap, csv })
     }
 }
 
 /// A run's trace files being written by a thread of their own.
 ///
 /// [`TraceWriter::push`] queues a record; [`TraceWriter::finish`] writes the metrics, completes
-/// both files and then renames each into place. Dropped before `finish` (a failed or
-/// interrupted run), it stops the thread and waits for it, and the temporary files are removed:
-/// nothing appears under the final names. (If the second rename of `finish` fails, the first
-/// file is in place already.)
+/// both files and then renames them into place together: every final name is checked first,
+/// and if the second rename fails, the first file is removed again unless it replaced an
+/// existing file (which cannot be restored). Dropped before `finish` (a failed or interrupted
+/// run), it stops the thread and waits for it, and the temporary files are removed: nothing
+/// appears under the final names. A CSV to stdout ([`STDOUT`]) is streamed as it is written,
+/// and what was written of it cannot be taken back.
 pub struct TraceWriter {
     sender: Option<SyncSender<Message>>,
     recycled: Receiver<Batch>,
@@ -138,8 +148,9 @@ pub struct TraceWriter {
 }
 
 impl TraceWriter {
-    /// Creates the files (so that an unwritable path is an error before anything is
-    /// simulated) and starts the writer thread; `None` when neither file is asked for.
+    /// Creates the files (so that an unwritable path, or one that is not a regular file, is an
+    /// error before anything is simulated) and starts the writer thread; `None` when neither
+    /// file is asked for. A `csv` of [`STDOUT`] (`-`) writes the CSV to stdout.
     pub fn start(
         mcap: Option<&Path>,
         csv: Option<&Path>,
@@ -282,4 +293,36 @@ fn serve(
     Err(TraceError::WriterStopped {
         files: String::new(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::metrics::MetricsAccumulator;
+
+    /// The CSV's final name turned into a folder during the run: `finish` fails, naming it, and
+    /// the MCAP file does not appear either (all or nothing).
+    #[test]
+    fn a_trace_whose_second_file_cannot_be_committed_leaves_neither() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let (mcap, csv) = (dir.path().join("a.mcap"), dir.path().join("a.csv"));
+        let mut writer = TraceWriter::start(Some(&mcap), Some(&csv), "{}", &McapOptions::default())
+            .expect("starts")
+            .expect("two files");
+        for k in 0..100 {
+            writer
+                .push(k as u64, super::super::tests::record(k, &[1.0]))
+                .expect("queued");
+        }
+        std::fs::create_dir(&csv).expect("mkdir");
+        let metrics = MetricsAccumulator::new(1e-3, 0.0).finish(None, None);
+        let err = writer.finish(100, &metrics).expect_err("cannot commit");
+        assert!(err.to_string().contains("a.csv"), "{err}");
+        assert!(!mcap.exists(), "the MCAP file is not left alone");
+        let left: Vec<_> = std::fs::read_dir(dir.path())
+            .expect("dir")
+            .map(|e| e.expect("entry").file_name())
+            .collect();
+        assert_eq!(left, ["a.csv"], "only the folder");
+    }
 }
