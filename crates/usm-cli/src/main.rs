@@ -2,25 +2,35 @@
 //! metrics, and compares controllers.
 //!
 //! Exit status: 0 on success, 2 for a bad scenario or bad arguments (nothing was simulated),
-//! 1 when a file cannot be read or written or the simulation fails, 130 when interrupted.
+//! 1 when a file cannot be read or written or the simulation fails, 128 + the signal's number
+//! when a signal stopped it (SIGHUP 129, SIGINT 130, SIGTERM 143: a run stops at its next
+//! sample and removes its temporary files), 141 when stdout was closed by its reader (the
+//! status of a program ended by SIGPIPE; nothing more is printed).
+//!
+//! Output: `--csv -` writes the CSV trace to stdout as it is produced; the report then goes to
+//! stderr (and `--json`, which would share stdout with it, is refused). The MCAP trace needs a
+//! file (`-o -` is refused). See `usm_cli::trace` for what happens to links, existing files and
+//! paths that are not regular files.
 
+use std::io::Write;
+use std::os::unix::fs::MetadataExt;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use clap::{Parser, Subcommand};
 use usm_cli::parse::{self, Format, Override, ScenarioError, Source, WithScenario};
 use usm_cli::report;
 use usm_cli::runner::{self, RunError, RunOutcome, TraceTargets};
 use usm_cli::scenario::{ControllerKind, Scenario};
+use usm_cli::trace::{STDOUT, TraceError};
 
 #[derive(Parser)]
 #[command(
     name = "usm-cli",
     version,
     about = "Simulate ISMC-NN, ISMC and PID control of a piezoelectric ultrasonic motor",
-    after_help = "Examples:\n  usm-cli run configs/paper.toml\n  usm-cli run configs/paper.toml --csv paper.csv --set controller.ismc-nn.k1=12\n  usm-cli compare configs/realistic.toml\n  usm-cli check configs/mismatch.toml"
+    after_help = "Examples:\n  usm-cli run configs/paper.toml\n  usm-cli run configs/paper.toml --csv paper.csv --set controller.ismc-nn.k1=12\n  usm-cli compare configs/realistic.toml\n  usm-cli check configs/mismatch.toml\n\nExit status: 0 success; 1 a file cannot be read or written, or the simulation failed; 2 a bad\nscenario or bad arguments; 129, 130, 143 stopped by SIGHUP, SIGINT (Ctrl-C), SIGTERM (no trace\nis left); 141 stdout closed by its reader."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -36,10 +46,11 @@ enum Command {
     Run {
         /// The scenario file (.toml or .json).
         scenario: PathBuf,
-        /// The MCAP trace to write; default: the scenario's file stem with .mcap, here.
+        /// The MCAP trace to write; default: the scenario's file stem with .mcap, here. A
+        /// symbolic link is written through; a path that is not a regular file is refused.
         #[arg(short, long, value_name = "TRACE.mcap")]
         output: Option<PathBuf>,
-        /// Also write the trace as CSV.
+        /// Also write the trace as CSV; `-`: to stdout, and the report goes to stderr.
         #[arg(long, value_name = "TRACE.csv")]
         csv: Option<PathBuf>,
         /// Write no MCAP file (--csv still writes its file).
@@ -103,9 +114,15 @@ impl Failure {
         match err {
             RunError::Scenario(e) => Self::scenario(e, file),
             RunError::Interrupted { .. } => Self {
-                code: 130,
+                code: signal_status(),
                 message: err.to_string(),
             },
+            // The CSV on stdout, whose reader has gone.
+            RunError::Trace(TraceError::Io { source, .. })
+                if source.kind() == std::io::ErrorKind::BrokenPipe =>
+            {
+                Self::closed_stdout()
+            }
             other => Self {
                 code: 1,
                 message: other.to_string(),
@@ -116,19 +133,88 @@ impl Failure {
     fn usage(message: String) -> Self {
         Self { code: 2, message }
     }
+
+    /// Stdout's reader has gone: end quietly with the status of a program ended by SIGPIPE.
+    fn closed_stdout() -> Self {
+        Self {
+            code: 128 + SIGPIPE_NUMBER,
+            message: String::new(),
+        }
+    }
+}
+
+/// SIGPIPE's number, for the status of a closed stdout.
+const SIGPIPE_NUMBER: u8 = 13;
+
+/// Set by SIGINT, SIGTERM or SIGHUP: a run stops at its next sample.
+static STOP: AtomicBool = AtomicBool::new(false);
+/// The number of the last of those signals caught, 0 for none.
+static CAUGHT: AtomicUsize = AtomicUsize::new(0);
+/// Set by SIGXFSZ, which is caught so that a write past the file size limit fails (and the run
+/// cleans up) instead of ending the program.
+static FILE_TOO_LARGE: AtomicBool = AtomicBool::new(false);
+
+/// The exit status for the signal caught: 128 + its number (130 if none was recorded).
+fn signal_status() -> u8 {
+    match CAUGHT.load(Ordering::SeqCst) {
+        0 => 130,
+        n => u8::try_from(128 + n).unwrap_or(130),
+    }
+}
+
+/// SIGINT, SIGTERM and SIGHUP stop a run at its next sample, so that its temporary trace
+/// files are removed, and the program then exits with 128 + the signal's number. Where a
+/// handler cannot be installed, the signal keeps its default action.
+fn catch_signals() {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM, SIGXFSZ};
+    for signal in [SIGINT, SIGTERM, SIGHUP] {
+        // The number first, so that the flag never stands without it.
+        let Ok(number) = usize::try_from(signal) else {
+            continue;
+        };
+        let _ = signal_hook::flag::register_usize(signal, &CAUGHT, number);
+        let _ = signal_hook::flag::register(signal, &STOP);
+    }
+    let _ = signal_hook::flag::register(SIGXFSZ, &FILE_TOO_LARGE);
+}
+
+/// Writes `text` to stdout (or stderr, when stdout carries a trace); a closed stdout is
+/// [`Failure::closed_stdout`], never a panic.
+fn emit(text: &str, to_stderr: bool) -> Result<(), Failure> {
+    let written = if to_stderr {
+        let mut err = std::io::stderr().lock();
+        err.write_all(text.as_bytes()).and_then(|()| err.flush())
+    } else {
+        let mut out = std::io::stdout().lock();
+        out.write_all(text.as_bytes()).and_then(|()| out.flush())
+    };
+    match written {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(Failure::closed_stdout()),
+        Err(e) => Err(Failure {
+            code: 1,
+            message: format!(
+                "cannot write to {}: {e}",
+                if to_stderr { "stderr" } else { "stdout" }
+            ),
+        }),
+    }
+}
+
+/// A line on stderr; a stderr that cannot be written to is let be.
+fn note(text: &str) {
+    let _ = writeln!(std::io::stderr(), "{text}");
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    // Ctrl-C ends a run at the next sample, so that its temporary trace files are removed.
-    let stop = Arc::new(AtomicBool::new(false));
-    let handler_stop = Arc::clone(&stop);
-    // Without a handler (e.g. one is already set), Ctrl-C keeps its default action.
-    let _ = ctrlc::set_handler(move || handler_stop.store(true, Ordering::Relaxed));
-    match execute(cli.command, &stop) {
+    catch_signals();
+    match execute(cli.command, &STOP) {
         Ok(()) => ExitCode::SUCCESS,
         Err(failure) => {
-            eprintln!("error: {}", failure.message);
+            if !failure.message.is_empty() {
+                note(&format!("error: {}", failure.message));
+            }
             ExitCode::from(failure.code)
         }
     }
@@ -167,12 +253,31 @@ struct Task<'a> {
     stop: &'a AtomicBool,
 }
 
-/// The same file, as far as can be told before it exists.
+/// The same file, as far as can be told before it exists: the same file on the disk, or the
+/// same path once symbolic links are followed (a trace is written through its links).
 fn same_file(a: &Path, b: &Path) -> bool {
-    match (std::path::absolute(a), std::path::absolute(b)) {
+    if let (Ok(ma), Ok(mb)) = (std::fs::metadata(a), std::fs::metadata(b))
+        && ma.dev() == mb.dev()
+        && ma.ino() == mb.ino()
+    {
+        return true;
+    }
+    let (a, b) = (usm_cli::trace::final_path(a), usm_cli::trace::final_path(b));
+    match (std::path::absolute(&a), std::path::absolute(&b)) {
         (Ok(a), Ok(b)) => a == b,
         _ => a == b,
     }
+}
+
+/// Stops before a command when a signal came during the parse.
+fn check_signal() -> Result<(), Failure> {
+    if STOP.load(Ordering::SeqCst) {
+        return Err(Failure {
+            code: signal_status(),
+            message: "interrupted before anything was run".to_owned(),
+        });
+    }
+    Ok(())
 }
 
 impl WithScenario for Task<'_> {
@@ -181,6 +286,7 @@ impl WithScenario for Task<'_> {
     fn call<const N: usize>(self, mut scenario: Scenario<N>, source: &Source) -> Self::Output {
         scenario.resolve(&self.stem, &self.base_dir);
         let file = &self.file;
+        check_signal()?;
         match self.command {
             Command::Run {
                 output,
@@ -191,12 +297,29 @@ impl WithScenario for Task<'_> {
                 ..
             } => {
                 let kind = controller.unwrap_or(scenario.controller.kind);
+                let stdout = Path::new(STDOUT);
+                if output.as_deref() == Some(stdout) {
+                    return Err(Failure::usage(
+                        "-o -: the MCAP trace cannot go to stdout (an MCAP file is written \
+                         with its index at the end and needs a file); give a file name, or \
+                         --no-trace --csv - for the trace as CSV on stdout"
+                            .to_owned(),
+                    ));
+                }
+                let csv_on_stdout = csv.as_deref() == Some(stdout);
+                if csv_on_stdout && json {
+                    return Err(Failure::usage(
+                        "--csv - and --json would both write to stdout: write the CSV to a \
+                         file, or leave out --json (with --csv -, the report goes to stderr)"
+                            .to_owned(),
+                    ));
+                }
                 let mcap = if no_trace {
                     None
                 } else {
                     Some(output.unwrap_or_else(|| PathBuf::from(format!("{}.mcap", self.stem))))
                 };
-                for out in mcap.iter().chain(csv.iter()) {
+                for out in mcap.iter().chain(csv.iter().filter(|_| !csv_on_stdout)) {
                     if same_file(out, file) {
                         return Err(Failure::usage(format!(
                             "the trace {} would overwrite the scenario file",
@@ -217,8 +340,7 @@ impl WithScenario for Task<'_> {
                     runner::run(&scenario, source, kind, &self.base_dir, &targets, self.stop)
                         .map_err(|e| Failure::run(e, file))?;
                 warn_faults(&outcome);
-                print_run(&scenario.name, &outcome, json);
-                Ok(())
+                emit(&run_report(&scenario.name, &outcome, json), csv_on_stdout)
             }
             Command::Compare {
                 controllers, json, ..
@@ -247,8 +369,7 @@ impl WithScenario for Task<'_> {
                     warn_faults(&outcome);
                     outcomes.push(outcome);
                 }
-                print_compare(&scenario.name, &outcomes, json);
-                Ok(())
+                emit(&compare_report(&scenario.name, &outcomes, json), false)
             }
             Command::Check { json, .. } => {
                 for kind in available(&scenario) {
@@ -266,8 +387,7 @@ impl WithScenario for Task<'_> {
                         message: e.to_string(),
                     })?
                 };
-                println!("{text}");
-                Ok(())
+                emit(&format!("{text}\n"), false)
             }
         }
     }
@@ -293,15 +413,16 @@ fn available<const N: usize>(scenario: &Scenario<N>) -> Vec<ControllerKind> {
 fn warn_faults(outcome: &RunOutcome) {
     let m = &outcome.metrics;
     if m.faults > 0 {
-        eprintln!(
+        note(&format!(
             "warning: {}: the controller output its safe value at {} of {} samples \
              (a non-finite or missing measurement, or a numeric fault)",
             outcome.kind, m.faults, m.samples
-        );
+        ));
     }
 }
 
-fn print_run(name: &str, outcome: &RunOutcome, json: bool) {
+/// The report of a run: its metrics as a table, or as JSON for scripts.
+fn run_report(name: &str, outcome: &RunOutcome, json: bool) -> String {
     if json {
         let value = serde_json::json!({
             "scenario": name,
@@ -310,42 +431,42 @@ fn print_run(name: &str, outcome: &RunOutcome, json: bool) {
             "trace": outcome.mcap,
             "csv": outcome.csv,
         });
-        println!("{value:#}");
-        return;
+        return format!("{value:#}\n");
     }
-    println!(
-        "{name}: {}, {} samples",
+    let mut text = format!(
+        "{name}: {}, {} samples\n\n",
         outcome.kind, outcome.metrics.samples
     );
-    println!();
-    print!(
-        "{}",
-        report::table(&[(outcome.kind.name(), &outcome.metrics)])
-    );
+    text.push_str(&report::table(&[(outcome.kind.name(), &outcome.metrics)]));
     for (what, path) in [("trace", &outcome.mcap), ("csv", &outcome.csv)] {
         if let Some(path) = path {
-            println!("\n{what}: {} ({} records)", path.display(), outcome.records);
+            let shown = if path == Path::new(STDOUT) {
+                "stdout".to_owned()
+            } else {
+                path.display().to_string()
+            };
+            text.push_str(&format!(
+                "\n{what}: {shown} ({} records)\n",
+                outcome.records
+            ));
         }
     }
+    text
 }
 
-fn print_compare(name: &str, outcomes: &[RunOutcome], json: bool) {
+/// The report of a comparison: the controllers' metrics side by side, or as JSON.
+fn compare_report(name: &str, outcomes: &[RunOutcome], json: bool) -> String {
     if json {
         let results: Vec<_> = outcomes
             .iter()
             .map(|o| serde_json::json!({ "controller": o.kind.name(), "metrics": o.metrics }))
             .collect();
-        println!(
-            "{:#}",
-            serde_json::json!({ "scenario": name, "results": results })
-        );
-        return;
+        let value = serde_json::json!({ "scenario": name, "results": results });
+        return format!("{value:#}\n");
     }
-    println!("{name}");
-    println!();
     let columns: Vec<(&str, &usm_cli::metrics::Metrics)> = outcomes
         .iter()
         .map(|o| (o.kind.name(), &o.metrics))
         .collect();
-    print!("{}", report::table(&columns));
+    format!("{name}\n\n{}", report::table(&columns))
 }
