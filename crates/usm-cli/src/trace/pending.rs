@@ -147,6 +147,12 @@ fn resolve(given: &Path) -> Result<Target, TraceError> {
         // Not there, a dangling link, a loop: the walk below tells which.
         Ok(_) | Err(_) => {}
     }
+    if given.file_name().is_none() {
+        return Err(TraceError::Target {
+            path: format!("`{}`", given.display()),
+            reason: "it names no file: expected a file name, such as trace.mcap".to_owned(),
+        });
+    }
     let mut path = given.to_owned();
     for _ in 0..MAX_LINKS {
         match std::fs::symlink_metadata(&path) {
@@ -353,6 +359,18 @@ mod tests {
         );
         assert!(!a.exists());
         assert!(b.is_dir());
+    }
+
+    /// A path that names no file (empty, or ending in `..` where no folder is) is refused before
+    /// anything is written, not after the run, when the rename would fail.
+    #[test]
+    fn a_path_without_a_file_name_is_refused_at_once() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        for path in [PathBuf::new(), dir.path().join("missing/..")] {
+            let err = PendingFile::create(&path).expect_err("refused");
+            assert!(err.to_string().contains("names no file"), "{err}");
+        }
+        assert_eq!(std::fs::read_dir(dir.path()).expect("dir").count(), 0);
     }
 
     /// A symbolic link loop is an error that says so, not a hang.
