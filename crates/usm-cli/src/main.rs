@@ -140,8 +140,13 @@ fn execute(command: Command, stop: &AtomicBool) -> Result<(), Failure> {
         | Command::Compare { scenario, set, .. }
         | Command::Check { scenario, set, .. } => (scenario.clone(), set.clone()),
     };
-    let bytes = std::fs::read(&path).map_err(|e| Failure {
-        code: 1,
+    let bytes = parse::read_scenario_file(&path).map_err(|e| Failure {
+        // too large: a bad scenario (2); unreadable: an I/O failure (1)
+        code: if matches!(e, parse::ReadError::TooLarge) {
+            2
+        } else {
+            1
+        },
         message: format!("cannot read the scenario {}: {e}", path.display()),
     })?;
     let task = Task {

@@ -6,6 +6,51 @@ use std::ops::Range;
 
 use crate::scenario::{MAX_NODES, Scenario};
 
+/// The largest scenario file read (bytes): 1 MiB, a hundred times the longest scenario in
+/// `configs/`. Reading stops there whatever the file is (a regular file, a pipe, a device), and
+/// a longer file is an error that gives this limit.
+pub const MAX_SCENARIO_BYTES: u64 = 1 << 20;
+
+/// Why a scenario file could not be read.
+#[derive(Debug)]
+pub enum ReadError {
+    /// The file cannot be opened or read (the operating system's error).
+    Io(std::io::Error),
+    /// The file holds more than [`MAX_SCENARIO_BYTES`].
+    TooLarge,
+}
+
+impl fmt::Display for ReadError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ReadError::Io(e) => write!(f, "{e}"),
+            ReadError::TooLarge => write!(
+                f,
+                "the file is larger than {} MiB, the most a scenario file may hold \
+                 (MAX_SCENARIO_BYTES = {MAX_SCENARIO_BYTES} bytes): expected a TOML or JSON \
+                 scenario",
+                MAX_SCENARIO_BYTES >> 20
+            ),
+        }
+    }
+}
+
+impl std::error::Error for ReadError {}
+
+/// Reads a scenario file, at most [`MAX_SCENARIO_BYTES`] of it: the bytes, or why not.
+pub fn read_scenario_file(path: &std::path::Path) -> Result<Vec<u8>, ReadError> {
+    use std::io::Read;
+    let file = std::fs::File::open(path).map_err(ReadError::Io)?;
+    let mut bytes = Vec::new();
+    file.take(MAX_SCENARIO_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(ReadError::Io)?;
+    if bytes.len() as u64 > MAX_SCENARIO_BYTES {
+        return Err(ReadError::TooLarge);
+    }
+    Ok(bytes)
+}
+
 /// A scenario file's format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Format {

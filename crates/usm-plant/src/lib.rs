@@ -82,7 +82,9 @@ pub use friction::{
 };
 pub use integrate::{DormandPrince, Integrator, IntegratorKind, IntegratorStats, Rk4, SimConfig};
 pub use plant::{LinearPlant, PlantParams};
-pub use reference::{RefSample, Reference, ReferenceConfig, Trajectory};
+pub use reference::{
+    MAX_CSV_BYTES, MAX_CSV_SAMPLES, RefSample, Reference, ReferenceConfig, Trajectory,
+};
 pub use rng::{RandomStreams, StreamId};
 pub use sensor::{Measurement, Sensor, SensorParams};
 pub use sim::{Forces, PlantState, Simulator, Specialised, StepReport};

@@ -1,9 +1,19 @@
 //! A trajectory read from CSV (time, position), interpolated by a clamped cubic spline.
 
+use std::io::Read;
 use std::path::Path;
 
 use super::{RefSample, Reference};
 use crate::error::{ConfigError, non_negative};
+
+/// The largest CSV reference file read (bytes): 256 MiB, some ten million `time, position`
+/// lines. Reading stops there whatever the file is (a regular file, a pipe, a device such as
+/// `/dev/zero`), and a longer file is an error that gives this limit.
+pub const MAX_CSV_BYTES: u64 = 256 << 20;
+
+/// The most samples a CSV reference may hold: 10 000 000 (100 s at a 100 kHz sample rate).
+/// Each takes 24 bytes once read (time, position and the spline's second derivative).
+pub const MAX_CSV_SAMPLES: usize = 10_000_000;
 
 /// A trajectory from a CSV file (`kind = "csv"`).
 ///
@@ -59,13 +69,28 @@ pub struct CsvTrajectory {
 }
 
 impl CsvTrajectory {
-    /// Reads and parses a CSV file (see [`CsvTrajectory::parse_str`]).
+    /// Reads and parses a CSV file (see [`CsvTrajectory::parse_str`]). At most
+    /// [`MAX_CSV_BYTES`] are read: a longer file (or an endless one, such as a device or a
+    /// pipe that never ends) is an [`ConfigError::Io`] error that says the limit.
     pub fn from_path(path: impl AsRef<Path>) -> Result<Self, ConfigError> {
         let path = path.as_ref();
-        let bytes = std::fs::read(path).map_err(|e| ConfigError::Io {
+        let io_error = |message: String| ConfigError::Io {
             path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
+            message,
+        };
+        let file = std::fs::File::open(path).map_err(|e| io_error(e.to_string()))?;
+        let mut bytes = Vec::new();
+        file.take(MAX_CSV_BYTES + 1)
+            .read_to_end(&mut bytes)
+            .map_err(|e| io_error(e.to_string()))?;
+        if bytes.len() as u64 > MAX_CSV_BYTES {
+            return Err(io_error(format!(
+                "the file is larger than {} MiB, the most a CSV reference may hold \
+                 (usm_plant::MAX_CSV_BYTES): expected a file of time, position lines \
+                 of at most {MAX_CSV_BYTES} bytes",
+                MAX_CSV_BYTES >> 20
+            )));
+        }
         Self::parse_bytes(&bytes)
     }
 
@@ -92,7 +117,12 @@ impl CsvTrajectory {
     /// (it is skipped if its first field is not a number). Times must be finite and strictly
     /// increasing, positions finite, and there must be at least two samples. Errors give the
     /// 1-based line number.
+    /// At most [`MAX_CSV_SAMPLES`] samples.
     pub fn parse_str(text: &str) -> Result<Self, ConfigError> {
+        Self::parse_str_at_most(text, MAX_CSV_SAMPLES)
+    }
+
+    fn parse_str_at_most(text: &str, max_samples: usize) -> Result<Self, ConfigError> {
         let mut t = Vec::new();
         let mut x = Vec::new();
         let mut seen_first = false;
@@ -136,6 +166,12 @@ impl CsvTrajectory {
             {
                 return Err(err(format!(
                     "time {ti} is not after the previous time {prev}: times must increase"
+                )));
+            }
+            if t.len() == max_samples {
+                return Err(err(format!(
+                    "more than {max_samples} samples, the most a CSV reference may hold \
+                     (usm_plant::MAX_CSV_SAMPLES): expected fewer, e.g. every n-th sample"
                 )));
             }
             t.push(ti);
@@ -288,6 +324,22 @@ impl Reference for CsvTrajectory {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn samples_past_the_limit_are_an_error_on_their_line() {
+        let text = "t, x\n0, 0\n1, 1\n2, 0\n";
+        assert_eq!(
+            CsvTrajectory::parse_str_at_most(text, 3).map(|c| c.len()),
+            Ok(3)
+        );
+        match CsvTrajectory::parse_str_at_most(text, 2) {
+            Err(ConfigError::Csv { line, message }) => {
+                assert_eq!(line, 4, "the third sample is on line 4");
+                assert!(message.contains("more than 2 samples"), "{message}");
+            }
+            other => panic!("expected a CSV error, found {other:?}"),
+        }
+    }
 
     #[test]
     fn spline_reproduces_a_cubic_with_zero_end_slopes() {
