@@ -603,8 +603,8 @@ fn malformed_scenarios_exit_2_and_name_the_key() {
             &[
                 "bad.toml:2:12",
                 "`duration`",
-                "string \"five\"",
-                "expected f64",
+                "the text \"five\"",
+                "expected a number",
             ],
         ),
         (
@@ -617,23 +617,19 @@ fn malformed_scenarios_exit_2_and_name_the_key() {
             "unknown controller key",
             replace("gamma = 0.1", "gamma = 0.1\nk3 = 1.0"),
             "toml",
-            &[
-                "`controller.ismc-nn.k3`",
-                "unknown field `k3`",
-                "expected one of",
-            ],
+            &["`controller.ismc-nn.k3`", "unknown key", "expected one of"],
         ),
         (
             "missing duration",
             replace("duration = 0.01", ""),
             "toml",
-            &["missing field `duration`"],
+            &["`duration`", "missing"],
         ),
         (
             "missing k2",
             replace("k2 = 2000.0", ""),
             "toml",
-            &["`controller.ismc-nn`", "missing field `k2`"],
+            &["`controller.ismc-nn.k2`", "missing"],
         ),
         (
             "k1 negative",
@@ -685,8 +681,8 @@ fn malformed_scenarios_exit_2_and_name_the_key() {
             "toml",
             &[
                 "`controller.ismc-nn.w0`",
-                "invalid length 2",
-                "expected 3 values",
+                "found a list of 2 values",
+                "expected a list of 3 numbers",
             ],
         ),
         (
@@ -719,8 +715,8 @@ fn malformed_scenarios_exit_2_and_name_the_key() {
             "toml",
             &[
                 "`plant.friction.model`",
-                "unknown variant `coulomb`",
-                "expected one of `none`, `stribeck`, `karnopp`, `lugre`",
+                "found \"coulomb\"",
+                "expected one of: none, stribeck, karnopp, lugre",
             ],
         ),
         (
@@ -803,8 +799,8 @@ fn malformed_scenarios_exit_2_and_name_the_key() {
             "toml",
             &[
                 "`controller.kind`",
-                "unknown variant `lqr`",
-                "expected one of `ismc-nn`, `ismc`, `pid`",
+                "found \"lqr\"",
+                "expected one of: ismc-nn, ismc, pid",
             ],
         ),
         (
@@ -846,13 +842,18 @@ fn malformed_scenarios_exit_2_and_name_the_key() {
             "JSON unknown key",
             r#"{"duration": 1.0, "seeds": 3, "controller": {"kind": "pid"}}"#.to_owned(),
             "json",
-            &["bad.json:1:", "`seeds`", "unknown field"],
+            &["bad.json:1:", "`seeds`", "unknown key"],
         ),
         (
             "JSON wrong type",
             r#"{"duration": 1.0, "seed": "x", "controller": {"kind": "pid"}}"#.to_owned(),
             "json",
-            &["bad.json:1:", "`seed`", "string \"x\"", "expected u64"],
+            &[
+                "bad.json:1:",
+                "`seed`",
+                "the text \"x\"",
+                "expected a whole number >= 0",
+            ],
         ),
     ];
     assert!(cases.len() >= 20);

@@ -97,3 +97,314 @@ fn csv_references_over_the_limit_are_refused() {
         assert!(out.stdout.is_empty(), "{path}: nothing ran");
     }
 }
+
+// ---- unknown keys under every tagged section ----
+
+/// The names a tagged key takes, as the error for an unknown one lists them (after
+/// "expected": "one of: a, b, c", or names in backquotes).
+fn names_listed(err: &str) -> Vec<String> {
+    let (_, list) = err
+        .rsplit_once("expected ")
+        .unwrap_or_else(|| panic!("no list of names in: {err}"));
+    let list = list
+        .trim()
+        .trim_start_matches("one of")
+        .trim_start_matches(':');
+    list.split([',', '`', ' '])
+        .map(str::trim)
+        .filter(|n| !n.is_empty() && *n != "or")
+        .map(str::to_owned)
+        .collect()
+}
+
+/// A minimal scenario without friction, disturbance or reference, to which a test adds one.
+const CORE: &str = r#"duration = 0.01
+[controller]
+kind = "ismc-nn"
+[controller.ismc-nn]
+k1 = 10.0
+k2 = 2000.0
+xi1 = 800.0
+xi2 = 700.0
+l = [100.0, 200.0, 200.0]
+gamma = 0.1
+"#;
+
+/// For each tagged section, every variant (as the file's own error lists them, so that a new
+/// variant is walked too) given one key it does not have is refused with exit 2, and the
+/// message names that key by its full path, at its line. A variant without settings
+/// (`model = "none"`, `kind = "none"`) takes no other key at all.
+#[test]
+fn every_variant_of_every_tagged_section_refuses_unknown_keys() {
+    // (section's TOML with {} for the variant's name, the tag's key path, the unknown key's path)
+    let sections: [(&str, &str, &str); 4] = [
+        (
+            "[plant.friction]\nmodel = \"{}\"\nbogus_key = 1.0\n",
+            "plant.friction.model",
+            "plant.friction.bogus_key",
+        ),
+        (
+            "[disturbance]\nkind = \"{}\"\nbogus_key = 1.0\n",
+            "disturbance.kind",
+            "disturbance.bogus_key",
+        ),
+        (
+            "[disturbance]\nkind = \"sum\"\n[[disturbance.terms]]\nkind = \"{}\"\nbogus_key = 1.0\n",
+            "disturbance.terms[0].kind",
+            "disturbance.terms[0].bogus_key",
+        ),
+        (
+            "[reference]\nkind = \"{}\"\nbogus_key = 1.0\n",
+            "reference.kind",
+            "reference.bogus_key",
+        ),
+    ];
+    for (section, tag, key) in sections {
+        let (code, err) = check(
+            "s.toml",
+            &format!("{CORE}{}", section.replace("{}", "no-such")),
+        );
+        assert_eq!(code, Some(2), "{err}");
+        assert!(err.contains(&format!("`{tag}`")), "{err}");
+        let names = names_listed(&err);
+        assert!(
+            names.len() >= 2 && names.iter().any(|n| n == "none" || n == "sine"),
+            "{err}"
+        );
+        for name in &names {
+            let contents = format!("{CORE}{}", section.replace("{}", name));
+            // the unknown key is on the last line of the file
+            let line = contents.lines().count();
+            let (code, err) = check("s.toml", &contents);
+            assert_eq!(code, Some(2), "{tag} = {name}: {err}");
+            assert!(
+                err.contains(&format!("s.toml:{line}:"))
+                    && err.contains(&format!("`{key}`: unknown key")),
+                "{tag} = {name}: {err}"
+            );
+        }
+    }
+}
+
+/// The velocity source (`{ estimated = { cutoff_hz = .. } }`, or `"measured"`) refuses keys it
+/// does not have, for each of its variants.
+#[test]
+fn velocity_sources_refuse_unknown_keys() {
+    let with = |velocity: &str| {
+        CORE.replace(
+            "gamma = 0.1\n",
+            &format!("gamma = 0.1\nvelocity = {velocity}\n"),
+        )
+    };
+    let (code, err) = check("s.toml", &with("\"no-such\""));
+    assert_eq!(code, Some(2), "{err}");
+    let names = names_listed(&err);
+    assert!(names.contains(&"estimated".to_owned()), "{err}");
+    for name in names {
+        let (code, err) = check(
+            "s.toml",
+            &with(&format!("{{ {name} = {{ bogus_key = 1.0 }} }}")),
+        );
+        assert_eq!(code, Some(2), "{name}: {err}");
+        assert!(
+            err.contains(&format!("`controller.ismc-nn.velocity.{name}")),
+            "{name}: {err}"
+        );
+        assert!(
+            err.contains("bogus_key") || err.contains("takes none"),
+            "{name}: {err}"
+        );
+    }
+}
+
+/// The same in a JSON scenario: `kind = "none"` with another key is refused, by its path.
+#[test]
+fn json_unit_variants_refuse_unknown_keys() {
+    let json = r#"{"duration": 0.01, "disturbance": {"kind": "none", "value": 3.0},
+        "controller": {"kind": "pid", "pid": {"kp": 1.0}}}"#;
+    let (code, err) = check("s.json", json);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("`disturbance.value`: unknown key"), "{err}");
+}
+
+/// `--set plant.friction.model=none` on a file with Stribeck parameters does not keep them
+/// quietly: the first of them is named.
+#[test]
+fn set_to_a_variant_without_settings_refuses_the_files_settings() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let scenario = CORE.replace(
+        "[controller]",
+        "[plant.friction]\nmodel = \"stribeck\"\nalpha0 = 1.0\n[controller]",
+    );
+    std::fs::write(dir.path().join("s.toml"), &scenario).expect("write");
+    let json = r#"{"duration": 0.01, "plant": {"friction": {"model": "stribeck", "beta1": 20.0}},
+        "controller": {"kind": "pid", "pid": {"kp": 1.0}}}"#;
+    std::fs::write(dir.path().join("s.json"), json).expect("write");
+    for (file, key) in [("s.toml", "alpha0"), ("s.json", "beta1")] {
+        let out = usm(
+            &["check", file, "--set", "plant.friction.model=none"],
+            dir.path(),
+        );
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{file}: {err}");
+        assert!(
+            err.contains(&format!("`plant.friction.{key}`: unknown key"))
+                && err.contains("model = \"none\" takes no other keys"),
+            "{file}: {err}"
+        );
+    }
+}
+
+// ---- messages in a reader's words ----
+
+/// 1-based (line, column) of the first occurrence of `needle` in `text`, found by hand.
+fn position(text: &str, needle: &str) -> (usize, usize) {
+    let at = text.find(needle).unwrap_or_else(|| panic!("{needle}"));
+    let line = text[..at].matches('\n').count() + 1;
+    let column = at - text[..at].rfind('\n').map_or(0, |i| i + 1) + 1;
+    (line, column)
+}
+
+/// Each message shape the tagged sections and serde produced names the key by its full path,
+/// at the value's line and column, says what was found and what was expected in words, and
+/// speaks no Rust (no `f64`, `usize`, `variant`, `invalid type`).
+#[test]
+fn messages_name_the_key_and_speak_plainly() {
+    // (what, scenario, value whose position the message must give, texts it must contain)
+    type Case = (&'static str, String, &'static str, &'static [&'static str]);
+    let cases: Vec<Case> = vec![
+        (
+            "unknown key under model = none",
+            CORE.replace(
+                "[controller]",
+                "[plant.friction]\nmodel = \"none\"\nsign = \"paper\"\n[controller]",
+            ),
+            "\"paper\"",
+            &[
+                "`plant.friction.sign`: unknown key",
+                "model = \"none\" takes no other keys",
+            ],
+        ),
+        (
+            "unknown key under stribeck",
+            CORE.replace(
+                "[controller]",
+                "[plant.friction]\nmodel = \"stribeck\"\nsigns = \"paper\"\n[controller]",
+            ),
+            "\"paper\"",
+            &[
+                "`plant.friction.signs`: unknown key",
+                "expected one of: sign, alpha0",
+            ],
+        ),
+        (
+            "text for a number in a tagged section",
+            format!("{CORE}[reference]\nkind = \"sine\"\namplitude = \"20 mm/s\"\n"),
+            "\"20 mm/s\"",
+            &["`reference.amplitude`: found the text \"20 mm/s\", expected a number"],
+        ),
+        (
+            "a nested term",
+            format!(
+                "{CORE}[disturbance]\nkind = \"sum\"\n[[disturbance.terms]]\nkind = \"noise\"\nstd = 1.0\nbandwidth = true\n"
+            ),
+            "true",
+            &["`disturbance.terms[0].bandwidth`: found true, expected a number"],
+        ),
+        (
+            "a fraction for a count",
+            format!("{CORE}[sensor]\ndelay = 1.5\n"),
+            "1.5",
+            &["`sensor.delay`: found 1.5, expected a whole number >= 0"],
+        ),
+        (
+            "a negative count",
+            format!("{CORE}[trace]\nevery = -1\n"),
+            "-1",
+            &["`trace.every`: found -1, expected a whole number >= 0"],
+        ),
+        (
+            "a velocity estimator without its settings",
+            CORE.replace("gamma = 0.1\n", "gamma = 0.1\nvelocity = \"estimated\"\n"),
+            "\"estimated\"",
+            &["`controller.ismc-nn.velocity`: found \"estimated\" without its settings"],
+        ),
+        (
+            "w0 longer than l",
+            CORE.replace(
+                "l = [100.0, 200.0, 200.0]",
+                "l = [100.0, 200.0]\nw0 = [0.0, 0.0, 0.0]",
+            ),
+            "[0.0, 0.0, 0.0]",
+            &[
+                "`controller.ismc-nn.w0`: found a list of 3 values, expected a list of 2 numbers, one per node",
+                "`controller.ismc-nn.l` has 2",
+            ],
+        ),
+        (
+            "w0 shorter than l",
+            CORE.replace(
+                "l = [100.0, 200.0, 200.0]",
+                "l = [100.0, 200.0, 200.0]\nw0 = [0.0]",
+            ),
+            "[0.0]",
+            &["`controller.ismc-nn.w0`: found a list of 1 value, expected a list of 3 numbers"],
+        ),
+        (
+            "an unknown friction model",
+            CORE.replace(
+                "[controller]",
+                "[plant.friction]\nmodel = \"coulomb\"\n[controller]",
+            ),
+            "\"coulomb\"",
+            &[
+                "`plant.friction.model`: found \"coulomb\", expected one of: none, stribeck, karnopp, lugre",
+            ],
+        ),
+        (
+            "a reference without its kind",
+            format!("{CORE}[reference]\namplitude = 1.0\n"),
+            "[reference]",
+            &[
+                "`reference.kind`: missing",
+                "one of: sine, multi-sine, triangle, point-to-point, csv",
+            ],
+        ),
+    ];
+    for (what, contents, value, needles) in &cases {
+        let (code, err) = check("s.toml", contents);
+        assert_eq!(code, Some(2), "{what}: {err}");
+        let (line, column) = position(contents, value);
+        assert!(
+            err.contains(&format!("s.toml:{line}:{column}: ")),
+            "{what}: not at {line}:{column}: {err}"
+        );
+        for needle in needles.iter() {
+            assert!(err.contains(needle), "{what}: lacks `{needle}`: {err}");
+        }
+        for rust in [
+            "f64",
+            "usize",
+            "u64",
+            "variant",
+            "invalid type",
+            "invalid length",
+            "at `",
+        ] {
+            assert!(!err.contains(rust), "{what}: says `{rust}`: {err}");
+        }
+    }
+}
+
+/// In a JSON scenario the key inside a tagged section is named too.
+#[test]
+fn json_messages_name_the_key_inside_tagged_sections() {
+    let json = r#"{"duration": 0.01, "plant": {"friction": {"model": "stribeck", "alpha0": "x"}},
+        "controller": {"kind": "pid", "pid": {"kp": 1.0}}}"#;
+    let (code, err) = check("s.json", json);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("`plant.friction.alpha0`: found the text \"x\", expected a number"),
+        "{err}"
+    );
+}

@@ -57,15 +57,31 @@ pub struct IsmcNnConfig<T, const N: usize> {
     /// Adaptation rates `L = diag(l_1..l_N)` of eq. (20) (1/s^2: `W` in mm/s^2 per `theta` in
     /// mm/s, per second), each >= 0.
     /// Paper: `[100, 200, 200]`; all zero gives the ISMC baseline.
+    #[cfg_attr(
+        feature = "serde",
+        serde(deserialize_with = "crate::serde_defaults::vector")
+    )]
     pub l: SVector<T, N>,
     /// Leakage `Lambda = diag(lambda_1..lambda_N)` of eq. (25) (1/s), each >= 0 with
     /// `ts * lambda_i <= 1`. Default 0 (eq. (20)).
-    #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::zeros"))]
+    #[cfg_attr(
+        feature = "serde",
+        serde(
+            default = "crate::serde_defaults::zeros",
+            deserialize_with = "crate::serde_defaults::vector"
+        )
+    )]
     pub lambda: SVector<T, N>,
     /// Adaptation rate `gamma` of the robust gain, eq. (21) (1/s), > 0. Paper: 0.1.
     pub gamma: T,
     /// Initial weights `W(0)` (mm/s^2). Default 0 (the paper).
-    #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::zeros"))]
+    #[cfg_attr(
+        feature = "serde",
+        serde(
+            default = "crate::serde_defaults::zeros",
+            deserialize_with = "crate::serde_defaults::vector"
+        )
+    )]
     pub w0: SVector<T, N>,
     /// Initial robust gain `km(0)` (mm/s^2), >= 0. Default 0 (the paper).
     #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::zero"))]

@@ -358,12 +358,27 @@ fn prepare_json(
 fn deserialize<const N: usize>(source: &Source) -> Result<Scenario<N>, ScenarioError> {
     let text = source.text.as_str();
     let note = |mut e: ScenarioError| {
-        // A per-node vector of the wrong length: say how long it must be.
-        if e.message.contains("expected a matrix array") {
-            e.message = e.message.replace(
-                "expected a matrix array",
-                &format!("expected {N} values, one per node (controller.ismc-nn.l has {N})"),
-            );
+        // inside a tagged section the message starts with the key path within it
+        let (inner, message) = usm_plant::serde_tagged::split_path(&e.message);
+        if let Some(inner) = inner {
+            let full = match &e.path {
+                Some(outer) => format!("{outer}.{inner}"),
+                None => inner.to_owned(),
+            };
+            let message = message.to_owned();
+            // the deserializer's position is the section's end: locate the key instead
+            let located = source.error_at(&full, "");
+            (e.line, e.column) = (located.line, located.column);
+            e.path = Some(full);
+            e.message = message;
+        }
+        let (path, message) = plain_words(e.path.take(), &e.message);
+        e.path = path;
+        e.message = message;
+        // a per-node vector of the wrong length: say where the node count comes from
+        if e.message.contains("one per node") && e.path.as_deref() != Some("controller.ismc-nn.l") {
+            e.message
+                .push_str(&format!(" (`controller.ismc-nn.l` has {N})"));
         }
         if source.regenerated {
             e.line = None;
@@ -391,6 +406,176 @@ fn deserialize<const N: usize>(source: &Source) -> Result<Scenario<N>, ScenarioE
             de.end().map_err(|e| note(json_error(&e, None)))?;
             Ok(scenario)
         }
+    }
+}
+
+/// serde's messages in the words of a scenario's author: "found 3, expected a whole number >= 0"
+/// rather than "invalid value: integer `-1`, expected u64". Also moves a missing key into the
+/// path. Messages of other shapes are returned as they are.
+fn plain_words(path: Option<String>, message: &str) -> (Option<String>, String) {
+    let join = |key: &str| match &path {
+        Some(p) if p.rsplit('.').next() == Some(key) => p.clone(),
+        Some(p) => format!("{p}.{key}"),
+        None => key.to_owned(),
+    };
+    if let Some(rest) = message.strip_prefix("missing field `")
+        && let Some((key, tail)) = rest.split_once('`')
+    {
+        let expected = tail
+            .strip_prefix(", expected ")
+            .map(|e| format!(", expected {}", expected_words(e)))
+            .unwrap_or_default();
+        return (
+            Some(join(key)),
+            format!("missing: this key is required here{expected}"),
+        );
+    }
+    if let Some(rest) = message.strip_prefix("unknown field `")
+        && let Some((key, tail)) = rest.split_once('`')
+    {
+        let path = Some(join(key));
+        let tail = if let Some(e) = tail.strip_prefix(", expected ") {
+            format!(", expected {}", expected_words(e))
+        } else if tail == ", there are no fields" {
+            ": this section takes no keys".to_owned()
+        } else {
+            tail.to_owned()
+        };
+        return (path, format!("unknown key{tail}"));
+    }
+    if let Some(rest) = message.strip_prefix("duplicate field `")
+        && let Some((key, _)) = rest.split_once('`')
+    {
+        return (Some(join(key)), "the key is given twice".to_owned());
+    }
+    if let Some(rest) = message.strip_prefix("unknown variant `")
+        && let Some((name, tail)) = rest.split_once('`')
+    {
+        let expected = tail
+            .strip_prefix(", expected ")
+            .map(expected_words)
+            .unwrap_or_else(|| "another name".to_owned());
+        return (path, format!("found \"{name}\", expected {expected}"));
+    }
+    if message == "invalid type: unit variant, expected struct variant"
+        && let Some(p) = &path
+    {
+        // `velocity = "estimated"`: the path ends with the variant's name
+        let (parent, name) = p.rsplit_once('.').unwrap_or(("", p));
+        let message = format!(
+            "found \"{name}\" without its settings, expected them with it: \
+             {{ {name} = {{ ... }} }}"
+        );
+        return ((!parent.is_empty()).then(|| parent.to_owned()), message);
+    }
+    for prefix in ["invalid type: ", "invalid value: "] {
+        if let Some(rest) = message.strip_prefix(prefix)
+            && let Some((found, expected)) = rest.split_once(", expected ")
+        {
+            return (
+                path,
+                format!(
+                    "found {}, expected {}",
+                    found_words(found),
+                    expected_words(expected)
+                ),
+            );
+        }
+    }
+    if let Some(rest) = message.strip_prefix("invalid length ")
+        && let Some((len, expected)) = rest.split_once(", expected ")
+    {
+        let found = match len {
+            "1" => "a list of 1 value".to_owned(),
+            len => format!("a list of {len} values"),
+        };
+        return (
+            path,
+            format!("found {found}, expected {}", expected_words(expected)),
+        );
+    }
+    // the TOML reader's own messages for an enum given as a table (`velocity = { .. }`)
+    if let Some(rest) = message.strip_prefix("unexpected keys in table: ")
+        && let Some((keys, available)) = rest.split_once(", available keys: ")
+    {
+        let first = keys.split(", ").next().unwrap_or(keys);
+        return (
+            Some(join(first)),
+            format!("unknown key, expected one of: {available}"),
+        );
+    }
+    if message == "expected empty table"
+        && let Some(p) = &path
+    {
+        let name = p.rsplit('.').next().unwrap_or(p);
+        return (
+            path.clone(),
+            format!("found settings, but \"{name}\" takes none: expected \"{name}\" alone"),
+        );
+    }
+    if message == "wanted string or table" {
+        return (
+            path,
+            "expected a name in quotes (or a table of settings)".to_owned(),
+        );
+    }
+    (path, message.to_owned())
+}
+
+/// What serde says was found (`integer `3``, `string "x"`, `sequence`), as a reader says it.
+fn found_words(found: &str) -> String {
+    let quoted = |s: &str| s.trim_matches('`').to_owned();
+    if let Some(n) = found.strip_prefix("integer ") {
+        return quoted(n);
+    }
+    if let Some(x) = found.strip_prefix("floating point ") {
+        return quoted(x);
+    }
+    if let Some(b) = found.strip_prefix("boolean ") {
+        return quoted(b);
+    }
+    if let Some(s) = found.strip_prefix("string ") {
+        return format!("the text {s}");
+    }
+    if let Some(c) = found.strip_prefix("character ") {
+        return format!("the text \"{}\"", quoted(c));
+    }
+    match found {
+        "sequence" => "a list".to_owned(),
+        "map" => "a table".to_owned(),
+        "unit value" | "null" => "nothing (null)".to_owned(),
+        "unit variant" => "a bare name".to_owned(),
+        "struct variant" | "newtype variant" | "tuple variant" => "a name with settings".to_owned(),
+        other => other.to_owned(),
+    }
+}
+
+/// What serde says was expected (`f64`, `usize`, `a boolean`, `struct X`, `` `a` or `b` ``), as
+/// a reader says it.
+fn expected_words(expected: &str) -> String {
+    // a list of names: "one of `a`, `b`", "`a` or `b`", "`a`"
+    let names = expected.strip_prefix("one of ").unwrap_or(expected);
+    if names.starts_with('`') {
+        let list: Vec<&str> = names
+            .split(['`', ','])
+            .map(str::trim)
+            .filter(|n| !n.is_empty() && *n != "or")
+            .collect();
+        if !list.is_empty() {
+            return format!("one of: {}", list.join(", "));
+        }
+    }
+    match expected {
+        "f64" | "f32" => "a number".to_owned(),
+        "u8" | "u16" | "u32" | "u64" | "u128" | "usize" => "a whole number >= 0".to_owned(),
+        "i8" | "i16" | "i32" | "i64" | "i128" | "isize" => "a whole number".to_owned(),
+        "a boolean" => "true or false".to_owned(),
+        "a string" => "text in quotes".to_owned(),
+        "a sequence" => "a list".to_owned(),
+        "struct variant" => "the name with its settings, as a table".to_owned(),
+        "unit variant" => "a bare name in quotes".to_owned(),
+        other if other.starts_with("struct ") || other.starts_with("a map") => "a table".to_owned(),
+        other => other.to_owned(),
     }
 }
 

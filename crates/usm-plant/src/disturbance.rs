@@ -28,7 +28,7 @@ use crate::rng::{RandomStreams, StreamId, box_muller};
 #[derive(Debug, Clone, PartialEq, Default)]
 #[cfg_attr(
     feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
+    derive(serde::Serialize),
     serde(tag = "kind", rename_all = "kebab-case")
 )]
 pub enum DisturbanceConfig {
@@ -119,6 +119,26 @@ pub struct NoiseDisturbance {
 pub struct SumDisturbance {
     /// The terms (may be empty, or nest further sums).
     pub terms: Vec<DisturbanceConfig>,
+}
+
+/// Read in two steps (see [`crate::serde_tagged`]), so that an error names the key inside the
+/// section and `kind` = a variant without settings takes no other key.
+#[cfg(feature = "serde")]
+impl<'de> serde::Deserialize<'de> for DisturbanceConfig {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        const VARIANTS: &[&str] = &["none", "constant", "sine", "step", "noise", "sum"];
+        crate::serde_tagged::deserialize_tagged(deserializer, "kind", VARIANTS, |name, body| {
+            Ok(match name {
+                "none" => body.none().map(|()| Self::None)?,
+                "constant" => Self::Constant(body.settings()?),
+                "sine" => Self::Sine(body.settings()?),
+                "step" => Self::Step(body.settings()?),
+                "noise" => Self::Noise(body.settings()?),
+                "sum" => Self::Sum(body.settings()?),
+                _ => return Err(body.unknown(VARIANTS)),
+            })
+        })
+    }
 }
 
 impl DisturbanceConfig {

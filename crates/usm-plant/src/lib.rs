@@ -68,6 +68,8 @@ pub mod plant;
 pub mod reference;
 pub mod rng;
 pub mod sensor;
+#[cfg(feature = "serde")]
+pub mod serde_tagged;
 pub mod sim;
 
 pub use actuator::{Actuation, Actuator, ActuatorParams};

@@ -293,7 +293,7 @@ fn negligible_above(alpha0: f64, alpha1: f64, beta1: f64) -> f64 {
 #[derive(Debug, Clone, PartialEq, Default)]
 #[cfg_attr(
     feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
+    derive(serde::Serialize),
     serde(tag = "model", rename_all = "kebab-case")
 )]
 pub enum FrictionConfig {
@@ -306,6 +306,24 @@ pub enum FrictionConfig {
     Karnopp(KarnoppParams),
     /// LuGre dynamic friction whose steady state is eq. (2) (`model = "lugre"`).
     Lugre(LuGreParams),
+}
+
+/// Read in two steps (see [`crate::serde_tagged`]), so that an error names the key inside the
+/// section and `model` = a variant without settings takes no other key.
+#[cfg(feature = "serde")]
+impl<'de> serde::Deserialize<'de> for FrictionConfig {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        const VARIANTS: &[&str] = &["none", "stribeck", "karnopp", "lugre"];
+        crate::serde_tagged::deserialize_tagged(deserializer, "model", VARIANTS, |name, body| {
+            Ok(match name {
+                "none" => body.none().map(|()| Self::None)?,
+                "stribeck" => Self::Stribeck(body.settings()?),
+                "karnopp" => Self::Karnopp(body.settings()?),
+                "lugre" => Self::Lugre(body.settings()?),
+                _ => return Err(body.unknown(VARIANTS)),
+            })
+        })
+    }
 }
 
 impl FrictionConfig {

@@ -50,7 +50,7 @@ pub trait Reference {
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(
     feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
+    derive(serde::Serialize),
     serde(tag = "kind", rename_all = "kebab-case")
 )]
 pub enum ReferenceConfig {
@@ -64,6 +64,25 @@ pub enum ReferenceConfig {
     PointToPoint(PointToPointParams),
     /// See [`CsvTrajectory`] (`kind = "csv"`).
     Csv(CsvParams),
+}
+
+/// Read in two steps (see [`crate::serde_tagged`]), so that an error names the key inside the
+/// section and `kind` = a variant without settings takes no other key.
+#[cfg(feature = "serde")]
+impl<'de> serde::Deserialize<'de> for ReferenceConfig {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        const VARIANTS: &[&str] = &["sine", "multi-sine", "triangle", "point-to-point", "csv"];
+        crate::serde_tagged::deserialize_tagged(deserializer, "kind", VARIANTS, |name, body| {
+            Ok(match name {
+                "sine" => Self::Sine(body.settings()?),
+                "multi-sine" => Self::MultiSine(body.settings()?),
+                "triangle" => Self::Triangle(body.settings()?),
+                "point-to-point" => Self::PointToPoint(body.settings()?),
+                "csv" => Self::Csv(body.settings()?),
+                _ => return Err(body.unknown(VARIANTS)),
+            })
+        })
+    }
 }
 
 impl Default for ReferenceConfig {
