@@ -408,3 +408,127 @@ fn json_messages_name_the_key_inside_tagged_sections() {
         "{err}"
     );
 }
+
+// ---- --set on JSON, CSV references ----
+
+/// `check --json` on `file` in `dir` with `--set` overrides: the resolved scenario.
+fn resolved(dir: &Path, file: &str, sets: &[&str]) -> serde_json::Value {
+    let mut args = vec!["check", file, "--json"];
+    for s in sets {
+        args.extend(["--set", s]);
+    }
+    let out = usm(&args, dir);
+    assert!(out.status.success(), "{file}: {}", text(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("JSON")
+}
+
+/// A JSON scenario with `--set` overrides resolves to the same scenario as the TOML file it
+/// was converted from with the same overrides, and the overrides are applied.
+#[test]
+fn set_on_a_json_scenario_matches_the_toml_one() {
+    let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+    let dir = tempfile::tempdir().expect("temp dir");
+    for name in ["paper", "realistic"] {
+        let toml_text =
+            std::fs::read_to_string(configs.join(format!("{name}.toml"))).expect("read");
+        // the same document as JSON, converted here by the toml and serde_json crates
+        let doc: serde_json::Value = toml::from_str(&toml_text).expect("TOML");
+        std::fs::write(dir.path().join(format!("{name}.toml")), &toml_text).expect("write");
+        std::fs::write(
+            dir.path().join(format!("{name}.json")),
+            serde_json::to_string_pretty(&doc).expect("JSON"),
+        )
+        .expect("write");
+        let sets = [
+            "controller.ismc-nn.k1=12.5",
+            "controller.ismc-nn.l=[50.0, 60.0]",
+            "controller.ismc-nn.w0=[0.5, -0.5]",
+            "controller.ismc-nn.lambda=[0.0, 1.0]",
+            "sensor.delay=2",
+            "plant.friction.alpha0=1.5",
+            "seed=7",
+        ];
+        let from_toml = resolved(dir.path(), &format!("{name}.toml"), &sets);
+        let from_json = resolved(dir.path(), &format!("{name}.json"), &sets);
+        assert_eq!(from_toml, from_json, "{name}");
+        let c = &from_json["controller"]["ismc-nn"];
+        assert_eq!(c["k1"], 12.5, "{name}");
+        assert_eq!(c["l"], serde_json::json!([50.0, 60.0]), "{name}");
+        assert_eq!(c["w0"], serde_json::json!([0.5, -0.5]), "{name}");
+        assert_eq!(from_json["sensor"]["delay"], 2, "{name}");
+        assert_eq!(c["lambda"], serde_json::json!([0.0, 1.0]), "{name}");
+        assert_eq!(from_json["plant"]["friction"]["alpha0"], 1.5, "{name}");
+        assert_eq!(from_json["seed"], 7, "{name}");
+        // and without overrides the two files are the same scenario too
+        assert_eq!(
+            resolved(dir.path(), &format!("{name}.toml"), &[]),
+            resolved(dir.path(), &format!("{name}.json"), &[]),
+            "{name}"
+        );
+    }
+}
+
+/// `x = 3 t^2 - 2 t^3` at t = 0, 0.1, .., 1: it starts and ends at rest, so the clamped
+/// spline through these samples is this cubic itself.
+fn cubic_csv(newline: &str) -> String {
+    let mut csv = format!("time, position{newline}# s, mm{newline}");
+    for k in 0..=10 {
+        let t = k as f64 / 10.0;
+        csv.push_str(&format!("{t}, {}{newline}", 3.0 * t * t - 2.0 * t * t * t));
+    }
+    csv
+}
+
+/// Runs `sub/s.toml` (a CSV reference at `path` relative to `sub/`) from the folder above it:
+/// the rows of its CSV trace as (t, x_ref).
+fn run_csv_reference(csv: &str) -> Vec<(f64, f64)> {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let sub = dir.path().join("sub");
+    std::fs::create_dir_all(sub.join("refs")).expect("mkdir");
+    std::fs::write(sub.join("refs/cubic.csv"), csv).expect("write");
+    let scenario = CORE.replace("duration = 0.01", "duration = 0.02")
+        + "[reference]\nkind = \"csv\"\npath = \"refs/cubic.csv\"\n";
+    std::fs::write(sub.join("s.toml"), scenario).expect("write");
+    let out = usm(
+        &["run", "sub/s.toml", "--no-trace", "--csv", "out.csv"],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let trace = std::fs::read_to_string(dir.path().join("out.csv")).expect("trace");
+    let mut lines = trace.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).expect(name);
+    let (t, x_ref) = (col("t"), col("x_ref"));
+    lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[t].parse().expect("t"), f[x_ref].parse().expect("x_ref"))
+        })
+        .collect()
+}
+
+/// A CSV reference's relative path is taken from the scenario's folder, not the working
+/// directory, and the trace follows the file: x_ref = 3 t^2 - 2 t^3 at every row.
+#[test]
+fn csv_reference_paths_are_relative_to_the_scenario() {
+    let rows = run_csv_reference(&cubic_csv("\n"));
+    assert_eq!(rows.len(), 201, "0.02 s at 1e-4 s, both ends");
+    for (t, x_ref) in rows {
+        let x = 3.0 * t * t - 2.0 * t * t * t;
+        assert!(
+            (x_ref - x).abs() <= 1e-12,
+            "t = {t}: x_ref = {x_ref}, expected {x}"
+        );
+    }
+}
+
+/// CRLF line endings give the same reference as LF ones.
+#[test]
+fn csv_references_with_crlf_read_as_with_lf() {
+    let crlf = cubic_csv("\r\n");
+    assert!(crlf.contains("\r\n"));
+    assert_eq!(
+        run_csv_reference(&crlf),
+        run_csv_reference(&cubic_csv("\n"))
+    );
+}
