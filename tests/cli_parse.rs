@@ -351,6 +351,18 @@ fn messages_name_the_key_and_speak_plainly() {
             &["`controller.ismc-nn.w0`: found a list of 1 value, expected a list of 3 numbers"],
         ),
         (
+            "l, which fixes the node count, not a list",
+            CORE.replace("l = [100.0, 200.0, 200.0]", "l = \"x\""),
+            "\"x\"",
+            &["`controller.ismc-nn.l`: found the text \"x\", expected a list of 1 to 8 numbers"],
+        ),
+        (
+            "a count too large for its type",
+            format!("{CORE}[sim]\nsubsteps = 99999999999\n"),
+            "99999999999",
+            &["`sim.substeps`: found 99999999999, expected a whole number from 0 to 4294967295"],
+        ),
+        (
             "an unknown friction model",
             CORE.replace(
                 "[controller]",

@@ -376,7 +376,14 @@ fn deserialize<const N: usize>(source: &Source) -> Result<Scenario<N>, ScenarioE
         e.path = path;
         e.message = message;
         // a per-node vector of the wrong length: say where the node count comes from
-        if e.message.contains("one per node") && e.path.as_deref() != Some("controller.ismc-nn.l") {
+        let per_node = format!("{} one per node", nodes_text(N));
+        if e.path.as_deref() == Some("controller.ismc-nn.l") {
+            // `l` itself fixes the count
+            e.message = e.message.replace(
+                &per_node,
+                &format!("a list of 1 to {MAX_NODES} numbers, one per node"),
+            );
+        } else if e.message.contains("one per node") {
             e.message
                 .push_str(&format!(" (`controller.ismc-nn.l` has {N})"));
         }
@@ -406,6 +413,15 @@ fn deserialize<const N: usize>(source: &Source) -> Result<Scenario<N>, ScenarioE
             de.end().map_err(|e| note(json_error(&e, None)))?;
             Ok(scenario)
         }
+    }
+}
+
+/// "a list of 3 numbers," as the per-node vectors' reader says it (see ismc-nn).
+fn nodes_text(n: usize) -> String {
+    if n == 1 {
+        "a list of 1 number,".to_owned()
+    } else {
+        format!("a list of {n} numbers,")
     }
 }
 
@@ -567,7 +583,10 @@ fn expected_words(expected: &str) -> String {
     }
     match expected {
         "f64" | "f32" => "a number".to_owned(),
-        "u8" | "u16" | "u32" | "u64" | "u128" | "usize" => "a whole number >= 0".to_owned(),
+        "u8" => "a whole number from 0 to 255".to_owned(),
+        "u16" => "a whole number from 0 to 65535".to_owned(),
+        "u32" => "a whole number from 0 to 4294967295".to_owned(),
+        "u64" | "u128" | "usize" => "a whole number >= 0".to_owned(),
         "i8" | "i16" | "i32" | "i64" | "i128" | "isize" => "a whole number".to_owned(),
         "a boolean" => "true or false".to_owned(),
         "a string" => "text in quotes".to_owned(),
