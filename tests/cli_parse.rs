@@ -544,3 +544,16 @@ fn csv_references_with_crlf_read_as_with_lf() {
         run_csv_reference(&cubic_csv("\n"))
     );
 }
+
+/// A JSON section that gives its tag twice is refused, not read by its last value.
+#[test]
+fn json_tags_given_twice_are_refused() {
+    let json = r#"{"duration": 0.01, "disturbance": {"kind": "constant", "value": 1.0, "kind": "none"},
+        "controller": {"kind": "pid", "pid": {"kp": 1.0}}}"#;
+    let (code, err) = check("s.json", json);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("`disturbance.kind`: the key is given twice"),
+        "{err}"
+    );
+}

@@ -500,6 +500,10 @@ where
     let mut rest = Vec::with_capacity(entries.len());
     for (key, value) in entries {
         if key == tag {
+            if name.is_some() {
+                // JSON allows a key twice; the derived readers refuse it, and so does this one
+                return Err(PathError::at(tag, format!("duplicate field `{tag}`")).into_custom());
+            }
             name = Some(value);
         } else {
             rest.push((key, value));
