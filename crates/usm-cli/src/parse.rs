@@ -6,8 +6,8 @@ use std::ops::Range;
 
 use crate::scenario::{MAX_NODES, Scenario};
 
-/// The largest scenario file read (bytes): 1 MiB, a hundred times the longest scenario in
-/// `configs/`. Reading stops there whatever the file is (a regular file, a pipe, a device), and
+/// The largest scenario file read (bytes): 1 MiB, more than eighty times the longest scenario
+/// in `configs/` (12 KB). Reading stops there whatever the file is (a regular file, a pipe, a device), and
 /// a longer file is an error that gives this limit.
 pub const MAX_SCENARIO_BYTES: u64 = 1 << 20;
 
