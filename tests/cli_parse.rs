@@ -74,8 +74,9 @@ fn scenario_files_over_the_limit_are_refused() {
     assert!(text(&out.stderr).contains("1 MiB"), "{}", text(&out.stderr));
 }
 
-/// A CSV reference that never ends (`/dev/zero`) or is over 256 MiB is an error at
-/// `reference.path` with exit 2 that gives the limit, and nothing is simulated.
+/// A CSV reference over 256 MiB is an error at `reference.path` with exit 2 that gives the
+/// limit, and nothing is simulated; one that is not a regular file (a device that never ends,
+/// `/dev/zero`, or a directory) is refused before it is read.
 #[test]
 fn csv_references_over_the_limit_are_refused() {
     let dir = tempfile::tempdir().expect("temp dir");
@@ -84,14 +85,19 @@ fn csv_references_over_the_limit_are_refused() {
     // a sparse file one byte over the limit
     file.set_len(usm_plant::MAX_CSV_BYTES + 1).expect("set_len");
     drop(file);
-    for path in ["/dev/zero", "big.csv"] {
+    std::fs::create_dir(dir.path().join("folder.csv")).expect("mkdir");
+    for (path, says) in [
+        ("big.csv", "256 MiB"),
+        ("/dev/zero", "it is a device, not a regular file"),
+        ("folder.csv", "it is a directory, not a regular file"),
+    ] {
         let scenario = format!("{BASE}[reference]\nkind = \"csv\"\npath = \"{path}\"\n");
         std::fs::write(dir.path().join("s.toml"), scenario).expect("write");
         let out = usm(&["run", "s.toml", "--no-trace"], dir.path());
         let err = text(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{path}: {err}");
         assert!(
-            err.contains("reference.path") && err.contains("256 MiB"),
+            err.contains("reference.path") && err.contains(says),
             "{path}: {err}"
         );
         assert!(out.stdout.is_empty(), "{path}: nothing ran");
@@ -554,6 +560,62 @@ fn json_tags_given_twice_are_refused() {
     assert_eq!(code, Some(2), "{err}");
     assert!(
         err.contains("`disturbance.kind`: the key is given twice"),
+        "{err}"
+    );
+}
+
+/// Feeds `fifo` (a named pipe made here) with `head` and then `fill` without end, until the
+/// reader closes it.
+fn endless_fifo(
+    fifo: &Path,
+    head: &'static str,
+    fill: &'static [u8],
+) -> std::thread::JoinHandle<()> {
+    let made = Command::new("mkfifo")
+        .arg(fifo)
+        .status()
+        .expect("mkfifo runs");
+    assert!(made.success(), "mkfifo");
+    let fifo = fifo.to_owned();
+    std::thread::spawn(move || {
+        use std::io::Write;
+        // blocks until the reader opens the pipe
+        let Ok(mut pipe) = std::fs::OpenOptions::new().write(true).open(&fifo) else {
+            return;
+        };
+        if pipe.write_all(head.as_bytes()).is_err() {
+            return;
+        }
+        let chunk = fill.repeat(65536 / fill.len());
+        // ends when the reader closes its end (a broken pipe)
+        while pipe.write_all(&chunk).is_ok() {}
+    })
+}
+
+/// A named pipe that never ends is read up to the limit only as a scenario: exit 2 with the
+/// limit, not memory filled. As a CSV reference (read twice) a pipe is refused.
+#[test]
+fn endless_pipes_are_read_up_to_the_limit() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let writer = endless_fifo(&dir.path().join("s.toml"), BASE, b"# endless comment\n");
+    let out = usm(&["check", "s.toml"], dir.path());
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    assert!(text(&out.stderr).contains("1 MiB"), "{}", text(&out.stderr));
+    writer.join().expect("writer");
+
+    // a pipe as a CSV reference is refused without opening it (which would wait for a writer)
+    let made = Command::new("mkfifo")
+        .arg(dir.path().join("r.csv"))
+        .status()
+        .expect("mkfifo runs");
+    assert!(made.success());
+    let scenario = format!("{BASE}[reference]\nkind = \"csv\"\npath = \"r.csv\"\n");
+    std::fs::write(dir.path().join("c.toml"), scenario).expect("write");
+    let out = usm(&["check", "c.toml"], dir.path());
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("reference.path") && err.contains("it is a named pipe, not a regular file"),
         "{err}"
     );
 }

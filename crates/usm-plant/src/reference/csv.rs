@@ -45,6 +45,28 @@ impl CsvParams {
     }
 }
 
+/// What a file that is not a regular file is, in words.
+fn file_kind(kind: std::fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if kind.is_fifo() {
+            return "a named pipe";
+        }
+        if kind.is_char_device() || kind.is_block_device() {
+            return "a device";
+        }
+        if kind.is_socket() {
+            return "a socket";
+        }
+    }
+    if kind.is_dir() {
+        "a directory"
+    } else {
+        "not a file"
+    }
+}
+
 /// A trajectory through CSV samples `(t_i, x_i)`: the cubic spline through every sample with
 /// zero end slopes (clamped, "starts and ends at rest"), so `x_d` is C2 inside the samples'
 /// span and `x_d'`, `x_d''` are the spline's exact derivatives.
@@ -69,15 +91,28 @@ pub struct CsvTrajectory {
 }
 
 impl CsvTrajectory {
-    /// Reads and parses a CSV file (see [`CsvTrajectory::parse_str`]). At most
-    /// [`MAX_CSV_BYTES`] are read: a longer file (or an endless one, such as a device or a
-    /// pipe that never ends) is an [`ConfigError::Io`] error that says the limit.
+    /// Reads and parses a CSV file (see [`CsvTrajectory::parse_str`]). The path must name a
+    /// regular file (or a link to one): a scenario's reference is read when it is checked and
+    /// again when it runs, which a pipe cannot give twice and a device (`/dev/zero`) never
+    /// ends. At most [`MAX_CSV_BYTES`] are read: a longer file is an [`ConfigError::Io`] error
+    /// that says the limit.
     pub fn from_path(path: impl AsRef<Path>) -> Result<Self, ConfigError> {
         let path = path.as_ref();
         let io_error = |message: String| ConfigError::Io {
             path: path.display().to_string(),
             message,
         };
+        // before opening it: opening a pipe waits for a writer
+        let kind = std::fs::metadata(path)
+            .map_err(|e| io_error(e.to_string()))?
+            .file_type();
+        if !kind.is_file() {
+            return Err(io_error(format!(
+                "it is {}, not a regular file: expected a file of time, position lines \
+                 (it is read twice, when the scenario is checked and when it runs)",
+                file_kind(kind)
+            )));
+        }
         let file = std::fs::File::open(path).map_err(|e| io_error(e.to_string()))?;
         let mut bytes = Vec::new();
         file.take(MAX_CSV_BYTES + 1)
