@@ -69,6 +69,8 @@ pub mod plant;
 pub mod reference;
 pub mod rng;
 pub mod sensor;
+#[cfg(feature = "serde")]
+pub mod serde_tagged;
 pub mod sim;
 
 pub use actuator::{Actuation, Actuator, ActuatorParams};
@@ -87,7 +89,9 @@ pub use friction::{
 };
 pub use integrate::{DormandPrince, Integrator, IntegratorKind, IntegratorStats, Rk4, SimConfig};
 pub use plant::{LinearPlant, PlantParams};
-pub use reference::{RefSample, Reference, ReferenceConfig, Trajectory};
+pub use reference::{
+    MAX_CSV_BYTES, MAX_CSV_SAMPLES, RefSample, Reference, ReferenceConfig, Trajectory,
+};
 pub use rng::{RandomStreams, StreamId};
 pub use sensor::{Measurement, Sensor, SensorParams};
 pub use sim::{Forces, PlantState, Simulator, Specialised, StepReport};
