@@ -26,9 +26,8 @@ impl fmt::Display for ReadError {
             ReadError::Io(e) => write!(f, "{e}"),
             ReadError::TooLarge => write!(
                 f,
-                "the file is larger than {} MiB, the most a scenario file may hold \
-                 (MAX_SCENARIO_BYTES = {MAX_SCENARIO_BYTES} bytes): expected a TOML or JSON \
-                 scenario",
+                "the file is larger than {} MiB, the most a scenario file may hold: expected \
+                 a TOML or JSON scenario of at most {MAX_SCENARIO_BYTES} bytes",
                 MAX_SCENARIO_BYTES >> 20
             ),
         }

@@ -108,8 +108,8 @@ impl CsvTrajectory {
             .file_type();
         if !kind.is_file() {
             return Err(io_error(format!(
-                "it is {}, not a regular file: expected a file of time, position lines \
-                 (it is read twice, when the scenario is checked and when it runs)",
+                "it is {}, not a regular file: expected a regular file of time, position lines \
+                 (a reference is read when the scenario is checked and again when it runs)",
                 file_kind(kind)
             )));
         }
@@ -120,9 +120,8 @@ impl CsvTrajectory {
             .map_err(|e| io_error(e.to_string()))?;
         if bytes.len() as u64 > MAX_CSV_BYTES {
             return Err(io_error(format!(
-                "the file is larger than {} MiB, the most a CSV reference may hold \
-                 (usm_plant::MAX_CSV_BYTES): expected a file of time, position lines \
-                 of at most {MAX_CSV_BYTES} bytes",
+                "the file is larger than {} MiB, the most a CSV reference may hold: expected \
+                 a file of time, position lines of at most {MAX_CSV_BYTES} bytes",
                 MAX_CSV_BYTES >> 20
             )));
         }
@@ -205,8 +204,8 @@ impl CsvTrajectory {
             }
             if t.len() == max_samples {
                 return Err(err(format!(
-                    "more than {max_samples} samples, the most a CSV reference may hold \
-                     (usm_plant::MAX_CSV_SAMPLES): expected fewer, e.g. every n-th sample"
+                    "more than {max_samples} samples, the most a CSV reference may hold: \
+                     expected fewer, e.g. every n-th sample"
                 )));
             }
             t.push(ti);
