@@ -2,7 +2,7 @@
 
 use std::fmt::Write;
 
-use crate::metrics::{FaultCounts, Metrics};
+use crate::metrics::{FaultCounts, Metrics, MoveMetrics};
 
 /// One row of the table: name, unit, and how to read it from the metrics.
 struct Row {
@@ -64,6 +64,19 @@ const ROWS: [Row; 10] = [
     },
 ];
 
+/// The rows of a move's scores: name, unit, value.
+type MoveRow = (&'static str, &'static str, fn(&MoveMetrics) -> Option<f64>);
+
+/// The rows of [`MoveMetrics`], shown when the reference is a move.
+const MOVE_ROWS: [MoveRow; 6] = [
+    ("move_time", "s", |m| Some(m.move_time)),
+    ("settling_time", "s", |m| m.settling_time),
+    ("band", "mm", |m| Some(m.band)),
+    ("overshoot", "mm", |m| Some(m.overshoot)),
+    ("overshoot_pct", "%", |m| Some(m.overshoot_pct)),
+    ("final_error", "mm", |m| Some(m.final_error)),
+];
+
 /// A value as the table prints it: `0`, an integer, four decimals between 1e-3 and 1e4, else
 /// four significant digits in exponent form (`1.277e-6`); `-` for a value the run does not have.
 pub fn number(x: Option<f64>) -> String {
@@ -88,6 +101,21 @@ pub fn table(columns: &[(&str, &Metrics)]) -> String {
         line.extend(columns.iter().map(|(_, m)| number((row.value)(m))));
         line.push(row.unit.to_owned());
         cells.push(line);
+    }
+    // The move's scores, when the reference is a move.
+    if columns.iter().any(|(_, m)| m.motion.is_some()) {
+        for (name, unit, value) in MOVE_ROWS {
+            let mut line = vec![name.to_owned()];
+            line.extend(columns.iter().map(|(_, m)| match m.motion.as_ref() {
+                // Outside the band at the end: not settled within the run.
+                Some(motion) if name == "settling_time" && motion.settling_time.is_none() => {
+                    "unsettled".to_owned()
+                }
+                motion => number(motion.and_then(value)),
+            }));
+            line.push(unit.to_owned());
+            cells.push(line);
+        }
     }
     // The injected faults' counts, only those some run has.
     for (i, (name, _)) in FaultCounts::default().named().iter().enumerate() {

@@ -10,7 +10,7 @@ use usm_plant::{
     SensorFaultInjector, SimError, Simulator, Specialised, Trajectory,
 };
 
-use crate::metrics::{Metrics, MetricsAccumulator};
+use crate::metrics::{Metrics, MetricsAccumulator, Move};
 use crate::parse::{ScenarioError, Source, WithScenario};
 use crate::scenario::{ControllerKind, Scenario};
 use crate::trace::{
@@ -376,6 +376,8 @@ struct Parts<const N: usize> {
     actuator_faults: ActuatorFaultInjector,
     samples: u64,
     bounds: DivergenceBounds,
+    /// The move the reference makes, if it is one.
+    motion: Option<Move>,
     /// The scenario resolved for the controller that runs: what the trace stores.
     resolved: Scenario<N>,
 }
@@ -416,6 +418,18 @@ fn build<const N: usize>(
         return Err(source.error_at(
             "metrics.t_settle",
             format!("found {t_settle}, expected a finite time >= 0 s"),
+        ));
+    }
+    if let Some(band) = scenario.metrics.band
+        && !(band.is_finite() && band > 0.0)
+    {
+        return Err(source.error_at(
+            "metrics.band",
+            format!(
+                "found {}, expected a settling band > 0 mm (finite), or no `band` for 1 % of \
+                 the move's length",
+                ismc_nn::Number(band)
+            ),
         ));
     }
     // The plant first: a controller's nominal model defaults to the plant's, so a bad plant must
@@ -502,6 +516,17 @@ fn build<const N: usize>(
     // Sensor::new and Actuator::new name their section themselves.
     let sensor = Sensor::new(&scenario.sensor, &streams).map_err(|e| plant_error(source, e))?;
     let actuator = Actuator::new(&scenario.actuator).map_err(|e| plant_error(source, e))?;
+    // The move, from the reference at the first and the last sample's time (as the loop
+    // computes it).
+    let at = |t: f64| {
+        let r = reference.sample(t);
+        [r.x, r.v, r.a]
+    };
+    let motion = Move::detect(
+        at(0.0),
+        at(samples.saturating_sub(1) as f64 * ts),
+        scenario.metrics.band,
+    );
     let bounds = DivergenceBounds::new(
         &reference,
         scenario.duration,
@@ -535,6 +560,7 @@ fn build<const N: usize>(
         actuator_faults,
         samples,
         bounds,
+        motion,
         resolved,
     })
 }
@@ -602,8 +628,13 @@ pub fn run<const N: usize>(
         actuator_faults,
         samples,
         bounds,
+        motion,
         ..
     } = parts;
+    let mut metrics = MetricsAccumulator::new(ts, scenario.metrics.t_settle);
+    if let Some(motion) = motion {
+        metrics = metrics.with_move(motion);
+    }
     let samples_loop = Loop {
         controller: &controller,
         reference: &reference,
@@ -613,7 +644,7 @@ pub fn run<const N: usize>(
         actuator_faults: &actuator_faults,
         ts,
         samples,
-        metrics: MetricsAccumulator::new(ts, scenario.metrics.t_settle),
+        metrics,
         trace: trace.as_mut(),
         every: scenario.trace.every,
         records: 0,
@@ -806,6 +837,7 @@ impl<const N: usize> Loop<'_, N> {
                 flags.is_saturated() || applied.saturated,
                 flags.is_fault(),
             );
+            self.metrics.push_move(t, plant.x, [r.x, r.v, r.a]);
             let faults = Faults::default()
                 .with(Faults::STUCK, sensor_fault.stuck)
                 .with(Faults::SPIKE, sensor_fault.spike)

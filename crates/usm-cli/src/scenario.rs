@@ -166,11 +166,20 @@ impl TraceConfig {
 pub struct MetricsConfig {
     /// Time from which `e_ss` takes the band of the error (s), finite and >= 0; default 1.
     pub t_settle: f64,
+    /// Settling band of a move (mm), finite and > 0: the settling time is the time from the
+    /// reference's departure until the true position stays within `band` of the target to the
+    /// end of the run. Used only when the reference is a move (it ends at rest away from its
+    /// start, as `kind = "point-to-point"` does); default: 1 % of the move's length.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub band: Option<f64>,
 }
 
 impl Default for MetricsConfig {
     fn default() -> Self {
-        Self { t_settle: 1.0 }
+        Self {
+            t_settle: 1.0,
+            band: None,
+        }
     }
 }
 

@@ -326,6 +326,29 @@ pub fn metrics_schema() -> serde_json::Value {
             "w": { "type": "array", "items": { "type": "number" },
                    "description": "final network weights (mm/s^2)" },
             "km": number("final robust gain (mm/s^2)"),
+            "move": { "type": "object",
+                      "description": "scores of the move, when the reference ends at rest \
+                          away from its start (omitted otherwise); times from the \
+                          reference's departure t_start",
+                      "properties": {
+                          "start": number("reference position at t = 0 (mm)"),
+                          "target": number("position the reference holds at the end (mm)"),
+                          "band": number("settling band (mm)"),
+                          "t_start": number("time the reference leaves its start (s)"),
+                          "move_time": number("time from t_start until the reference holds \
+                              its target (s)"),
+                          "settling_time": { "type": ["number", "null"],
+                              "description": "time from t_start until |x - target| <= band \
+                                  to the end (s); null: not settled by the end of the run" },
+                          "overshoot": number("farthest x passes the target, in the \
+                              direction of the move (mm)"),
+                          "overshoot_pct": number("overshoot as a percentage of \
+                              |target - start| (%)"),
+                          "final_error": number("x - target at the last sample (mm)"),
+                      },
+                      "required": ["start", "target", "band", "t_start", "move_time",
+                                   "settling_time", "overshoot", "overshoot_pct",
+                                   "final_error"] },
         },
         "required": ["samples", "e_rms", "e_max", "iae", "u_rms", "u_max", "u_tv", "sat_frac",
                      "faults"],
