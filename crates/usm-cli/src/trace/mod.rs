@@ -22,7 +22,7 @@ mod writer;
 pub use csv_file::{CsvTrace, STDOUT};
 pub use mcap_file::{McapTrace, encode_step};
 pub use pending::final_path;
-pub use writer::{TraceWriter, Written};
+pub use writer::{CompletedTrace, TraceWriter, Written, commit_together};
 
 use std::path::PathBuf;
 

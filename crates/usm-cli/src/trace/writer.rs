@@ -13,7 +13,7 @@ use std::thread::JoinHandle;
 
 use super::csv_file::{CsvTrace, STDOUT};
 use super::mcap_file::McapTrace;
-use super::pending::commit_all;
+use super::pending::{PendingFile, commit_all};
 use super::{McapOptions, StepRecord, TraceError, encode_step};
 use crate::metrics::Metrics;
 
@@ -104,7 +104,7 @@ impl Sinks {
         Ok(())
     }
 
-    fn finish(self, time_ns: u64, metrics: &Metrics) -> Result<Written, TraceError> {
+    fn complete(self, time_ns: u64, metrics: &Metrics) -> Result<CompletedTrace, TraceError> {
         // Both are complete before either is renamed into place: an error in writing either
         // leaves neither; then both are renamed together, all or nothing (`commit_all`). A CSV
         // on stdout has been written out by then, whatever happens to the MCAP file.
@@ -116,15 +116,64 @@ impl Sinks {
         // `None`: no CSV; `Some(None)`: the CSV went to stdout; `Some(Some(_))`: to a file.
         let csv = self.csv.map(CsvTrace::complete).transpose()?;
         let csv_on_stdout = matches!(csv, Some(None));
-        let mut paths = commit_all(mcap.into_iter().chain(csv.flatten()).collect())?.into_iter();
-        let mcap = if has_mcap { paths.next() } else { None };
-        let csv = if csv_on_stdout {
-            Some(PathBuf::from(STDOUT))
-        } else {
-            paths.next()
-        };
-        Ok(Written { mcap, csv })
+        let csv_file = matches!(csv, Some(Some(_)));
+        Ok(CompletedTrace {
+            files: mcap.into_iter().chain(csv.flatten()).collect(),
+            has_mcap,
+            csv_file,
+            csv_on_stdout,
+        })
     }
+}
+
+/// A trace whose files are complete under their temporary names, not yet under their final
+/// ones ([`TraceWriter::complete`]): [`CompletedTrace::commit`] or [`commit_together`] renames
+/// them into place; dropped, it removes them, and nothing appears under the final names.
+#[derive(Debug)]
+pub struct CompletedTrace {
+    /// The MCAP file (if any), then the CSV file (if any, and not on stdout).
+    files: Vec<PendingFile>,
+    has_mcap: bool,
+    /// A CSV file among `files`.
+    csv_file: bool,
+    csv_on_stdout: bool,
+}
+
+impl CompletedTrace {
+    /// Renames the files into place, all or nothing as far as the filesystem allows (see
+    /// [`TraceWriter::finish`]).
+    pub fn commit(self) -> Result<Written, TraceError> {
+        let mut written = commit_together(vec![self])?;
+        Ok(written.pop().unwrap_or_default())
+    }
+}
+
+/// Renames the files of several traces into place together (a comparison's set of traces):
+/// every final name is checked before the first rename, and when a rename fails, the files
+/// already renamed that were new are removed again, so that the set appears whole or not at
+/// all, as far as the filesystem allows (a file that replaced an existing one cannot be
+/// restored). Returns what each trace wrote, in order.
+pub fn commit_together(traces: Vec<CompletedTrace>) -> Result<Vec<Written>, TraceError> {
+    let shapes: Vec<(bool, bool, bool)> = traces
+        .iter()
+        .map(|t| (t.has_mcap, t.csv_file, t.csv_on_stdout))
+        .collect();
+    let files: Vec<PendingFile> = traces.into_iter().flat_map(|t| t.files).collect();
+    let mut paths = commit_all(files)?.into_iter();
+    Ok(shapes
+        .into_iter()
+        .map(|(has_mcap, csv_file, csv_on_stdout)| {
+            let mcap = if has_mcap { paths.next() } else { None };
+            let csv = if csv_on_stdout {
+                Some(PathBuf::from(STDOUT))
+            } else if csv_file {
+                paths.next()
+            } else {
+                None
+            };
+            Written { mcap, csv }
+        })
+        .collect())
 }
 
 /// A run's trace files being written by a thread of their own.
@@ -144,7 +193,7 @@ pub struct TraceWriter {
     kept: Kept,
     /// The files, as errors name them.
     files: String,
-    thread: Option<JoinHandle<Result<Written, TraceError>>>,
+    thread: Option<JoinHandle<Result<CompletedTrace, TraceError>>>,
 }
 
 impl TraceWriter {
@@ -235,7 +284,7 @@ impl TraceWriter {
     }
 
     /// Closes the channel and waits for the thread's result.
-    fn stop(&mut self) -> Result<Written, TraceError> {
+    fn stop(&mut self) -> Result<CompletedTrace, TraceError> {
         self.sender = None;
         match self.thread.take().map(JoinHandle::join) {
             Some(Ok(result)) => result,
@@ -251,7 +300,17 @@ impl TraceWriter {
 
     /// Writes the metrics message (stamped `time_ns`), completes the files and moves them to
     /// their final names.
-    pub fn finish(mut self, time_ns: u64, metrics: &Metrics) -> Result<Written, TraceError> {
+    pub fn finish(self, time_ns: u64, metrics: &Metrics) -> Result<Written, TraceError> {
+        self.complete(time_ns, metrics)?.commit()
+    }
+
+    /// Writes the metrics message (stamped `time_ns`) and completes the files, leaving them
+    /// under their temporary names until the [`CompletedTrace`] is committed.
+    pub fn complete(
+        mut self,
+        time_ns: u64,
+        metrics: &Metrics,
+    ) -> Result<CompletedTrace, TraceError> {
         if self.batch.len() > 0 {
             self.hand_over()?;
         }
@@ -277,7 +336,7 @@ fn serve(
     mut sinks: Sinks,
     messages: &Receiver<Message>,
     recycle: &Sender<Batch>,
-) -> Result<Written, TraceError> {
+) -> Result<CompletedTrace, TraceError> {
     for message in messages {
         match message {
             Message::Records(mut batch) => {
@@ -286,7 +345,7 @@ fn serve(
                 // The simulation may have finished already: then nobody wants it back.
                 let _ = recycle.send(batch);
             }
-            Message::Finish { time_ns, metrics } => return sinks.finish(time_ns, &metrics),
+            Message::Finish { time_ns, metrics } => return sinks.complete(time_ns, &metrics),
         }
     }
     // Nobody reads this: the run that dropped the channel has its own error.
@@ -324,5 +383,54 @@ mod tests {
             .map(|e| e.expect("entry").file_name())
             .collect();
         assert_eq!(left, ["a.csv"], "only the folder");
+    }
+
+    /// Two traces committed together, the second's CSV name turned into a folder during the
+    /// run: neither trace appears (the set is all or nothing); and a completed trace dropped
+    /// without a commit leaves nothing either.
+    #[test]
+    fn traces_committed_together_appear_together_or_not_at_all() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let path = |name: &str| dir.path().join(name);
+        let metrics = MetricsAccumulator::new(1e-3, 0.0).finish(None, None);
+        let trace = |mcap: &str, csv: &str| {
+            let mut writer = TraceWriter::start(
+                Some(&path(mcap)),
+                Some(&path(csv)),
+                "{}",
+                &McapOptions::default(),
+            )
+            .expect("starts")
+            .expect("two files");
+            for k in 0..10 {
+                writer
+                    .push(k as u64, super::super::tests::record(k, &[1.0]))
+                    .expect("queued");
+            }
+            writer.complete(10, &metrics).expect("complete")
+        };
+        let (a, b) = (trace("a.mcap", "a.csv"), trace("b.mcap", "b.csv"));
+        assert_eq!(
+            std::fs::read_dir(dir.path()).expect("dir").count(),
+            4,
+            "temporary"
+        );
+        std::fs::create_dir(path("b.csv")).expect("mkdir");
+        let err = commit_together(vec![a, b]).expect_err("cannot commit b.csv");
+        assert!(err.to_string().contains("b.csv"), "{err}");
+        let left: Vec<_> = std::fs::read_dir(dir.path())
+            .expect("dir")
+            .map(|e| e.expect("entry").file_name())
+            .collect();
+        assert_eq!(left, ["b.csv"], "only the folder");
+
+        std::fs::remove_dir(path("b.csv")).expect("rmdir");
+        drop(trace("c.mcap", "c.csv"));
+        assert_eq!(std::fs::read_dir(dir.path()).expect("dir").count(), 0);
+        let written = commit_together(vec![trace("a.mcap", "a.csv"), trace("b.mcap", "b.csv")])
+            .expect("commits");
+        assert_eq!(written[1].mcap.as_deref(), Some(path("b.mcap").as_path()));
+        assert_eq!(written[1].csv.as_deref(), Some(path("b.csv").as_path()));
+        assert_eq!(std::fs::read_dir(dir.path()).expect("dir").count(), 4);
     }
 }
