@@ -14,8 +14,8 @@ use crate::metrics::{Metrics, MetricsAccumulator, Move};
 use crate::parse::{ScenarioError, Source, WithScenario};
 use crate::scenario::{ControllerKind, Scenario};
 use crate::trace::{
-    Compression, Faults, McapOptions, Reported, StepRecord, TraceError, TraceWriter, Weights,
-    Written,
+    CompletedTrace, Compression, Faults, McapOptions, Reported, StepRecord, TraceError,
+    TraceWriter, Weights, Written, commit_together,
 };
 
 /// Where a run writes its traces.
@@ -597,7 +597,8 @@ pub fn check_run<const N: usize>(
 /// appears under its final name only when complete. Setting `stop` (e.g. from a Ctrl-C
 /// handler) ends the run at the next sample with [`RunError::Interrupted`], and no trace; a
 /// state beyond [`DivergenceBounds`] ends it with [`RunError::Diverged`], and no
-/// trace.
+/// trace. [`run_staged`] is the same run with a progress observer, and its trace left to be
+/// committed.
 pub fn run<const N: usize>(
     scenario: &Scenario<N>,
     source: &Source,
@@ -606,6 +607,77 @@ pub fn run<const N: usize>(
     targets: &TraceTargets,
     stop: &AtomicBool,
 ) -> Result<RunOutcome, RunError> {
+    run_staged(scenario, source, kind, base_dir, targets, stop, &mut ())?.commit()
+}
+
+/// Told how far a run has come, from inside its sample loop: the library's side of a progress
+/// display, which knows nothing of terminals (the binary draws a bar on one). `()` observes
+/// nothing.
+pub trait Progress {
+    /// `done` of the run's `total` controller samples have been simulated. Called before the
+    /// first sample (`done = 0`) and then every [`PROGRESS_EVERY`] samples, so it may be slow
+    /// compared with a sample; not called at the end (the run's result says it ended).
+    fn update(&mut self, done: u64, total: u64);
+}
+
+impl Progress for () {
+    fn update(&mut self, _done: u64, _total: u64) {}
+}
+
+/// Samples between two calls of [`Progress::update`] (a power of two, so that the loop's check
+/// is one mask): 4096, some 2 ms of a typical run.
+pub const PROGRESS_EVERY: u64 = 1 << 12;
+
+/// A finished run whose trace is complete but not yet under its final names: what
+/// [`run_staged`] returns. [`Staged::commit`] renames the trace into place; [`commit_all`] does
+/// so for several runs at once (all or nothing); dropped, it leaves no trace.
+#[derive(Debug)]
+pub struct Staged {
+    /// The run's result; its `mcap` and `csv` are set by the commit.
+    pub outcome: RunOutcome,
+    trace: Option<CompletedTrace>,
+}
+
+impl Staged {
+    /// Renames the run's trace files into place and returns the outcome with their paths.
+    pub fn commit(self) -> Result<RunOutcome, RunError> {
+        let mut outcome = self.outcome;
+        if let Some(trace) = self.trace {
+            let Written { mcap, csv } = trace.commit()?;
+            (outcome.mcap, outcome.csv) = (mcap, csv);
+        }
+        Ok(outcome)
+    }
+}
+
+/// Renames the traces of several runs into place together ([`commit_together`]): every final
+/// name is checked before the first rename, and if one fails, the new files of the others are
+/// removed again, so that the set of traces appears whole or not at all (as far as the
+/// filesystem allows: a file that replaced an existing one cannot be restored).
+pub fn commit_all(runs: Vec<Staged>) -> Result<Vec<RunOutcome>, RunError> {
+    let (mut outcomes, traces): (Vec<RunOutcome>, Vec<Option<CompletedTrace>>) =
+        runs.into_iter().map(|r| (r.outcome, r.trace)).unzip();
+    let with_trace: Vec<usize> = (0..traces.len()).filter(|&i| traces[i].is_some()).collect();
+    let written = commit_together(traces.into_iter().flatten().collect())?;
+    for (i, Written { mcap, csv }) in with_trace.into_iter().zip(written) {
+        outcomes[i].mcap = mcap;
+        outcomes[i].csv = csv;
+    }
+    Ok(outcomes)
+}
+
+/// [`run`], telling `progress` how far it has come, and leaving its trace complete under
+/// temporary names until the returned [`Staged`] is committed. The samples, metrics and trace
+/// are the same with any `progress`: it only observes.
+pub fn run_staged<const N: usize>(
+    scenario: &Scenario<N>,
+    source: &Source,
+    kind: ControllerKind,
+    base_dir: &Path,
+    targets: &TraceTargets,
+    stop: &AtomicBool,
+    progress: &mut dyn Progress,
+) -> Result<Staged, RunError> {
     // The trace's weights are held by value, up to MAX_NODES of them.
     const { assert!(N <= crate::scenario::MAX_NODES) };
     let parts = build(scenario, source, kind, base_dir)?;
@@ -651,21 +723,22 @@ pub fn run<const N: usize>(
         stop,
         bounds,
         kind,
+        progress,
     };
     // The loop is compiled for each friction model and controller: no dispatch per stage.
     let (mut metrics, records) = sim.specialise(samples_loop)?;
     metrics.controller = Some(kind);
     let end_ns = time_ns(samples.saturating_sub(1), ts);
-    let Written { mcap, csv } = match trace {
-        Some(trace) => trace.finish(end_ns, &metrics)?,
-        None => Written::default(),
-    };
-    Ok(RunOutcome {
-        kind,
-        metrics,
-        records,
-        mcap,
-        csv,
+    let trace = trace.map(|t| t.complete(end_ns, &metrics)).transpose()?;
+    Ok(Staged {
+        outcome: RunOutcome {
+            kind,
+            metrics,
+            records,
+            mcap: None,
+            csv: None,
+        },
+        trace,
     })
 }
 
@@ -739,6 +812,8 @@ struct Loop<'a, const N: usize> {
     bounds: DivergenceBounds,
     /// The controller that runs, for the divergence message.
     kind: ControllerKind,
+    /// Told how far the run has come, every [`PROGRESS_EVERY`] samples.
+    progress: &'a mut dyn Progress,
 }
 
 impl<const N: usize> Specialised for Loop<'_, N> {
@@ -796,6 +871,9 @@ impl<const N: usize> Loop<'_, N> {
         let mut last_w: Option<Vec<f64>> = None;
         let mut last_km = None;
         for k in 0..self.samples {
+            if k & (PROGRESS_EVERY - 1) == 0 {
+                self.progress.update(k, self.samples);
+            }
             let plant = sim.state();
             let t = k as f64 * self.ts;
             self.check_divergence(k, plant.x, plant.v)?;
