@@ -271,3 +271,356 @@ fn a_bad_band_is_refused_naming_the_key() {
         );
     }
 }
+
+/// The messages of an MCAP trace on `topic`, as JSON, and its scenario metadata.
+fn mcap_contents(path: &Path, topic: &str) -> (Vec<serde_json::Value>, String) {
+    let bytes = std::fs::read(path).expect("the MCAP trace");
+    let messages = mcap::MessageStream::new(&bytes)
+        .expect("an MCAP file")
+        .map(|m| m.expect("a message"))
+        .filter(|m| m.channel.topic == topic)
+        .map(|m| serde_json::from_slice(&m.data).expect("JSON"))
+        .collect();
+    let summary = mcap::Summary::read(&bytes)
+        .expect("a summary")
+        .expect("has one");
+    let meta = mcap::read::metadata(&bytes, &summary.metadata_indexes[0]).expect("metadata");
+    (messages, meta.metadata["json"].clone())
+}
+
+/// `compare -o DIR --csv DIR` with DIR new (its parent exists): the folder is created, and
+/// said so; each controller's trace is DIR/move-<controller>.mcap and .csv; each MCAP's
+/// `/usm/metrics` is the metrics printed for it, and the scenario it stores re-runs (`run`) to
+/// those same metrics.
+#[test]
+fn compare_o_writes_each_controllers_trace_and_each_reruns_to_its_metrics() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::write(dir.path().join("move.toml"), MOVE).expect("write");
+    let out = usm(
+        &[
+            "compare",
+            "move.toml",
+            "-o",
+            "traces",
+            "--csv",
+            "traces",
+            "--json",
+        ],
+        dir.path(),
+    );
+    let err = text(&out.stderr);
+    assert!(err.contains("created the folder traces"), "{err}");
+    let report = json(&out);
+    let results = report["results"].as_array().expect("results");
+    let mut names: Vec<String> = std::fs::read_dir(dir.path().join("traces"))
+        .expect("the folder")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            "move-ismc-nn.csv",
+            "move-ismc-nn.mcap",
+            "move-ismc.csv",
+            "move-ismc.mcap",
+            "move-pid.csv",
+            "move-pid.mcap"
+        ]
+    );
+    assert_eq!(results.len(), 3);
+    for r in results {
+        let controller = r["controller"].as_str().expect("a name");
+        let mcap = format!("traces/move-{controller}.mcap");
+        assert_eq!(r["trace"], serde_json::json!(mcap), "{r}");
+        assert_eq!(
+            r["csv"],
+            serde_json::json!(format!("traces/move-{controller}.csv"))
+        );
+        let (metrics, scenario) = mcap_contents(&dir.path().join(&mcap), "/usm/metrics");
+        assert_eq!(metrics, [r["metrics"].clone()], "{controller}");
+        let rerun = dir.path().join(format!("rerun-{controller}.json"));
+        std::fs::write(&rerun, scenario).expect("write");
+        let again = json(&usm(
+            &[
+                "run",
+                rerun.to_str().expect("utf-8"),
+                "--no-trace",
+                "--json",
+            ],
+            dir.path(),
+        ));
+        assert_eq!(again["controller"], controller);
+        assert_eq!(
+            again["metrics"], r["metrics"],
+            "{controller} re-runs to its metrics"
+        );
+        assert!(r["metrics"]["move"]["move_time"].is_number(), "{r}");
+    }
+}
+
+/// A comparison in which one controller fails writes no partial set: PID runs first and ends,
+/// ISMC-NN then diverges (ts = 0.1 s is unstable); exit 1, saying no trace was written, and the
+/// folder it created is gone again; an existing folder is left empty.
+#[test]
+fn a_failure_in_one_controller_leaves_no_partial_set_of_traces() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::write(dir.path().join("move.toml"), MOVE).expect("write");
+    std::fs::create_dir(dir.path().join("kept")).expect("mkdir");
+    for folder in ["new", "kept"] {
+        let out = usm(
+            &[
+                "compare",
+                "move.toml",
+                "--controllers",
+                "pid,ismc-nn",
+                "--set",
+                "controller.ismc-nn.ts=0.1",
+                "--set",
+                "duration=3",
+                "-o",
+                folder,
+                "--csv",
+                folder,
+            ],
+            dir.path(),
+        );
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(err.contains("ismc-nn: the closed loop diverged"), "{err}");
+        assert!(err.contains("no trace was written"), "{err}");
+        // The PID's metrics are still printed.
+        assert!(text(&out.stdout).contains("pid"), "{}", text(&out.stdout));
+    }
+    assert!(
+        !dir.path().join("new").exists(),
+        "the created folder is removed"
+    );
+    let left: Vec<_> = std::fs::read_dir(dir.path().join("kept"))
+        .expect("dir")
+        .collect();
+    assert!(left.is_empty(), "left behind: {left:?}");
+}
+
+/// Folders that cannot take the traces are refused before anything runs: a file (exit 1), a
+/// folder whose parent does not exist (exit 1), a trace name that is a folder (exit 1, named,
+/// left as it is), `--csv -` (exit 2: several CSV traces cannot share stdout).
+#[test]
+fn compare_refuses_folders_that_cannot_take_the_traces() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::write(dir.path().join("move.toml"), MOVE).expect("write");
+    std::fs::create_dir_all(dir.path().join("taken/move-pid.mcap")).expect("mkdir");
+    // A duration that would take far longer than any test to simulate: a refusal that comes
+    // back at once came before the simulation.
+    let cases: [(&[&str], i32, &str); 4] = [
+        (&["-o", "move.toml"], 1, "move.toml: it is not a folder"),
+        (
+            &["-o", "no/such"],
+            1,
+            "the folder no it would be created in",
+        ),
+        (
+            &["-o", "taken"],
+            1,
+            "taken/move-pid.mcap: it exists and is not a regular file",
+        ),
+        (&["--csv", "-"], 2, "cannot share stdout"),
+    ];
+    for (extra, code, says) in cases {
+        let mut args = vec![
+            "compare",
+            "move.toml",
+            "--set",
+            "duration=50000",
+            "--set",
+            "trace.every=100000",
+        ];
+        args.extend_from_slice(extra);
+        let out = usm(&args, dir.path());
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(code), "{extra:?}: {err}");
+        assert!(err.contains(says), "{extra:?}: {err}");
+    }
+    assert!(dir.path().join("taken/move-pid.mcap").is_dir());
+    assert!(!dir.path().join("no").exists());
+}
+
+/// Counts what the sample loop tells a progress observer.
+#[derive(Default)]
+struct Counting {
+    calls: Vec<(u64, u64)>,
+}
+
+impl usm_cli::runner::Progress for Counting {
+    fn update(&mut self, done: u64, total: u64) {
+        self.calls.push((done, total));
+    }
+}
+
+/// Runs MOVE with ISMC-NN through the library, its CSV trace to `csv`, observed by `progress`
+/// when given one (`run_staged`), by nobody otherwise (`run`).
+struct LibraryRun<'a> {
+    csv: &'a Path,
+    progress: Option<&'a mut Counting>,
+}
+
+impl usm_cli::parse::WithScenario for LibraryRun<'_> {
+    type Output = usm_cli::runner::RunOutcome;
+
+    fn call<const N: usize>(
+        self,
+        scenario: usm_cli::scenario::Scenario<N>,
+        source: &usm_cli::parse::Source,
+    ) -> Self::Output {
+        use usm_cli::runner;
+        let stop = std::sync::atomic::AtomicBool::new(false);
+        let targets = runner::TraceTargets {
+            mcap: None,
+            csv: Some(self.csv.to_owned()),
+        };
+        let kind = usm_cli::scenario::ControllerKind::IsmcNn;
+        let base = Path::new(".");
+        match self.progress {
+            Some(progress) => {
+                runner::run_staged(&scenario, source, kind, base, &targets, &stop, progress)
+                    .and_then(runner::Staged::commit)
+            }
+            None => runner::run(&scenario, source, kind, base, &targets, &stop),
+        }
+        .expect("the run")
+    }
+}
+
+/// The loop's results are the same to the byte with and without a progress observer (its
+/// metrics and its CSV trace), and the observer hears 0, 4096, 8192, ... of the 4001 * 5 =
+/// 20 001 samples of a 2 s move: every PROGRESS_EVERY samples, before each, with the total.
+#[test]
+fn progress_only_observes_the_loop() {
+    use usm_cli::parse::{Format, parse};
+    let dir = tempfile::tempdir().expect("temp dir");
+    let scenario = MOVE.replace("duration = 0.4", "duration = 2.0");
+    let (plain, observed) = (
+        dir.path().join("plain.csv"),
+        dir.path().join("observed.csv"),
+    );
+    let a = parse(
+        scenario.as_bytes(),
+        Format::Toml,
+        &[],
+        LibraryRun {
+            csv: &plain,
+            progress: None,
+        },
+    )
+    .expect("parses");
+    let mut counting = Counting::default();
+    let b = parse(
+        scenario.as_bytes(),
+        Format::Toml,
+        &[],
+        LibraryRun {
+            csv: &observed,
+            progress: Some(&mut counting),
+        },
+    )
+    .expect("parses");
+    assert_eq!(a.metrics, b.metrics);
+    assert_eq!(
+        serde_json::to_string(&a.metrics).expect("JSON"),
+        serde_json::to_string(&b.metrics).expect("JSON")
+    );
+    let (pa, pb) = (
+        std::fs::read(&plain).expect("read"),
+        std::fs::read(&observed).expect("read"),
+    );
+    assert!(pa.len() > 1000 && pa == pb, "the CSV traces differ");
+    assert_eq!(usm_cli::runner::PROGRESS_EVERY, 4096);
+    let total = 20_001;
+    let expected: Vec<(u64, u64)> = (0..total).step_by(4096).map(|k| (k, total)).collect();
+    assert_eq!(counting.calls, expected);
+}
+
+/// A run that takes more than a second of wall time (stopped by SIGINT after 2.5 s, by
+/// timeout(1)) with stderr piped, not a terminal, writes no progress bar there: no carriage
+/// return, no escape code, only the message of the interruption; with --json too.
+#[test]
+fn no_progress_bar_when_stderr_is_not_a_terminal() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::write(dir.path().join("move.toml"), MOVE).expect("write");
+    for json in [false, true] {
+        let mut args = vec![
+            "--preserve-status",
+            "-s",
+            "INT",
+            "2.5",
+            BIN,
+            "run",
+            "move.toml",
+            "--no-trace",
+            "--set",
+            "duration=10000",
+        ];
+        if json {
+            args.push("--json");
+        }
+        let out = Command::new("timeout")
+            .args(&args)
+            .current_dir(dir.path())
+            .output()
+            .expect("timeout(1) runs");
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(130), "{err}");
+        assert!(
+            err.starts_with("error: interrupted at t = ") && err.lines().count() == 1,
+            "stderr: {err:?}"
+        );
+        assert!(!err.contains('\r') && !err.contains('\x1b'), "{err:?}");
+        assert!(out.stdout.is_empty(), "{}", text(&out.stdout));
+    }
+}
+
+/// On a terminal (a pseudo-terminal from `script`, where it exists), a run longer than a second
+/// shows the bar on stderr, and Ctrl-C (SIGINT after 2.5 s) still stops it with exit 130, its
+/// bar cleared before the message, and no trace or temporary file left.
+#[test]
+fn progress_bar_on_a_terminal_and_ctrl_c_still_cleans_up() {
+    let has = |tool: &str| {
+        Command::new(tool)
+            .arg("--version")
+            .output()
+            .is_ok_and(|o| o.status.success())
+    };
+    if !(has("script") && has("timeout")) {
+        eprintln!("skipped: needs script(1) and timeout(1) for a pseudo-terminal");
+        return;
+    }
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::write(dir.path().join("move.toml"), MOVE).expect("write");
+    let command = format!(
+        "timeout --preserve-status -s INT 2.5 {BIN} run move.toml -o t.mcap --set duration=1000 \
+         --set trace.every=1000"
+    );
+    let out = Command::new("script")
+        .args(["-qec", &command, "/dev/null"])
+        .current_dir(dir.path())
+        .output()
+        .expect("script runs");
+    let shown = text(&out.stdout);
+    assert_eq!(out.status.code(), Some(130), "{shown}");
+    assert!(
+        shown.contains("ismc-nn") && shown.contains("samples"),
+        "{shown:?}"
+    );
+    assert!(shown.contains('\r') || shown.contains('\x1b'), "{shown:?}");
+    // The bar is cleared (carriage return, erase the line) before the message is printed.
+    let after_bar = shown.rsplit("\r\u{1b}[2K").next().unwrap_or_default();
+    assert!(
+        after_bar.starts_with("error: interrupted at t = "),
+        "{shown:?}"
+    );
+    let left: Vec<_> = std::fs::read_dir(dir.path())
+        .expect("dir")
+        .map(|e| e.expect("entry").file_name())
+        .collect();
+    assert_eq!(left, ["move.toml"], "left behind");
+}

@@ -11,13 +11,18 @@
 //! Output: `--csv -` writes the CSV trace to stdout as it is produced; the report then goes to
 //! stderr (and `--json`, which would share stdout with it, is refused). The MCAP trace needs a
 //! file (`-o -` is refused). See `usm_cli::trace` for what happens to links, existing files and
-//! paths that are not regular files.
+//! paths that are not regular files. `compare -o DIR` (and `--csv DIR`) writes each controller's
+//! trace as `DIR/<scenario>-<controller>.mcap` (`.csv`), all of them or none.
+//!
+//! Progress: a run longer than a second shows a bar on stderr when stderr is a terminal (never
+//! in a pipe or a file), cleared before anything else is printed.
 
-use std::io::Write;
+use std::io::{IsTerminal, Write};
 use std::os::unix::fs::MetadataExt;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
 
 use clap::{Parser, Subcommand};
 use usm_cli::parse::{self, Format, Override, ScenarioError, Source, WithScenario};
@@ -69,7 +74,7 @@ enum Command {
     },
     /// Run one scenario under several controllers and print their metrics side by side.
     #[command(
-        after_help = "Example:\n  usm-cli compare configs/paper.toml --controllers ismc-nn,ismc"
+        after_help = "Examples:\n  usm-cli compare configs/paper.toml --controllers ismc-nn,ismc\n  usm-cli compare configs/paper.toml -o traces --csv traces"
     )]
     Compare {
         /// The scenario file (.toml or .json).
@@ -77,6 +82,16 @@ enum Command {
         /// The controllers to run; default: each one the scenario has settings for.
         #[arg(long, value_enum, value_delimiter = ',')]
         controllers: Vec<ControllerKind>,
+        /// Write each controller's MCAP trace into this folder, as
+        /// DIR/<scenario>-<controller>.mcap; a new folder is created when its parent exists.
+        /// All or nothing: the traces appear together once every controller has run, and none
+        /// if one fails or diverges.
+        #[arg(short, long, value_name = "DIR")]
+        output: Option<PathBuf>,
+        /// Also write each controller's trace as CSV into this folder (it may be that of -o),
+        /// as DIR/<scenario>-<controller>.csv; all or nothing with the MCAP traces.
+        #[arg(long, value_name = "DIR")]
+        csv: Option<PathBuf>,
         /// Print the metrics as JSON on stdout, for scripts.
         #[arg(long)]
         json: bool,
@@ -346,48 +361,93 @@ impl WithScenario for Task<'_> {
                     )));
                 }
                 let targets = TraceTargets { mcap, csv };
-                let outcome =
-                    runner::run(&scenario, source, kind, &self.base_dir, &targets, self.stop)
-                        .map_err(|e| Failure::run(e, file))?;
+                let mut bar = Bar::new(kind.name().to_owned(), Instant::now());
+                // The CSV on the same terminal would be broken up by the bar's redraws.
+                bar.on &= !(csv_on_stdout && std::io::stdout().is_terminal());
+                let staged = runner::run_staged(
+                    &scenario,
+                    source,
+                    kind,
+                    &self.base_dir,
+                    &targets,
+                    self.stop,
+                    &mut bar,
+                );
+                // The bar is gone before anything else is printed.
+                drop(bar);
+                let outcome = staged
+                    .and_then(runner::Staged::commit)
+                    .map_err(|e| Failure::run(e, file))?;
                 warn_faults(&outcome);
                 emit(&run_report(&scenario.name, &outcome, json), csv_on_stdout)
             }
             Command::Compare {
-                controllers, json, ..
+                controllers,
+                json,
+                output,
+                csv,
+                ..
             } => {
                 let kinds = if controllers.is_empty() {
                     available(&scenario)
                 } else {
                     controllers
                 };
+                let folders = TraceFolders::new(output, csv, &scenario.name)?;
+                let targets: Vec<TraceTargets> =
+                    kinds.iter().map(|&kind| folders.targets(kind)).collect();
+                folders.check_paths(&targets, file)?;
                 // Check every controller before running any.
-                for &kind in &kinds {
-                    runner::check(&scenario, source, kind, &self.base_dir)
+                for (&kind, targets) in kinds.iter().zip(&targets) {
+                    runner::check_run(&scenario, source, kind, &self.base_dir, targets)
                         .map_err(|e| Failure::scenario(e, file))?;
                 }
+                let created = folders.create()?;
                 // A controller that diverges does not stop the others: their results are
                 // printed, the diverged one named with its time, and the exit status is 1.
-                let mut outcomes = Vec::new();
+                // Their traces are committed together, and only if none diverged.
+                let started = Instant::now();
+                let mut staged = Vec::new();
                 let mut diverged = Vec::new();
-                for &kind in &kinds {
-                    match runner::run(
+                for (i, (&kind, targets)) in kinds.iter().zip(&targets).enumerate() {
+                    let label = format!("{kind} ({}/{})", i + 1, kinds.len());
+                    let mut bar = Bar::new(label, started);
+                    let result = runner::run_staged(
                         &scenario,
                         source,
                         kind,
                         &self.base_dir,
-                        &TraceTargets::default(),
+                        targets,
                         self.stop,
-                    ) {
-                        Ok(outcome) => {
-                            warn_faults(&outcome);
-                            outcomes.push(outcome);
+                        &mut bar,
+                    );
+                    drop(bar);
+                    match result {
+                        Ok(run) => {
+                            warn_faults(&run.outcome);
+                            staged.push(run);
                         }
                         Err(err @ RunError::Diverged { t, .. }) => {
                             diverged.push((kind, t, err.to_string()))
                         }
-                        Err(err) => return Err(Failure::run(err, file)),
+                        Err(err) => {
+                            drop(staged);
+                            created.remove_if_empty();
+                            return Err(Failure::run(err, file));
+                        }
                     }
                 }
+                let outcomes = if diverged.is_empty() {
+                    runner::commit_all(staged).map_err(|e| {
+                        created.remove_if_empty();
+                        Failure::run(e, file)
+                    })?
+                } else {
+                    // No partial set: the traces of the runs that ended are dropped (removed).
+                    let outcomes = staged.into_iter().map(|run| run.outcome).collect();
+                    created.remove_if_empty();
+                    outcomes
+                };
                 emit(
                     &compare_report(&scenario.name, &outcomes, &diverged, json),
                     false,
@@ -400,6 +460,11 @@ impl WithScenario for Task<'_> {
                             .iter()
                             .map(|(kind, _, message)| format!("{kind}: {message}"))
                             .chain([format!("{n} of {} controllers diverged", kinds.len())])
+                            .chain(folders.any().then(|| {
+                                "no trace was written: the traces of a comparison are \
+                                 written all together or not at all"
+                                    .to_owned()
+                            }))
                             .collect::<Vec<_>>()
                             .join("\nerror: "),
                     }),
@@ -500,7 +565,16 @@ fn compare_report(
     if json {
         let results: Vec<_> = outcomes
             .iter()
-            .map(|o| serde_json::json!({ "controller": o.kind.name(), "metrics": o.metrics }))
+            .map(|o| {
+                let mut result =
+                    serde_json::json!({ "controller": o.kind.name(), "metrics": o.metrics });
+                for (key, path) in [("trace", &o.mcap), ("csv", &o.csv)] {
+                    if let Some(path) = path {
+                        result[key] = serde_json::json!(path);
+                    }
+                }
+                result
+            })
             .chain(diverged.iter().map(|(kind, t, message)| {
                 serde_json::json!({
                     "controller": kind.name(),
@@ -522,5 +596,252 @@ fn compare_report(
     for (kind, t, _) in diverged {
         text.push_str(&format!("\n{kind}: diverged at t = {t} s (no metrics)\n"));
     }
+    let written: Vec<String> = outcomes
+        .iter()
+        .flat_map(|o| {
+            [("trace", &o.mcap), ("csv", &o.csv)]
+                .into_iter()
+                .filter_map(move |(what, path)| {
+                    path.as_ref().map(|p| {
+                        format!("{what} {}: {} ({} records)", o.kind, p.display(), o.records)
+                    })
+                })
+        })
+        .collect();
+    if !written.is_empty() {
+        text.push('\n');
+        for line in written {
+            text.push_str(&line);
+            text.push('\n');
+        }
+    }
     text
+}
+
+/// A progress bar on stderr, for a run that takes longer than [`Bar::SHOW_AFTER`] of wall time:
+/// drawn only when stderr is a terminal (never into a pipe or a file), with `--json` too (it is
+/// on stderr, and cleared before the report is printed), but not when `--csv -` streams the CSV
+/// to a terminal too. The sample loop tells it how far it
+/// has come every few thousand samples ([`runner::PROGRESS_EVERY`]), so it costs the loop
+/// nothing measurable. Dropped (at the end, on an error or a signal), it clears itself.
+struct Bar {
+    label: String,
+    /// When the command started: the bar appears once it has been running this long.
+    started: Instant,
+    /// Whether stderr is a terminal.
+    on: bool,
+    bar: Option<indicatif::ProgressBar>,
+}
+
+impl Bar {
+    /// How long a command runs before its bar appears.
+    const SHOW_AFTER: Duration = Duration::from_secs(1);
+
+    fn new(label: String, started: Instant) -> Self {
+        Self {
+            label,
+            started,
+            on: std::io::stderr().is_terminal(),
+            bar: None,
+        }
+    }
+}
+
+impl runner::Progress for Bar {
+    fn update(&mut self, done: u64, total: u64) {
+        if !self.on {
+            return;
+        }
+        if self.bar.is_none() {
+            if self.started.elapsed() < Self::SHOW_AFTER {
+                return;
+            }
+            let bar = indicatif::ProgressBar::with_draw_target(
+                Some(total),
+                indicatif::ProgressDrawTarget::stderr(),
+            );
+            let style = indicatif::ProgressStyle::with_template(
+                "{prefix} {wide_bar} {percent:>3}% of {human_len} samples, {eta} left",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
+            bar.set_style(style);
+            bar.set_prefix(self.label.clone());
+            self.bar = Some(bar);
+        }
+        if let Some(bar) = &self.bar {
+            bar.set_position(done);
+        }
+    }
+}
+
+impl Drop for Bar {
+    fn drop(&mut self) {
+        if let Some(bar) = self.bar.take() {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+/// Where `compare -o DIR --csv DIR` writes each controller's traces.
+struct TraceFolders {
+    mcap: Option<PathBuf>,
+    csv: Option<PathBuf>,
+    /// The scenario's name, the first part of each file's name.
+    name: String,
+}
+
+/// A folder `compare` created for its traces, removed again if it stays empty (a comparison
+/// that failed).
+struct Created(Vec<PathBuf>);
+
+impl Created {
+    fn remove_if_empty(&self) {
+        for folder in &self.0 {
+            // Fails, and leaves it, unless it is empty.
+            let _ = std::fs::remove_dir(folder);
+        }
+    }
+}
+
+impl TraceFolders {
+    /// The folders, after checking that the scenario's name can name a file in them.
+    fn new(mcap: Option<PathBuf>, csv: Option<PathBuf>, name: &str) -> Result<Self, Failure> {
+        if csv.as_deref() == Some(Path::new(STDOUT)) {
+            return Err(Failure::usage(
+                "compare --csv -: the CSV traces of several controllers cannot share stdout; \
+                 give a folder (compare --csv DIR writes DIR/<scenario>-<controller>.csv)"
+                    .to_owned(),
+            ));
+        }
+        if (mcap.is_some() || csv.is_some()) && (name.contains('/') || name.contains('\0')) {
+            return Err(Failure::usage(format!(
+                "the scenario's `name` = {name:?} cannot be part of a file name (it holds a \
+                 `/` or a NUL): compare -o DIR writes DIR/<name>-<controller>.mcap; expected a \
+                 name without them"
+            )));
+        }
+        Ok(Self {
+            mcap,
+            csv,
+            name: name.to_owned(),
+        })
+    }
+
+    /// Whether any trace is asked for.
+    fn any(&self) -> bool {
+        self.mcap.is_some() || self.csv.is_some()
+    }
+
+    /// The trace files of `kind`'s run.
+    fn targets(&self, kind: ControllerKind) -> TraceTargets {
+        let file = |dir: &Option<PathBuf>, ext: &str| {
+            dir.as_ref()
+                .map(|d| d.join(format!("{}-{}.{ext}", self.name, kind.name())))
+        };
+        TraceTargets {
+            mcap: file(&self.mcap, "mcap"),
+            csv: file(&self.csv, "csv"),
+        }
+    }
+
+    /// No trace may overwrite the scenario file, nor two traces be the same file (through
+    /// links); and each folder must be a folder, or a new name in one.
+    fn check_paths(&self, targets: &[TraceTargets], scenario: &Path) -> Result<(), Failure> {
+        for (flag, folder) in [("-o", &self.mcap), ("--csv", &self.csv)] {
+            let Some(folder) = folder else { continue };
+            match std::fs::metadata(folder) {
+                Ok(meta) if meta.is_dir() => {}
+                Ok(_) => {
+                    return Err(Failure {
+                        code: 1,
+                        message: format!(
+                            "compare {flag} {}: it is not a folder; compare writes one trace \
+                             per controller into the folder it is given (an existing one, or \
+                             a new one, created in an existing folder)",
+                            folder.display()
+                        ),
+                    });
+                }
+                Err(_) => {
+                    let parent = match folder.parent() {
+                        Some(p) if !p.as_os_str().is_empty() => p,
+                        _ => Path::new("."),
+                    };
+                    if !parent.is_dir() {
+                        return Err(Failure {
+                            code: 1,
+                            message: format!(
+                                "compare {flag} {}: neither it nor the folder {} it would be \
+                                 created in exists; create that first, or give an existing \
+                                 folder",
+                                folder.display(),
+                                parent.display()
+                            ),
+                        });
+                    }
+                }
+            }
+        }
+        let paths: Vec<&PathBuf> = targets
+            .iter()
+            .flat_map(|t| t.mcap.iter().chain(t.csv.iter()))
+            .collect();
+        for (i, a) in paths.iter().enumerate() {
+            // Refused here, before any controller runs, as each run would refuse it at its start.
+            if let Ok(meta) = std::fs::metadata(a)
+                && !meta.is_file()
+            {
+                return Err(Failure {
+                    code: 1,
+                    message: format!(
+                        "cannot create the trace {}: it exists and is not a regular file; a \
+                         trace is written to a regular file or a new name (it was left as it is)",
+                        a.display()
+                    ),
+                });
+            }
+            if same_file(a, scenario) {
+                return Err(Failure::usage(format!(
+                    "the trace {} would overwrite the scenario file",
+                    a.display()
+                )));
+            }
+            if let Some(b) = paths[i + 1..].iter().find(|b| same_file(a, b)) {
+                return Err(Failure::usage(format!(
+                    "the traces {} and {} are the same file: give them different names",
+                    a.display(),
+                    b.display()
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// Creates the folders that do not exist yet (in an existing parent, checked before), and
+    /// says so on stderr.
+    fn create(&self) -> Result<Created, Failure> {
+        let mut created = Vec::new();
+        for folder in [&self.mcap, &self.csv].into_iter().flatten() {
+            if folder.is_dir() {
+                continue;
+            }
+            match std::fs::create_dir(folder) {
+                Ok(()) => {
+                    note(&format!(
+                        "note: created the folder {} for the traces",
+                        folder.display()
+                    ));
+                    created.push(folder.clone());
+                }
+                Err(e) => {
+                    Created(created).remove_if_empty();
+                    return Err(Failure {
+                        code: 1,
+                        message: format!("cannot create the folder {}: {e}", folder.display()),
+                    });
+                }
+            }
+        }
+        Ok(Created(created))
+    }
 }
