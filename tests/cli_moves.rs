@@ -217,7 +217,7 @@ fn point_to_point_move_metrics_agree_with_the_csv_rows() {
 }
 
 /// A reference that does not hold still at the end (the default sine) has no move metrics:
-/// none in `--json`, no rows in the table.
+/// none in `--json`, no rows in the table; a `[metrics] band` set for it is said to be unused.
 #[test]
 fn a_sine_is_no_move() {
     let dir = tempfile::tempdir().expect("temp dir");
@@ -249,6 +249,30 @@ fn a_sine_is_no_move() {
         dir.path(),
     );
     assert!(!text(&table.stdout).contains("settling_time"));
+    assert!(table.stderr.is_empty(), "{}", text(&table.stderr));
+    // A band set for it is unused, and said so (a warning: the run goes on).
+    for command in ["run", "compare"] {
+        let mut args = vec![
+            command,
+            "sine.toml",
+            "--set",
+            "duration=0.05",
+            "--set",
+            "metrics.band=0.01",
+        ];
+        if command == "run" {
+            args.push("--no-trace");
+        }
+        let out = usm(&args, dir.path());
+        let err = text(&out.stderr);
+        assert!(out.status.success(), "{command}: {err}");
+        assert_eq!(
+            err.matches("warning: `metrics.band` = 0.01 mm is not used")
+                .count(),
+            1,
+            "{command}: {err}"
+        );
+    }
 }
 
 /// A band that is not a finite length > 0 is refused before the run, exit 2, naming
@@ -618,6 +642,50 @@ fn progress_bar_on_a_terminal_and_ctrl_c_still_cleans_up() {
         after_bar.starts_with("error: interrupted at t = "),
         "{shown:?}"
     );
+    let left: Vec<_> = std::fs::read_dir(dir.path())
+        .expect("dir")
+        .map(|e| e.expect("entry").file_name())
+        .collect();
+    assert_eq!(left, ["move.toml"], "left behind");
+}
+
+/// Ctrl-C (SIGINT after 4 s) during `compare -o DIR`: the PID (at ts = 1 ms, 100 000 samples,
+/// under a second here) has ended, its trace complete under temporary names, and ISMC-NN
+/// (1 000 000 samples) is running; exit 130, no trace, no temporary file, and the folder the
+/// comparison created is removed again (on a machine too slow for the PID to end within 4 s,
+/// the same holds).
+#[test]
+fn ctrl_c_during_compare_leaves_no_trace_and_no_folder() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::write(dir.path().join("move.toml"), MOVE).expect("write");
+    let out = Command::new("timeout")
+        .args([
+            "--preserve-status",
+            "-s",
+            "INT",
+            "4",
+            BIN,
+            "compare",
+            "move.toml",
+            "--controllers",
+            "pid,ismc-nn",
+            "--set",
+            "duration=100",
+            "--set",
+            "controller.pid.ts=1e-3",
+            "--set",
+            "trace.every=100",
+            "-o",
+            "out",
+            "--csv",
+            "out",
+        ])
+        .current_dir(dir.path())
+        .output()
+        .expect("timeout(1) runs");
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    assert!(err.contains("interrupted"), "{err}");
     let left: Vec<_> = std::fs::read_dir(dir.path())
         .expect("dir")
         .map(|e| e.expect("entry").file_name())

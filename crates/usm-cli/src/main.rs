@@ -379,6 +379,7 @@ impl WithScenario for Task<'_> {
                     .and_then(runner::Staged::commit)
                     .map_err(|e| Failure::run(e, file))?;
                 warn_faults(&outcome);
+                warn_unused_band(scenario.metrics.band, &[&outcome]);
                 emit(&run_report(&scenario.name, &outcome, json), csv_on_stdout)
             }
             Command::Compare {
@@ -437,6 +438,8 @@ impl WithScenario for Task<'_> {
                         }
                     }
                 }
+                let ran: Vec<&RunOutcome> = staged.iter().map(|run| &run.outcome).collect();
+                warn_unused_band(scenario.metrics.band, &ran);
                 let outcomes = if diverged.is_empty() {
                     runner::commit_all(staged).map_err(|e| {
                         created.remove_if_empty();
@@ -507,6 +510,20 @@ fn available<const N: usize>(scenario: &Scenario<N>) -> Vec<ControllerKind> {
         }
     }
     kinds
+}
+
+/// A `[metrics] band` scores only a move: set for a reference that is none, it is unused, and
+/// said so once.
+fn warn_unused_band(band: Option<f64>, outcomes: &[&RunOutcome]) {
+    if let Some(band) = band
+        && outcomes.iter().any(|o| o.metrics.motion.is_none())
+    {
+        note(&format!(
+            "warning: `metrics.band` = {} mm is not used: the reference is not a move (it does \
+             not end at rest away from its start), so there is no settling time to score",
+            ismc_nn::Number(band)
+        ));
+    }
 }
 
 /// A run in which the controller output its safe value is not a normal run: say so.
