@@ -73,6 +73,48 @@ impl<T: Real> LawTerms<T> {
 }
 
 /// The practical control law of eq. (22), with the divisions by `b0` and `b0 k1` done once.
+///
+/// # Its linear part: a PID plus feed-forward
+///
+/// With the robust gain `km = 0` and the network term frozen out of the loop (`W = 0`, or fed
+/// the reference velocity, where it is a feed-forward), eq. (22) is linear. With eq. (8)-(12),
+/// `sigma1 = k1 e + k2 z`, `sigma2 = k1 e' + k2 e`, `-sigma2d' = xi1 sigma2` and
+/// `theta = sigma2 + xi1 sigma1`, the surface bracket is
+///
+/// ```text
+/// sigma1 + k2 e' - sigma2d' + xi2 theta
+///     = (1 + xi1 xi2) sigma1 + (xi1 + xi2) sigma2 + k2 e'
+///     = (1 + xi1 xi2) k2 z + ((1 + xi1 xi2) k1 + (xi1 + xi2) k2) e + ((xi1 + xi2) k1 + k2) e'
+/// ```
+///
+/// and, writing `x = x_d + e`, `x' = x_d' + e'` in the model term, `u` is the [`crate::Pid`]
+/// law with a feed-forward model, on the PID's error `x_d - x = -e` (integral `-z`):
+///
+/// ```text
+/// u  = u_ff + kp (x_d - x) + ki ∫(x_d - x) dt + kd (x_d' - x')
+/// u_ff = (x_d'' + a1 x_d' + a0 x_d) / b0                  the PID's `feedforward` with this model
+/// kp = ((1 + xi1 xi2) k1 + (xi1 + xi2) k2) / (b0 k1) - a0 / b0          (V/mm)
+/// ki = (1 + xi1 xi2) k2 / (b0 k1)                                       (V/(mm s))
+/// kd = ((xi1 + xi2) k1 + k2) / (b0 k1) - a1 / b0                        (V s/mm)
+/// ```
+///
+/// (the paper's gains and model (26): `kp = 174.04`, `ki = 22672`, `kd = 0.30324`, with a
+/// derivative set-point weight of 1). As the controllers run, two things differ: ISMC integrates
+/// `e` by the trapezoid where the PID uses backward Euler, and both take the velocity they are
+/// given (measured or estimated) for `x'`.
+///
+/// On a plant equal to the nominal model, with exact state, the model term cancels
+/// `-a1 x' - a0 x` and the continuous closed loop is `k1 e'' = -(the surface bracket)` with
+/// `z' = e`, whose characteristic polynomial is
+///
+/// ```text
+/// (k1 s + k2) (s^2 + (xi1 + xi2) s + xi1 xi2 + 1)
+/// ```
+///
+/// whose roots are `-k2 / k1` and `-(xi1 + xi2) / 2 ± sqrt(((xi1 - xi2) / 2)^2 - 1)`, that is
+/// `-xi1` and `-xi2` but for the `+ 1` that `sigma1`'s implied coefficient of 1 1/s^2 adds (the
+/// paper's gains: -200, -700.01 and -799.99 rad/s). `usm-cli analyze` computes the sampled
+/// loop's poles, which tend to `e^(s Ts)` of these as `Ts` shrinks.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BacksteppingLaw<T> {
     gains: SurfaceGains<T>,

@@ -1,5 +1,6 @@
 //! Scenario files, the runner, metrics and traces behind the `usm-cli` binary.
 
+pub mod analysis;
 pub mod metrics;
 pub mod parse;
 pub mod report;

@@ -84,6 +84,24 @@ enum Command {
         #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
         set: Vec<Override>,
     },
+    /// The linear sampled loop of a scenario's controller: its closed-loop poles, its gain and
+    /// phase margins at the plant input and its sensitivity peak.
+    #[command(
+        after_help = "The loop: the controller's nominal model with a zero-order hold at its Ts, the\nsensor's and actuator's delays, the velocity estimator, the controller's integral\nas it runs; ISMC-NN and ISMC with km = 0 and W frozen (their linear part); no\nlimits, friction or noise. An unstable loop is reported as such (exit status 0).\n\nExample:\n  usm-cli analyze configs/paper.toml --json"
+    )]
+    Analyze {
+        /// The scenario file (.toml or .json).
+        scenario: PathBuf,
+        /// Analyse this controller instead of the scenario's `controller.kind`.
+        #[arg(long, value_enum)]
+        controller: Option<ControllerKind>,
+        /// Print the analysis as JSON on stdout, for scripts.
+        #[arg(long)]
+        json: bool,
+        /// Override a scenario field (repeatable).
+        #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
+        set: Vec<Override>,
+    },
     /// Validate a scenario and print it fully resolved, every default filled in.
     Check {
         /// The scenario file (.toml or .json).
@@ -225,7 +243,8 @@ fn execute(command: Command, stop: &AtomicBool) -> Result<(), Failure> {
     let (path, set) = match &command {
         Command::Run { scenario, set, .. }
         | Command::Compare { scenario, set, .. }
-        | Command::Check { scenario, set, .. } => (scenario.clone(), set.clone()),
+        | Command::Check { scenario, set, .. }
+        | Command::Analyze { scenario, set, .. } => (scenario.clone(), set.clone()),
     };
     let bytes = parse::read_scenario_file(&path).map_err(|e| Failure {
         // too large: a bad scenario (2); unreadable: an I/O failure (1)
@@ -404,6 +423,20 @@ impl WithScenario for Task<'_> {
                             .join("\nerror: "),
                     }),
                 }
+            }
+            Command::Analyze {
+                controller, json, ..
+            } => {
+                let kind = controller.unwrap_or(scenario.controller.kind);
+                let analysis =
+                    usm_cli::analysis::analyze(&scenario, source, kind, &self.base_dir)
+                        .map_err(|e| Failure::scenario(e, file))?;
+                let text = if json {
+                    format!("{:#}\n", serde_json::json!(analysis))
+                } else {
+                    analysis.to_text()
+                };
+                emit(&text, false)
             }
             Command::Check { json, .. } => {
                 for kind in available(&scenario) {

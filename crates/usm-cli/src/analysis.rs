@@ -1,0 +1,839 @@
+//! `usm-cli analyze`: the exact linear sampled loop a scenario's controller closes, its
+//! closed-loop poles, its gain and phase margins and its sensitivity peak.
+//!
+//! # The loop analysed
+//!
+//! - **Plant**: the controller's nominal model `x'' = -a1 x' - a0 x + b0 u` of eq. (1): for
+//!   ISMC-NN and ISMC its `model` (which defaults to the scenario's `[plant]`), for the PID its
+//!   `feedforward` model when it has one, else the scenario's `[plant]`. It is discretised
+//!   exactly with a zero-order hold at the controller's `Ts`: `[Ad Bd; 0 1] = exp([A B; 0 0] Ts)`.
+//! - **Delays**: the sensor's `delay` (on the position and on a measured velocity) and the
+//!   actuator's `delay`, in samples, as pure delays (poles at `z = 0`).
+//! - **Velocity**: measured (through the PID's `derivative_cutoff_hz` low-pass if set), or the
+//!   filtered differentiator `v_k = p v_(k-1) + (1 - p) (x_k - x_(k-1)) / Ts` of
+//!   [`ismc_nn::Differentiator`].
+//! - **ISMC-NN and ISMC**: the law of eq. (22) as [`ismc_nn::BacksteppingLaw::terms`] computes
+//!   it, with the integral `z_k = z_(k-1) + Ts (e_(k-1) + e_k) / 2` (trapezoid) and `u_k` from
+//!   the sample at `t_k`, held over `[t_k, t_k + Ts)`. The robust gain is `km = 0` (the switching
+//!   term is off) and the weights `W` are frozen at `W(0)`: with `W(0) = 0`, or with the network
+//!   fed the reference velocity (`friction_velocity = "reference"`, a feed-forward), the network
+//!   term does not enter the loop. With `km = 0` and `W` frozen the law is a PID plus
+//!   feed-forward (see [`ismc_nn::BacksteppingLaw`]).
+//! - **PID**: `u = kp e + I_k + kd (c x_d' - v)` with `I_k = I_(k-1) + ki Ts e_k` (backward
+//!   Euler), as [`ismc_nn::Pid`] runs it.
+//!
+//! Not in the linear loop (they are not linear, or not dynamics): output limits and the
+//! anti-windup, the PID's `integral_limit`, the actuator's limits and dead zone, the sensor's
+//! quantisation and noise, friction, disturbances and injected faults.
+//!
+//! # Margins
+//!
+//! The loop is broken at the plant input: `L(z) = -C (zI - M)^-1 N`, where the loop's state
+//! `xi` obeys `xi_(k+1) = M xi_k + N u_k` and the controller outputs `u_k = C xi_k`; the closed
+//! loop is `xi_(k+1) = (M + N C) xi_k` and `det(zI - M - N C) = det(zI - M) (1 + L(z))`.
+//! `L(e^(j w Ts))` is evaluated on a logarithmic grid from `1e-6` times the Nyquist frequency
+//! `pi / Ts` up to it, and every crossing is refined by bisection:
+//!
+//! - gain margin: the smallest factor `g > 1` by which the controller's output may be scaled
+//!   before a closed-loop pole reaches the unit circle, `g = -1 / L` where `L` is real and
+//!   negative (in dB; none, "inf", when `L` never crosses the negative real axis beyond -1);
+//!   the gain reduction margin is the largest such `g < 1` (a conditionally stable loop, as the
+//!   ISMC's with its integral on a plant whose model term is cancelled, has one);
+//! - phase margin: `180 deg + arg L` at the crossover `|L| = 1` where it is smallest;
+//! - sensitivity peak: `Ms = max |1 / (1 + L)|`.
+//!
+//! An unstable loop (a pole on or outside the unit circle) is a result, not a failure: it is
+//! said so, and its margins and sensitivity peak, which measure a distance to instability, are
+//! none.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use nalgebra::{Complex, DMatrix, DVector};
+use serde::Serialize;
+
+use ismc_nn::{
+    Differentiator, FrictionVelocity, LowPass, NominalModel, SlidingVariables, VelocitySource,
+};
+
+use crate::parse::{ScenarioError, Source};
+use crate::runner;
+use crate::scenario::{ControllerKind, Scenario};
+
+/// The most samples of sensor plus actuator delay `analyze` handles (each is a state of the
+/// loop).
+pub const MAX_ANALYSED_DELAY: usize = 200;
+
+/// Points of the frequency grid per decade.
+const GRID_PER_DECADE: usize = 2000;
+/// Decades of the frequency grid below the Nyquist frequency.
+const GRID_DECADES: usize = 6;
+
+/// A closed-loop pole.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Pole {
+    /// The pole in the z-plane `[re, im]`.
+    pub z: [f64; 2],
+    /// Its s-plane equivalent `ln(z) / Ts` `[re, im]` (rad/s); none for `z = 0` (a pure delay).
+    pub s: Option<[f64; 2]>,
+    /// Natural frequency `wn = |s|` (rad/s).
+    pub wn: Option<f64>,
+    /// Damping ratio `zeta = -Re(s) / |s|`.
+    pub zeta: Option<f64>,
+}
+
+impl Pole {
+    fn new(z: Complex<f64>, ts: f64) -> Self {
+        let (s, wn, zeta) = if z.norm() == 0.0 {
+            (None, None, None)
+        } else {
+            let s = z.ln() / ts;
+            let wn = s.norm();
+            let zeta = if wn > 0.0 { -s.re / wn } else { 1.0 };
+            (Some([s.re, s.im]), Some(wn), Some(zeta))
+        };
+        Self {
+            z: [z.re, z.im],
+            s,
+            wn,
+            zeta,
+        }
+    }
+
+    /// `|z|`.
+    pub fn radius(&self) -> f64 {
+        self.z[0].hypot(self.z[1])
+    }
+}
+
+/// The nominal plant the loop was analysed on, and where it came from.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct AnalysedPlant {
+    /// The scenario key it was taken from, e.g. `controller.ismc-nn.model` or `plant`.
+    pub source: String,
+    /// `a1` (1/s).
+    pub a1: f64,
+    /// `a0` (1/s^2).
+    pub a0: f64,
+    /// `b0` (mm/(V s^2)).
+    pub b0: f64,
+}
+
+/// What `usm-cli analyze` reports.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Analysis {
+    /// The scenario's name.
+    pub scenario: String,
+    /// The controller analysed.
+    pub controller: ControllerKind,
+    /// Its sample time `Ts` (s).
+    pub ts: f64,
+    /// The nominal plant, discretised with a zero-order hold at `Ts`.
+    pub plant: AnalysedPlant,
+    /// Whether every closed-loop pole is strictly inside the unit circle.
+    pub stable: bool,
+    /// Every closed-loop pole, slowest (smallest `wn`) first, the poles at `z = 0` last.
+    pub poles: Vec<Pole>,
+    /// Gain margin (dB) at the plant input: how much the loop gain may grow; none when it may
+    /// grow without bound, or when the loop is unstable.
+    pub gain_margin_db: Option<f64>,
+    /// The frequency of that phase crossover (rad/s).
+    pub gain_margin_w: Option<f64>,
+    /// Gain reduction margin (dB, negative): how much the loop gain may shrink; none when it
+    /// may shrink to 0, or when the loop is unstable.
+    pub gain_reduction_margin_db: Option<f64>,
+    /// The frequency of that phase crossover (rad/s).
+    pub gain_reduction_margin_w: Option<f64>,
+    /// Phase margin (deg) at the plant input; none when `|L|` never crosses 1, or when the loop
+    /// is unstable.
+    pub phase_margin_deg: Option<f64>,
+    /// The gain crossover frequency of the phase margin (rad/s).
+    pub phase_margin_w: Option<f64>,
+    /// The sensitivity peak `Ms = max |1 / (1 + L)|`; none when the loop is unstable.
+    pub sensitivity_peak: Option<f64>,
+    /// The frequency of the peak (rad/s).
+    pub sensitivity_peak_w: Option<f64>,
+    /// What the linear loop leaves out, in words.
+    pub assumptions: Vec<String>,
+}
+
+/// The loop `xi_(k+1) = M xi_k + N u_k`, `u_k = C xi_k` (the controller's output), broken at
+/// the plant input.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SampledLoop {
+    /// Sample time (s).
+    pub ts: f64,
+    /// `M`: the loop's transition with the plant input held at 0.
+    pub m: DMatrix<f64>,
+    /// `N`: how the plant input enters the state.
+    pub n: DVector<f64>,
+    /// `C`: the controller's output from the state.
+    pub c: DVector<f64>,
+}
+
+impl SampledLoop {
+    /// The closed loop's transition matrix `M + g N C`, the controller's output scaled by `g`.
+    pub fn closed(&self, g: f64) -> DMatrix<f64> {
+        &self.m + &self.n * self.c.transpose() * g
+    }
+
+    /// The loop transfer `L = -C (zI - M)^-1 N` at `z = e^(j w Ts)`, `w` in rad/s; none where
+    /// `zI - M` is singular (an open-loop pole on the unit circle at `w`).
+    pub fn loop_gain(&self, w: f64) -> Option<Complex<f64>> {
+        let z = Complex::from_polar(1.0, w * self.ts);
+        let dim = self.m.nrows();
+        let a = DMatrix::from_fn(dim, dim, |i, j| {
+            let d = if i == j { z } else { Complex::new(0.0, 0.0) };
+            d - Complex::new(self.m[(i, j)], 0.0)
+        });
+        let b = DVector::from_fn(dim, |i, _| Complex::new(self.n[i], 0.0));
+        let x = a.lu().solve(&b)?;
+        let l = -(0..dim)
+            .map(|i| x[i] * self.c[i])
+            .fold(Complex::new(0.0, 0.0), |acc, t| acc + t);
+        l.is_finite().then_some(l)
+    }
+}
+
+/// The eigenvalues of a real square matrix, or none if the iteration does not converge.
+pub fn eigenvalues(a: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
+    if a.nrows() == 0 {
+        return Some(Vec::new());
+    }
+    if !a.iter().all(|x| x.is_finite()) {
+        return None;
+    }
+    let schur = nalgebra::linalg::Schur::try_new(a.clone(), f64::EPSILON, 100_000)?;
+    Some(schur.complex_eigenvalues().iter().copied().collect())
+}
+
+/// The zero-order-hold discretisation `(Ad, Bd)` of `x'' = -a1 x' - a0 x + b0 u` at `ts` (s),
+/// state `[x, x']`: the exponential of the augmented matrix `[A B; 0 0] ts`.
+pub fn zoh(model: &NominalModel<f64>, ts: f64) -> (nalgebra::Matrix2<f64>, nalgebra::Vector2<f64>) {
+    let aug = nalgebra::Matrix3::new(
+        0.0, 1.0, 0.0, //
+        -model.a0, -model.a1, model.b0, //
+        0.0, 0.0, 0.0,
+    ) * ts;
+    let e = aug.exp();
+    (
+        nalgebra::Matrix2::new(e[(0, 0)], e[(0, 1)], e[(1, 0)], e[(1, 1)]),
+        nalgebra::Vector2::new(e[(0, 2)], e[(1, 2)]),
+    )
+}
+
+/// A linear expression in the loop's state and the plant input (the last coefficient).
+type Expr = DVector<f64>;
+
+/// Builds the loop's matrices one signal at a time.
+struct Builder {
+    /// State dimension.
+    dim: usize,
+    /// The next state, row by row.
+    next: Vec<Option<Expr>>,
+}
+
+impl Builder {
+    fn new(dim: usize) -> Self {
+        Self {
+            dim,
+            next: vec![None; dim],
+        }
+    }
+    fn zero(&self) -> Expr {
+        DVector::zeros(self.dim + 1)
+    }
+    fn state(&self, i: usize) -> Expr {
+        let mut e = self.zero();
+        e[i] = 1.0;
+        e
+    }
+    fn input(&self) -> Expr {
+        let mut e = self.zero();
+        e[self.dim] = 1.0;
+        e
+    }
+    fn set(&mut self, i: usize, e: Expr) {
+        self.next[i] = Some(e);
+    }
+    /// A delay line of `n` states from `first`: returns `signal` delayed by `n` samples.
+    fn delay(&mut self, signal: Expr, first: usize, n: usize) -> Expr {
+        if n == 0 {
+            return signal;
+        }
+        self.set(first, signal);
+        for j in 1..n {
+            let prev = self.state(first + j - 1);
+            self.set(first + j, prev);
+        }
+        self.state(first + n - 1)
+    }
+    fn finish(self, ts: f64, output: &Expr) -> SampledLoop {
+        let dim = self.dim;
+        let mut m = DMatrix::zeros(dim, dim);
+        let mut n = DVector::zeros(dim);
+        for (i, row) in self.next.iter().enumerate() {
+            // every state is given its next value below; an unset one stays 0
+            if let Some(row) = row {
+                for j in 0..dim {
+                    m[(i, j)] = row[j];
+                }
+                n[i] = row[dim];
+            }
+        }
+        let c = DVector::from_fn(dim, |i, _| output[i]);
+        SampledLoop { ts, m, n, c }
+    }
+}
+
+/// The controller's linear part, as a function of the measured position, the controller's
+/// velocity and the loop's controller states.
+enum Law {
+    /// ISMC-NN / ISMC: `u = cx x + cv v + cz z` (V), from eq. (22) with the reference at 0.
+    Ismc { cx: f64, cv: f64, cz: f64 },
+    /// PID: `u = -kp x - kd v + I`, `I_k = I_(k-1) - ki Ts x_k`.
+    Pid { kp: f64, ki: f64, kd: f64 },
+}
+
+/// How the controller obtains its velocity.
+enum Velocity {
+    /// Measured, optionally through a low-pass with pole `p`.
+    Measured(Option<f64>),
+    /// The filtered differentiator with pole `p`.
+    Estimated(f64),
+}
+
+/// The linear sampled loop of `kind` on `model` at `ts`.
+fn build_loop(
+    model: &NominalModel<f64>,
+    ts: f64,
+    law: &Law,
+    velocity: &Velocity,
+    sensor_delay: usize,
+    actuator_delay: usize,
+) -> SampledLoop {
+    let velocity_delayed = matches!(velocity, Velocity::Measured(_));
+    // state: x, v | actuator line | sensor line (x) | sensor line (v) | filter | integral
+    let act = 2;
+    let sx = act + actuator_delay;
+    let sv = sx + sensor_delay;
+    let filter = sv + if velocity_delayed { sensor_delay } else { 0 };
+    let has_filter = !matches!(velocity, Velocity::Measured(None));
+    let integral = filter + usize::from(has_filter);
+    let dim = integral + 1;
+    let mut b = Builder::new(dim);
+
+    let (ad, bd) = zoh(model, ts);
+    let u_plant = {
+        let u = b.input();
+        b.delay(u, act, actuator_delay)
+    };
+    let (x, v) = (b.state(0), b.state(1));
+    let x_next = &x * ad[(0, 0)] + &v * ad[(0, 1)] + &u_plant * bd[0];
+    let v_next = &x * ad[(1, 0)] + &v * ad[(1, 1)] + &u_plant * bd[1];
+    b.set(0, x_next);
+    b.set(1, v_next);
+
+    let x_m = b.delay(x, sx, sensor_delay);
+    let v_c = match *velocity {
+        Velocity::Measured(filter_pole) => {
+            let v_m = b.delay(v, sv, sensor_delay);
+            match filter_pole {
+                None => v_m,
+                Some(p) => {
+                    // y_k = p y_(k-1) + (1 - p) v_k
+                    let y = b.state(filter) * p + v_m * (1.0 - p);
+                    b.set(filter, y.clone());
+                    y
+                }
+            }
+        }
+        Velocity::Estimated(p) => {
+            // v_k = p v_(k-1) + g (x_k - x_(k-1)), g = (1 - p) / Ts, as v_k = r_k + g x_k with
+            // r_(k+1) = p v_k - g x_k = p r_k + g (p - 1) x_k
+            let g = (1.0 - p) / ts;
+            let r = b.state(filter);
+            let v_est = &r + &x_m * g;
+            b.set(filter, &r * p + &x_m * (g * (p - 1.0)));
+            v_est
+        }
+    };
+
+    let output = match *law {
+        Law::Ismc { cx, cv, cz } => {
+            // z_k = z_(k-1) + Ts (e_(k-1) + e_k) / 2, as z_k = q_k + Ts e_k / 2 with
+            // q_(k+1) = z_k + Ts e_k / 2 = q_k + Ts e_k (e = x_m, the reference at 0)
+            let q = b.state(integral);
+            let z = &q + &x_m * (ts / 2.0);
+            b.set(integral, &q + &x_m * ts);
+            &x_m * cx + &v_c * cv + z * cz
+        }
+        Law::Pid { kp, ki, kd } => {
+            // e = x_d - x = -x_m; I_k = I_(k-1) + ki Ts e_k; u = kp e + I_k + kd (0 - v)
+            let i_prev = b.state(integral);
+            let i = &i_prev - &x_m * (ki * ts);
+            b.set(integral, i.clone());
+            -&x_m * kp + i - v_c * kd
+        }
+    };
+    b.finish(ts, &output)
+}
+
+/// Analyses `scenario` under `kind` (see the module's documentation). `base_dir` is where a
+/// CSV reference's relative path starts (the scenario is checked as `run` checks it).
+///
+/// # Errors
+/// A [`ScenarioError`] when the scenario cannot be run, or its loop has no linearisation.
+pub fn analyze<const N: usize>(
+    scenario: &Scenario<N>,
+    source: &Source,
+    kind: ControllerKind,
+    base_dir: &Path,
+) -> Result<Analysis, ScenarioError> {
+    runner::check(scenario, source, kind, base_dir)?;
+    let mut resolved = scenario.clone();
+    resolved.controller.kind = kind;
+    let name = resolved.name.clone();
+    resolved.resolve(&name, base_dir);
+    let s = &resolved;
+    let sensor_delay = s.sensor.delay;
+    let actuator_delay = s.actuator.delay;
+    if sensor_delay + actuator_delay > MAX_ANALYSED_DELAY {
+        return Err(source.error_at(
+            "sensor.delay",
+            format!(
+                "found a sensor delay of {sensor_delay} and an actuator delay of \
+                 {actuator_delay} samples: analyze handles at most {MAX_ANALYSED_DELAY} \
+                 samples of delay in all (each sample of delay is a state of the loop)"
+            ),
+        ));
+    }
+    let mut assumptions = Vec::new();
+    let plant_model = NominalModel {
+        a1: s.plant.a1,
+        a0: s.plant.a0,
+        b0: s.plant.b0,
+    };
+    let missing = |section: &str| {
+        source.error_at(
+            &format!("controller.{section}"),
+            format!("is missing: controller {kind} needs its settings in [controller.{section}]"),
+        )
+    };
+    let (ts, model, plant_source, law, velocity) = match kind {
+        ControllerKind::IsmcNn | ControllerKind::Ismc => {
+            let mut config = s.controller.ismc_nn.ok_or_else(|| missing("ismc-nn"))?;
+            if kind == ControllerKind::Ismc {
+                config = config.without_network();
+            }
+            let network_in_loop = config.friction_velocity == FrictionVelocity::Feedback
+                && config.w0.iter().any(|w| *w != 0.0);
+            if network_in_loop {
+                return Err(source.error_at(
+                    "controller.ismc-nn.w0",
+                    format!(
+                        "found {:?} with friction_velocity = \"feedback\": the network term \
+                         W.Phi(v) sign(v) then depends on the feedback velocity and jumps at \
+                         v = 0, so the loop has no linearisation; expected w0 = 0, \
+                         friction_velocity = \"reference\" (the network as a feed-forward), \
+                         or --controller ismc (the network off)",
+                        config.w0.as_slice()
+                    ),
+                ));
+            }
+            let built = config.build().map_err(|e| {
+                source.error_at("controller.ismc-nn", format!("cannot be built: {e}"))
+            })?;
+            let law = built.law();
+            let g = *law.gains();
+            // u of eq. (22) with the reference at 0 (e = x, e' = v), km = 0 and W frozen out
+            // of the loop: linear in (x, v, z); its coefficients are the law's own numbers.
+            let u = |x: f64, v: f64, z: f64| {
+                let sv = SlidingVariables::new(&g, x, v, z);
+                law.terms(x, v, 0.0, v, 0.0, 0.0, &sv).total()
+            };
+            let law = Law::Ismc {
+                cx: u(1.0, 0.0, 0.0),
+                cv: u(0.0, 1.0, 0.0),
+                cz: u(0.0, 0.0, 1.0),
+            };
+            assumptions.push(
+                "the robust term is off (km = 0) and the weights W are frozen: the network \
+                 term is outside the loop"
+                    .to_owned(),
+            );
+            let velocity = match config.velocity {
+                VelocitySource::Measured => Velocity::Measured(None),
+                VelocitySource::Estimated { cutoff_hz } => Velocity::Estimated(
+                    Differentiator::new(cutoff_hz, config.ts)
+                        .map_err(|e| {
+                            source.error_at(
+                                "controller.ismc-nn.velocity.estimated.cutoff_hz",
+                                e.to_string(),
+                            )
+                        })?
+                        .pole(),
+                ),
+            };
+            let model = *built.law().model();
+            let plant_source = if scenario
+                .controller
+                .ismc_nn
+                .is_some_and(|c| c.model.is_some())
+            {
+                "controller.ismc-nn.model"
+            } else {
+                "plant (controller.ismc-nn.model is unset and defaults to it)"
+            };
+            (config.ts, model, plant_source, law, velocity)
+        }
+        ControllerKind::Pid => {
+            let config = s.controller.pid.ok_or_else(|| missing("pid"))?;
+            let velocity = match (config.velocity, config.derivative_cutoff_hz) {
+                (VelocitySource::Measured, None) => Velocity::Measured(None),
+                (VelocitySource::Measured, Some(f)) => Velocity::Measured(Some(
+                    LowPass::new("derivative_cutoff_hz", f, config.ts)
+                        .map_err(|e| {
+                            source.error_at("controller.pid.derivative_cutoff_hz", e.to_string())
+                        })?
+                        .pole(),
+                )),
+                (VelocitySource::Estimated { cutoff_hz }, _) => Velocity::Estimated(
+                    Differentiator::new(cutoff_hz, config.ts)
+                        .map_err(|e| {
+                            source.error_at(
+                                "controller.pid.velocity.estimated.cutoff_hz",
+                                e.to_string(),
+                            )
+                        })?
+                        .pole(),
+                ),
+            };
+            let (model, plant_source) = match config.feedforward {
+                Some(m) => (m, "controller.pid.feedforward"),
+                None => (plant_model, "plant (the PID has no feedforward model)"),
+            };
+            if config.integral_limit.is_some() {
+                assumptions.push("the PID's integral_limit is not in the linear loop".to_owned());
+            }
+            let law = Law::Pid {
+                kp: config.kp,
+                ki: config.ki,
+                kd: config.kd,
+            };
+            (config.ts, model, plant_source, law, velocity)
+        }
+    };
+    assumptions.push(
+        "not in the linear loop: output limits and anti-windup, the actuator's limits and dead \
+         zone, the sensor's quantisation and noise, friction, disturbances, faults"
+            .to_owned(),
+    );
+    let sampled = build_loop(&model, ts, &law, &velocity, sensor_delay, actuator_delay);
+    let closed = sampled.closed(1.0);
+    let Some(eig) = eigenvalues(&closed) else {
+        return Err(source.error_at(
+            &format!("controller.{}", section(kind)),
+            "the closed loop's poles could not be computed (its matrix is not finite or its \
+             eigenvalue iteration did not converge): expected finite gains and model",
+        ));
+    };
+    let mut poles: Vec<Pole> = eig.into_iter().map(|z| Pole::new(z, ts)).collect();
+    poles.sort_by(|a, b| {
+        let key = |p: &Pole| (p.wn.unwrap_or(f64::INFINITY), p.z[1]);
+        key(a).partial_cmp(&key(b)).unwrap_or(std::cmp::Ordering::Equal)
+    });
+    let stable = poles.iter().all(|p| p.radius() < 1.0);
+    let mut analysis = Analysis {
+        scenario: s.name.clone(),
+        controller: kind,
+        ts,
+        plant: AnalysedPlant {
+            source: plant_source.to_owned(),
+            a1: model.a1,
+            a0: model.a0,
+            b0: model.b0,
+        },
+        stable,
+        poles,
+        gain_margin_db: None,
+        gain_margin_w: None,
+        gain_reduction_margin_db: None,
+        gain_reduction_margin_w: None,
+        phase_margin_deg: None,
+        phase_margin_w: None,
+        sensitivity_peak: None,
+        sensitivity_peak_w: None,
+        assumptions,
+    };
+    if stable {
+        let m = margins(&sampled);
+        analysis.gain_margin_db = m.gain_up.map(|(g, _)| 20.0 * g.log10());
+        analysis.gain_margin_w = m.gain_up.map(|(_, w)| w);
+        analysis.gain_reduction_margin_db = m.gain_down.map(|(g, _)| 20.0 * g.log10());
+        analysis.gain_reduction_margin_w = m.gain_down.map(|(_, w)| w);
+        analysis.phase_margin_deg = m.phase.map(|(p, _)| p);
+        analysis.phase_margin_w = m.phase.map(|(_, w)| w);
+        analysis.sensitivity_peak = m.sensitivity.map(|(p, _)| p);
+        analysis.sensitivity_peak_w = m.sensitivity.map(|(_, w)| w);
+    }
+    Ok(analysis)
+}
+
+/// The scenario section of a controller's settings.
+fn section(kind: ControllerKind) -> &'static str {
+    match kind {
+        ControllerKind::IsmcNn | ControllerKind::Ismc => "ismc-nn",
+        ControllerKind::Pid => "pid",
+    }
+}
+
+/// The margins of a loop, each with its frequency (rad/s).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Margins {
+    /// The smallest gain factor > 1 that puts a pole on the unit circle.
+    pub gain_up: Option<(f64, f64)>,
+    /// The largest gain factor < 1 that does.
+    pub gain_down: Option<(f64, f64)>,
+    /// The smallest phase margin (deg) over the gain crossovers.
+    pub phase: Option<(f64, f64)>,
+    /// `max |1 / (1 + L)|`.
+    pub sensitivity: Option<(f64, f64)>,
+}
+
+/// Bisection of a sign change of `f` on `[a, b]` (`f(a)` and `f(b)` of opposite signs).
+fn bisect(mut a: f64, mut b: f64, f: impl Fn(f64) -> Option<f64>) -> f64 {
+    let Some(mut fa) = f(a) else { return a };
+    for _ in 0..100 {
+        let mid = 0.5 * (a + b);
+        if mid <= a || mid >= b {
+            break;
+        }
+        let Some(fm) = f(mid) else { break };
+        if (fm < 0.0) == (fa < 0.0) {
+            a = mid;
+            fa = fm;
+        } else {
+            b = mid;
+        }
+    }
+    0.5 * (a + b)
+}
+
+/// The loop's margins from its frequency response at the plant input.
+pub fn margins(sampled: &SampledLoop) -> Margins {
+    let nyquist = std::f64::consts::PI / sampled.ts;
+    let points = GRID_PER_DECADE * GRID_DECADES;
+    let w_min = nyquist * 10f64.powi(-(GRID_DECADES as i32));
+    let grid: Vec<(f64, Complex<f64>)> = (0..=points)
+        .filter_map(|i| {
+            let w = if i == points {
+                nyquist
+            } else {
+                w_min * (nyquist / w_min).powf(i as f64 / points as f64)
+            };
+            sampled.loop_gain(w).map(|l| (w, l))
+        })
+        .collect();
+    let mut out = Margins::default();
+    // the gain factors g = -1 / L where L is real and negative, with their frequencies
+    let mut crossings: Vec<(f64, f64)> = Vec::new();
+    let im = |w: f64| sampled.loop_gain(w).map(|l| l.im);
+    let log_mag = |w: f64| sampled.loop_gain(w).map(|l| l.norm().ln());
+    for pair in grid.windows(2) {
+        let ((w0, l0), (w1, l1)) = (pair[0], pair[1]);
+        // phase crossover: L real and negative (at the Nyquist frequency L is real: below)
+        if w1 < nyquist && (l0.im < 0.0) != (l1.im < 0.0) && (l0.re < 0.0 || l1.re < 0.0) {
+            let w = bisect(w0, w1, im);
+            if let Some(l) = sampled.loop_gain(w)
+                && l.re < 0.0
+            {
+                crossings.push((1.0 / l.norm(), w));
+            }
+        }
+        // gain crossover: |L| = 1
+        if (l0.norm() < 1.0) != (l1.norm() < 1.0) {
+            let w = bisect(w0, w1, log_mag);
+            if let Some(l) = sampled.loop_gain(w) {
+                let pm = 180.0 + l.arg().to_degrees();
+                let pm = if pm > 180.0 { pm - 360.0 } else { pm };
+                if out.phase.is_none_or(|(p, _)| pm < p) {
+                    out.phase = Some((pm, w));
+                }
+            }
+        }
+    }
+    if let Some(&(w, l)) = grid.last()
+        && w == nyquist
+        && l.re < 0.0
+    {
+        crossings.push((1.0 / l.norm(), w));
+    }
+    for (g, w) in crossings {
+        if !(g.is_finite() && g > 0.0) {
+            continue;
+        }
+        if g > 1.0 && out.gain_up.is_none_or(|(u, _)| g < u) {
+            out.gain_up = Some((g, w));
+        }
+        if g < 1.0 && out.gain_down.is_none_or(|(d, _)| g > d) {
+            out.gain_down = Some((g, w));
+        }
+    }
+    // sensitivity peak: the grid's maximum, refined by golden-section search between its
+    // neighbours
+    let sens = |w: f64| sampled.loop_gain(w).map(|l| 1.0 / (l + 1.0).norm());
+    if let Some((i, _)) = grid
+        .iter()
+        .enumerate()
+        .map(|(i, (_, l))| (i, 1.0 / (l + 1.0).norm()))
+        .filter(|(_, s)| s.is_finite())
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+    {
+        let (mut a, mut b) = (grid[i.saturating_sub(1)].0, grid[(i + 1).min(grid.len() - 1)].0);
+        let phi = 0.5 * (5f64.sqrt() - 1.0);
+        for _ in 0..80 {
+            let c = b - phi * (b - a);
+            let d = a + phi * (b - a);
+            if sens(c).unwrap_or(0.0) > sens(d).unwrap_or(0.0) {
+                b = d;
+            } else {
+                a = c;
+            }
+        }
+        let w_best = 0.5 * (a + b);
+        let at_grid = (grid[i].0, 1.0 / (grid[i].1 + 1.0).norm());
+        let refined = sens(w_best).map(|s| (s, w_best));
+        out.sensitivity = Some(match refined {
+            Some((s, w)) if s >= at_grid.1 => (s, w),
+            _ => (at_grid.1, at_grid.0),
+        });
+    }
+    out
+}
+
+/// A number in the report: 4 significant digits.
+fn num(x: f64) -> String {
+    if x == 0.0 {
+        return "0".to_owned();
+    }
+    let a = x.abs();
+    if (1e-3..1e6).contains(&a) {
+        let digits = (3 - a.log10().floor() as i32).max(0) as usize;
+        format!("{x:.digits$}")
+    } else {
+        format!("{x:.3e}")
+    }
+}
+
+impl Analysis {
+    /// The report as text, for a person.
+    pub fn to_text(&self) -> String {
+        let mut t = String::new();
+        let _ = writeln!(
+            t,
+            "{}: {}, the linear sampled loop at Ts = {} s",
+            self.scenario, self.controller, self.ts
+        );
+        let p = &self.plant;
+        let _ = writeln!(
+            t,
+            "plant: {}: a1 = {} 1/s, a0 = {} 1/s^2, b0 = {} mm/(V s^2), zero-order hold",
+            p.source, p.a1, p.a0, p.b0
+        );
+        for a in &self.assumptions {
+            let _ = writeln!(t, "assumed: {a}");
+        }
+        let outside = self.poles.iter().filter(|p| p.radius() >= 1.0).count();
+        let _ = writeln!(t);
+        if self.stable {
+            let _ = writeln!(
+                t,
+                "closed-loop poles ({}): stable, all inside the unit circle",
+                self.poles.len()
+            );
+        } else {
+            let _ = writeln!(
+                t,
+                "closed-loop poles ({}): UNSTABLE, {outside} on or outside the unit circle \
+                 (marked *)",
+                self.poles.len()
+            );
+        }
+        let _ = writeln!(
+            t,
+            "  {:>24}  {:>28}  {:>10}  {:>7}",
+            "z", "s = ln(z)/Ts (rad/s)", "wn (rad/s)", "zeta"
+        );
+        for pole in &self.poles {
+            let z = format!("{} {} {}i", num(pole.z[0]), sign(pole.z[1]), num(pole.z[1].abs()));
+            let (s, wn, zeta) = match (pole.s, pole.wn, pole.zeta) {
+                (Some(s), Some(wn), Some(zeta)) => (
+                    format!("{} {} {}i", num(s[0]), sign(s[1]), num(s[1].abs())),
+                    num(wn),
+                    format!("{zeta:.3}"),
+                ),
+                _ => ("-inf (a pure delay)".to_owned(), "-".to_owned(), "-".to_owned()),
+            };
+            let mark = if pole.radius() >= 1.0 { "*" } else { " " };
+            let _ = writeln!(t, "{mark} {z:>24}  {s:>28}  {wn:>10}  {zeta:>7}");
+        }
+        let _ = writeln!(t);
+        if !self.stable {
+            let _ = writeln!(
+                t,
+                "margins and sensitivity peak: not defined, the closed loop is unstable"
+            );
+            return t;
+        }
+        let _ = writeln!(t, "loop broken at the plant input:");
+        match (self.gain_margin_db, self.gain_margin_w) {
+            (Some(db), Some(w)) => {
+                let _ = writeln!(
+                    t,
+                    "  gain margin            {} dB at {} rad/s (the gain may grow {}-fold)",
+                    num(db),
+                    num(w),
+                    num(10f64.powf(db / 20.0))
+                );
+            }
+            _ => {
+                let _ = writeln!(
+                    t,
+                    "  gain margin            inf (no gain increase makes the loop unstable)"
+                );
+            }
+        }
+        if let (Some(db), Some(w)) = (self.gain_reduction_margin_db, self.gain_reduction_margin_w)
+        {
+            let _ = writeln!(
+                t,
+                "  gain reduction margin  {} dB at {} rad/s (unstable below {} times the gain)",
+                num(db),
+                num(w),
+                num(10f64.powf(db / 20.0))
+            );
+        }
+        match (self.phase_margin_deg, self.phase_margin_w) {
+            (Some(pm), Some(w)) => {
+                let _ = writeln!(t, "  phase margin           {} deg at {} rad/s", num(pm), num(w));
+            }
+            _ => {
+                let _ = writeln!(t, "  phase margin           inf (|L| never crosses 1)");
+            }
+        }
+        if let (Some(ms), Some(w)) = (self.sensitivity_peak, self.sensitivity_peak_w) {
+            let _ = writeln!(
+                t,
+                "  sensitivity peak Ms    {} at {} rad/s (max |1/(1+L)|)",
+                num(ms),
+                num(w)
+            );
+        }
+        t
+    }
+}
+
+fn sign(x: f64) -> char {
+    if x < 0.0 { '-' } else { '+' }
+}
