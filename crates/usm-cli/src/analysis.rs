@@ -8,7 +8,8 @@
 //!   `feedforward` model when it has one, else the scenario's `[plant]`. It is discretised
 //!   exactly with a zero-order hold at the controller's `Ts`: `[Ad Bd; 0 1] = exp([A B; 0 0] Ts)`.
 //! - **Delays**: the sensor's `delay` (on the position and on a measured velocity) and the
-//!   actuator's `delay`, in samples, as pure delays (poles at `z = 0`).
+//!   actuator's `delay`, in samples: in a scalar loop on a linear plant both are a delay of the
+//!   plant's input by their sum, one state per sample.
 //! - **Velocity**: measured (through the PID's `derivative_cutoff_hz` low-pass if set), or the
 //!   filtered differentiator `v_k = p v_(k-1) + (1 - p) (x_k - x_(k-1)) / Ts` of
 //!   [`ismc_nn::Differentiator`].
@@ -74,7 +75,7 @@ const GRID_DECADES: usize = 6;
 pub struct Pole {
     /// The pole in the z-plane `[re, im]`.
     pub z: [f64; 2],
-    /// Its s-plane equivalent `ln(z) / Ts` `[re, im]` (rad/s); none for `z = 0` (a pure delay).
+    /// Its s-plane equivalent `ln(z) / Ts` `[re, im]` (rad/s); none for `z = 0`.
     pub s: Option<[f64; 2]>,
     /// Natural frequency `wn = |s|` (rad/s).
     pub wn: Option<f64>,
@@ -312,21 +313,27 @@ fn build_loop(
     sensor_delay: usize,
     actuator_delay: usize,
 ) -> SampledLoop {
-    let velocity_delayed = matches!(velocity, Velocity::Measured(_));
-    // state: x, v | actuator line | sensor line (x) | sensor line (v) | filter | integral
+    // The sensor delays every measured signal alike: from the controller's output to what it
+    // measures, that is the same transfer as a delay of the plant's input (the plant is linear
+    // and time-invariant), and the loop is a scalar one. So the sensor's delay joins the
+    // actuator's in one delay line: the loop's realisation stays minimal (a delay line on
+    // both the position and the velocity would add poles at z = 0 that nothing excites).
+    let input_delay = sensor_delay + actuator_delay;
+    // state: x, v | the input's delay line | filter | integral
     let act = 2;
-    let sx = act + actuator_delay;
-    let sv = sx + sensor_delay;
-    let filter = sv + if velocity_delayed { sensor_delay } else { 0 };
+    let filter = act + input_delay;
     let has_filter = !matches!(velocity, Velocity::Measured(None));
     let integral = filter + usize::from(has_filter);
-    let dim = integral + 1;
+    // a PID without integral action has no integral state (it would be a pole at z = 1 that
+    // nothing drives)
+    let has_integral = !matches!(*law, Law::Pid { ki, .. } if ki == 0.0);
+    let dim = integral + usize::from(has_integral);
     let mut b = Builder::new(dim);
 
     let (ad, bd) = zoh(model, ts);
     let u_plant = {
         let u = b.input();
-        b.delay(u, act, actuator_delay)
+        b.delay(u, act, input_delay)
     };
     let (x, v) = (b.state(0), b.state(1));
     let x_next = &x * ad[(0, 0)] + &v * ad[(0, 1)] + &u_plant * bd[0];
@@ -334,10 +341,10 @@ fn build_loop(
     b.set(0, x_next);
     b.set(1, v_next);
 
-    let x_m = b.delay(x, sx, sensor_delay);
+    let x_m = x;
     let v_c = match *velocity {
         Velocity::Measured(filter_pole) => {
-            let v_m = b.delay(v, sv, sensor_delay);
+            let v_m = v;
             match filter_pole {
                 None => v_m,
                 Some(p) => {
@@ -370,10 +377,15 @@ fn build_loop(
         }
         Law::Pid { kp, ki, kd } => {
             // e = x_d - x = -x_m; I_k = I_(k-1) + ki Ts e_k; u = kp e + I_k + kd (0 - v)
-            let i_prev = b.state(integral);
-            let i = &i_prev - &x_m * (ki * ts);
-            b.set(integral, i.clone());
-            -&x_m * kp + i - v_c * kd
+            let pd = -&x_m * kp - v_c * kd;
+            if has_integral {
+                let i_prev = b.state(integral);
+                let i = &i_prev - &x_m * (ki * ts);
+                b.set(integral, i.clone());
+                pd + i
+            } else {
+                pd
+            }
         }
     };
     b.finish(ts, &output)
@@ -541,7 +553,9 @@ pub fn analyze<const N: usize>(
     let mut poles: Vec<Pole> = eig.into_iter().map(|z| Pole::new(z, ts)).collect();
     poles.sort_by(|a, b| {
         let key = |p: &Pole| (p.wn.unwrap_or(f64::INFINITY), p.z[1]);
-        key(a).partial_cmp(&key(b)).unwrap_or(std::cmp::Ordering::Equal)
+        key(a)
+            .partial_cmp(&key(b))
+            .unwrap_or(std::cmp::Ordering::Equal)
     });
     let stable = poles.iter().all(|p| p.radius() < 1.0);
     let mut analysis = Analysis {
@@ -690,7 +704,10 @@ pub fn margins(sampled: &SampledLoop) -> Margins {
         .filter(|(_, s)| s.is_finite())
         .max_by(|a, b| a.1.total_cmp(&b.1))
     {
-        let (mut a, mut b) = (grid[i.saturating_sub(1)].0, grid[(i + 1).min(grid.len() - 1)].0);
+        let (mut a, mut b) = (
+            grid[i.saturating_sub(1)].0,
+            grid[(i + 1).min(grid.len() - 1)].0,
+        );
         let phi = 0.5 * (5f64.sqrt() - 1.0);
         for _ in 0..80 {
             let c = b - phi * (b - a);
@@ -766,14 +783,19 @@ impl Analysis {
             "z", "s = ln(z)/Ts (rad/s)", "wn (rad/s)", "zeta"
         );
         for pole in &self.poles {
-            let z = format!("{} {} {}i", num(pole.z[0]), sign(pole.z[1]), num(pole.z[1].abs()));
+            let z = format!(
+                "{} {} {}i",
+                num(pole.z[0]),
+                sign(pole.z[1]),
+                num(pole.z[1].abs())
+            );
             let (s, wn, zeta) = match (pole.s, pole.wn, pole.zeta) {
                 (Some(s), Some(wn), Some(zeta)) => (
                     format!("{} {} {}i", num(s[0]), sign(s[1]), num(s[1].abs())),
                     num(wn),
                     format!("{zeta:.3}"),
                 ),
-                _ => ("-inf (a pure delay)".to_owned(), "-".to_owned(), "-".to_owned()),
+                _ => ("-inf (z = 0)".to_owned(), "-".to_owned(), "-".to_owned()),
             };
             let mark = if pole.radius() >= 1.0 { "*" } else { " " };
             let _ = writeln!(t, "{mark} {z:>24}  {s:>28}  {wn:>10}  {zeta:>7}");
@@ -804,8 +826,7 @@ impl Analysis {
                 );
             }
         }
-        if let (Some(db), Some(w)) = (self.gain_reduction_margin_db, self.gain_reduction_margin_w)
-        {
+        if let (Some(db), Some(w)) = (self.gain_reduction_margin_db, self.gain_reduction_margin_w) {
             let _ = writeln!(
                 t,
                 "  gain reduction margin  {} dB at {} rad/s (unstable below {} times the gain)",
@@ -816,7 +837,12 @@ impl Analysis {
         }
         match (self.phase_margin_deg, self.phase_margin_w) {
             (Some(pm), Some(w)) => {
-                let _ = writeln!(t, "  phase margin           {} deg at {} rad/s", num(pm), num(w));
+                let _ = writeln!(
+                    t,
+                    "  phase margin           {} deg at {} rad/s",
+                    num(pm),
+                    num(w)
+                );
             }
             _ => {
                 let _ = writeln!(t, "  phase margin           inf (|L| never crosses 1)");
@@ -836,4 +862,251 @@ impl Analysis {
 
 fn sign(x: f64) -> char {
     if x < 0.0 { '-' } else { '+' }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ismc_nn::{Controller, IsmcNnConfig, Measurement, PidConfig, Reference};
+    use std::collections::VecDeque;
+
+    const TS: f64 = 1e-4;
+
+    /// A pure delay of `n` samples from rest (zeros).
+    struct Delay(VecDeque<f64>);
+    impl Delay {
+        fn new(n: usize) -> Self {
+            Self(std::iter::repeat_n(0.0, n).collect())
+        }
+        fn push(&mut self, x: f64) -> f64 {
+            self.0.push_back(x);
+            self.0.pop_front().unwrap_or(x)
+        }
+    }
+
+    /// The controller itself, stepped on the ZOH plant with the sensor's delay on what it
+    /// measures and the actuator's on what it outputs, from rest, with a known input
+    /// disturbance `d_k` added to its output, against the loop's matrices iterated from the zero
+    /// state with the same `d_k`: the same outputs `u_k`, sample for sample.
+    fn same_as_the_controller<C: Controller<f64>>(
+        controller: &C,
+        model: &NominalModel<f64>,
+        sampled: &SampledLoop,
+        sensor_delay: usize,
+        actuator_delay: usize,
+    ) {
+        let (ad, bd) = zoh(model, TS);
+        let mut p = nalgebra::Vector2::zeros();
+        let mut state = controller.initial_state();
+        let (mut dx, mut dv, mut du) = (
+            Delay::new(sensor_delay),
+            Delay::new(sensor_delay),
+            Delay::new(actuator_delay),
+        );
+        let mut xi = DVector::<f64>::zeros(sampled.m.nrows());
+        let (mut peak, mut worst) = (0.0_f64, 0.0_f64);
+        for k in 0..400 {
+            let d = 0.01 * (0.05 * k as f64).sin() + if k >= 50 { 0.02 } else { 0.0 };
+            let (xm, vm) = (dx.push(p[0]), dv.push(p[1]));
+            let out = controller.step(
+                &mut state,
+                &Reference {
+                    x: 0.0,
+                    v: 0.0,
+                    a: 0.0,
+                },
+                &Measurement { x: xm, v: Some(vm) },
+            );
+            let u = ismc_nn::Telemetry::u(&out);
+            let u_loop = sampled.c.dot(&xi);
+            peak = peak.max(u.abs());
+            worst = worst.max((u - u_loop).abs());
+            let u_plant = du.push(u + d);
+            p = ad * p + bd * u_plant;
+            xi = &sampled.m * &xi + &sampled.n * (u_loop + d);
+        }
+        assert!(peak > 1e-3, "the test moved the loop: {peak}");
+        // rounding only: a different order of operations or integral rule differs by percents
+        assert!(
+            worst <= 1e-10 * peak,
+            "the controller and the loop's matrices differ by {worst} V (peak {peak} V)"
+        );
+    }
+
+    fn ismc_law(config: &IsmcNnConfig<f64, 3>) -> Law {
+        let built = config.build().expect("valid");
+        let law = built.law();
+        let g = *law.gains();
+        let u = |x: f64, v: f64, z: f64| {
+            let sv = SlidingVariables::new(&g, x, v, z);
+            law.terms(x, v, 0.0, v, 0.0, 0.0, &sv).total()
+        };
+        Law::Ismc {
+            cx: u(1.0, 0.0, 0.0),
+            cv: u(0.0, 1.0, 0.0),
+            cz: u(0.0, 0.0, 1.0),
+        }
+    }
+
+    #[test]
+    fn the_loop_is_the_ismc_as_it_runs() {
+        let model = NominalModel::<f64>::paper();
+        // km = 0 as the analysis assumes: its rate gamma (> 0) too small to move it
+        let mut config = IsmcNnConfig::paper().without_network();
+        config.gamma = 1e-300;
+        let law = ismc_law(&config);
+        for (sd, ad) in [(0, 0), (2, 1)] {
+            let sampled = build_loop(&model, TS, &law, &Velocity::Measured(None), sd, ad);
+            same_as_the_controller(&config.build().expect("valid"), &model, &sampled, sd, ad);
+        }
+        let mut estimated = config;
+        estimated.velocity = VelocitySource::Estimated { cutoff_hz: 800.0 };
+        let pole = Differentiator::new(800.0, TS).expect("valid").pole();
+        for (sd, ad) in [(0, 0), (1, 3)] {
+            let sampled = build_loop(&model, TS, &law, &Velocity::Estimated(pole), sd, ad);
+            same_as_the_controller(&estimated.build().expect("valid"), &model, &sampled, sd, ad);
+        }
+    }
+
+    #[test]
+    fn the_loop_is_the_pid_as_it_runs() {
+        let model = NominalModel::<f64>::paper();
+        let config = PidConfig::new(151.77, 25304.0, 0.26275);
+        let law = Law::Pid {
+            kp: config.kp,
+            ki: config.ki,
+            kd: config.kd,
+        };
+        let sampled = build_loop(&model, TS, &law, &Velocity::Measured(None), 1, 2);
+        same_as_the_controller(&config.build().expect("valid"), &model, &sampled, 1, 2);
+        let mut filtered = config;
+        filtered.derivative_cutoff_hz = Some(1500.0);
+        let p = LowPass::new("f", 1500.0, TS).expect("valid").pole();
+        let sampled = build_loop(&model, TS, &law, &Velocity::Measured(Some(p)), 0, 0);
+        same_as_the_controller(&filtered.build().expect("valid"), &model, &sampled, 0, 0);
+        let mut estimated = config;
+        estimated.velocity = VelocitySource::Estimated { cutoff_hz: 700.0 };
+        let p = Differentiator::new(700.0, TS).expect("valid").pole();
+        let sampled = build_loop(&model, TS, &law, &Velocity::Estimated(p), 2, 0);
+        same_as_the_controller(&estimated.build().expect("valid"), &model, &sampled, 2, 0);
+        // without integral action: no integral state, and still the PID as it runs
+        let pd = PidConfig::new(151.77, 0.0, 0.26275);
+        let law = Law::Pid {
+            kp: pd.kp,
+            ki: 0.0,
+            kd: pd.kd,
+        };
+        let sampled = build_loop(&model, TS, &law, &Velocity::Measured(None), 0, 1);
+        assert_eq!(sampled.m.nrows(), 3);
+        same_as_the_controller(&pd.build().expect("valid"), &model, &sampled, 0, 1);
+    }
+
+    /// The ZOH of `b0 / ((s - p1)(s - p2))` with distinct real poles in closed form: the
+    /// position's response to a unit step held over one sample, from rest, is
+    /// `b0 / (p1 p2) + b0 / (p1 - p2) (e^(p1 Ts) / p1 - e^(p2 Ts) / p2)`, and the state
+    /// transition's trace is `e^(p1 Ts) + e^(p2 Ts)`, its determinant `e^(-a1 Ts)`.
+    #[test]
+    fn zoh_against_the_closed_form() {
+        let m = NominalModel::<f64>::paper();
+        let disc = (m.a1 * m.a1 - 4.0 * m.a0).sqrt();
+        let (p1, p2) = ((-m.a1 + disc) / 2.0, (-m.a1 - disc) / 2.0);
+        for ts in [1e-5, 1e-4, 1e-3, 1e-2] {
+            let (ad, bd) = zoh(&m, ts);
+            let (e1, e2) = ((p1 * ts).exp(), (p2 * ts).exp());
+            let x1 = m.b0 / (p1 * p2) + m.b0 / (p1 - p2) * (e1 / p1 - e2 / p2);
+            let v1 = m.b0 / (p1 - p2) * (e1 - e2);
+            // the closed form cancels two terms of about b0 / (p1 p2) = 20 mm/V at small ts
+            let tol = 1e-10 * x1.abs() + 1e-14 * (m.b0 / (p1 * p2)).abs();
+            assert!((bd[0] - x1).abs() <= tol, "{ts}: {} vs {x1}", bd[0]);
+            assert!(
+                (bd[1] - v1).abs() <= 1e-10 * v1.abs(),
+                "{ts}: {} vs {v1}",
+                bd[1]
+            );
+            assert!((ad.trace() - (e1 + e2)).abs() < 1e-12);
+            assert!((ad.determinant() - (-m.a1 * ts).exp()).abs() < 1e-12);
+        }
+    }
+
+    /// The largest pole radius of the closed loop with the controller's output scaled by `g`.
+    fn radius(sampled: &SampledLoop, g: f64) -> f64 {
+        eigenvalues(&sampled.closed(g))
+            .expect("converges")
+            .iter()
+            .map(|z| z.norm())
+            .fold(0.0, f64::max)
+    }
+
+    /// At the gain margins found on the frequency grid, the closed loop recomputed by its
+    /// eigenvalues has a pole on the unit circle; a little inside them it is stable, a little
+    /// outside unstable. At the phase margin, the loop rotated by that phase (the matrix
+    /// `M + e^(-j pm) N C`) has the eigenvalue `e^(j w_c Ts)`.
+    #[test]
+    fn margins_against_the_eigenvalues() {
+        let model = NominalModel::<f64>::paper();
+        let pid = Law::Pid {
+            kp: 341.55,
+            ki: 85400.0,
+            kd: 0.41457,
+        };
+        let p = Differentiator::new(700.0, TS).expect("valid").pole();
+        let ismc = ismc_law(&IsmcNnConfig::paper());
+        let loops = [
+            build_loop(&model, TS, &pid, &Velocity::Estimated(p), 0, 0),
+            build_loop(&model, TS, &pid, &Velocity::Measured(None), 1, 1),
+            build_loop(&model, TS, &ismc, &Velocity::Measured(None), 0, 0),
+            build_loop(&model, TS, &ismc, &Velocity::Estimated(p), 0, 2),
+        ];
+        for (i, sampled) in loops.iter().enumerate() {
+            assert!(radius(sampled, 1.0) < 1.0, "loop {i} is stable");
+            let m = margins(sampled);
+            let (g, _) = m.gain_up.expect("a finite gain margin");
+            assert!((radius(sampled, g) - 1.0).abs() < 1e-6, "loop {i}: {g}");
+            assert!(radius(sampled, g * 0.999) < 1.0, "loop {i}: {g}");
+            assert!(radius(sampled, g * 1.001) > 1.0, "loop {i}: {g}");
+            if let Some((g, _)) = m.gain_down {
+                assert!((radius(sampled, g) - 1.0).abs() < 1e-6, "loop {i}: {g}");
+                assert!(radius(sampled, g * 1.001) < 1.0, "loop {i}: {g}");
+                assert!(radius(sampled, g * 0.999) > 1.0, "loop {i}: {g}");
+            }
+            let (pm, wc) = m.phase.expect("a phase margin");
+            assert!(pm > 0.0 && pm < 180.0, "loop {i}: {pm}");
+            let rot = Complex::from_polar(1.0, -pm.to_radians());
+            let dim = sampled.m.nrows();
+            let rotated = DMatrix::from_fn(dim, dim, |r, c| {
+                Complex::new(sampled.m[(r, c)], 0.0) + rot * (sampled.n[r] * sampled.c[c])
+            });
+            let eig = rotated
+                .schur()
+                .eigenvalues()
+                .expect("a complex matrix has complex eigenvalues");
+            let target = Complex::from_polar(1.0, wc * TS);
+            let nearest = eig
+                .iter()
+                .map(|z| (z - target).norm())
+                .fold(f64::INFINITY, f64::min);
+            assert!(nearest < 1e-6, "loop {i}: nearest {nearest}");
+        }
+    }
+
+    /// z = 0 has no s-plane equivalent; a real negative z is an oscillation at the Nyquist
+    /// frequency; z = e^(s Ts) gives s back.
+    #[test]
+    fn poles_in_the_s_plane() {
+        let p = Pole::new(Complex::new(0.0, 0.0), TS);
+        assert_eq!((p.s, p.wn, p.zeta), (None, None, None));
+        let s = Complex::new(-300.0, 400.0);
+        let p = Pole::new((s * TS).exp(), TS);
+        let [re, im] = p.s.expect("s");
+        assert!(
+            (re + 300.0).abs() < 1e-6 && (im - 400.0).abs() < 1e-6,
+            "{re} {im}"
+        );
+        assert!((p.wn.expect("wn") - 500.0).abs() < 1e-6);
+        assert!((p.zeta.expect("zeta") - 0.6).abs() < 1e-9);
+        let p = Pole::new(Complex::new(-0.5, 0.0), TS);
+        let [re, im] = p.s.expect("s");
+        assert!((re - 0.5f64.ln() / TS).abs() < 1e-6);
+        assert!((im - std::f64::consts::PI / TS).abs() < 1e-6);
+    }
 }

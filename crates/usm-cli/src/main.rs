@@ -428,9 +428,8 @@ impl WithScenario for Task<'_> {
                 controller, json, ..
             } => {
                 let kind = controller.unwrap_or(scenario.controller.kind);
-                let analysis =
-                    usm_cli::analysis::analyze(&scenario, source, kind, &self.base_dir)
-                        .map_err(|e| Failure::scenario(e, file))?;
+                let analysis = usm_cli::analysis::analyze(&scenario, source, kind, &self.base_dir)
+                    .map_err(|e| Failure::scenario(e, file))?;
                 let text = if json {
                     format!("{:#}\n", serde_json::json!(analysis))
                 } else {
