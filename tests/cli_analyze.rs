@@ -190,9 +190,15 @@ fn pid_poles_approach_the_design() {
 }
 
 /// With `km = 0` and W frozen, ISMC is a PID plus feed-forward (the rustdoc of
-/// `ismc_nn::BacksteppingLaw`): the PID with `kp = ((1 + xi1 xi2) k1 + (xi1 + xi2) k2) / (b0 k1)
-/// - a0 / b0`, `ki = (1 + xi1 xi2) k2 / (b0 k1)`, `kd = ((xi1 + xi2) k1 + k2) / (b0 k1) - a1 /
-/// b0` has the same closed-loop poles but for the integral rule (trapezoid against backward
+/// `ismc_nn::BacksteppingLaw`): the PID with
+///
+/// ```text
+/// kp = ((1 + xi1 xi2) k1 + (xi1 + xi2) k2) / (b0 k1) - a0 / b0
+/// ki = (1 + xi1 xi2) k2 / (b0 k1)
+/// kd = ((xi1 + xi2) k1 + k2) / (b0 k1) - a1 / b0
+/// ```
+///
+/// has the same closed-loop poles but for the integral rule (trapezoid against backward
 /// Euler), a difference that shrinks with Ts: within 0.3 % at Ts = 1 us, 0.03 % at 0.1 us.
 #[test]
 fn ismc_is_a_pid_plus_feedforward() {
