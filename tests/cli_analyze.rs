@@ -378,6 +378,15 @@ fn json_shape_and_infinite_margins() {
     assert!(a["gain_margin_db"].as_f64().is_some_and(|g| g > 0.0));
     assert!(a["phase_margin_deg"].as_f64().is_some_and(|p| p > 0.0));
     assert!(a["sensitivity_peak"].as_f64().is_some_and(|m| m >= 1.0));
+    assert_eq!(a["plant"]["source"], "plant");
+    // the controller's nominal model, not the plant, where they differ
+    let m = analyze("mismatch.toml", &[]);
+    assert_eq!(m["plant"]["source"], "controller.ismc-nn.model");
+    assert_eq!(
+        (m["plant"]["a1"].as_f64(), m["plant"]["b0"].as_f64()),
+        (Some(A1), Some(B0))
+    );
+    assert_eq!(s_poles(&m), s_poles(&a));
 
     let none = "controller.pid={ kp = 0.0 }";
     let a = analyze("paper-pid.toml", &["--set", none]);

@@ -110,7 +110,8 @@ impl Pole {
 /// The nominal plant the loop was analysed on, and where it came from.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct AnalysedPlant {
-    /// The scenario key it was taken from, e.g. `controller.ismc-nn.model` or `plant`.
+    /// The scenario key it was taken from: `controller.ismc-nn.model`, `controller.pid.feedforward`
+    /// or `plant` (the default of the first, and the PID's plant without a feed-forward model).
     pub source: String,
     /// `a1` (1/s).
     pub a1: f64,
@@ -495,7 +496,7 @@ pub fn analyze<const N: usize>(
             {
                 "controller.ismc-nn.model"
             } else {
-                "plant (controller.ismc-nn.model is unset and defaults to it)"
+                "plant"
             };
             (config.ts, model, plant_source, law, velocity)
         }
@@ -523,7 +524,7 @@ pub fn analyze<const N: usize>(
             };
             let (model, plant_source) = match config.feedforward {
                 Some(m) => (m, "controller.pid.feedforward"),
-                None => (plant_model, "plant (the PID has no feedforward model)"),
+                None => (plant_model, "plant"),
             };
             if config.integral_limit.is_some() {
                 assumptions.push("the PID's integral_limit is not in the linear loop".to_owned());
@@ -755,11 +756,17 @@ impl Analysis {
         let p = &self.plant;
         let _ = writeln!(
             t,
-            "plant: {}: a1 = {} 1/s, a0 = {} 1/s^2, b0 = {} mm/(V s^2), zero-order hold",
-            p.source, p.a1, p.a0, p.b0
+            "plant: a1 = {} 1/s, a0 = {} 1/s^2, b0 = {} mm/(V s^2), with a zero-order hold",
+            p.a1, p.a0, p.b0
         );
+        let why = match (p.source.as_str(), self.controller) {
+            ("plant", ControllerKind::Pid) => " (the PID has no feedforward model)",
+            ("plant", _) => " (controller.ismc-nn.model is unset and defaults to it)",
+            _ => "",
+        };
+        let _ = writeln!(t, "       from {}{why}", p.source);
         for a in &self.assumptions {
-            let _ = writeln!(t, "assumed: {a}");
+            t.push_str(&wrap(&format!("assumed: {a}"), 96, "       "));
         }
         let outside = self.poles.iter().filter(|p| p.radius() >= 1.0).count();
         let _ = writeln!(t);
@@ -858,6 +865,25 @@ impl Analysis {
         }
         t
     }
+}
+
+/// `text` wrapped at `width` columns, the lines after the first indented by `indent`.
+fn wrap(text: &str, width: usize, indent: &str) -> String {
+    let mut out = String::new();
+    let mut line = String::new();
+    for word in text.split_whitespace() {
+        if !line.is_empty() && line.len() + 1 + word.len() > width {
+            out.push_str(&line);
+            out.push('\n');
+            line = indent.to_owned();
+        } else if !line.is_empty() && line != indent {
+            line.push(' ');
+        }
+        line.push_str(word);
+    }
+    out.push_str(&line);
+    out.push('\n');
+    out
 }
 
 fn sign(x: f64) -> char {
