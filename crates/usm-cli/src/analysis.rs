@@ -171,6 +171,12 @@ pub struct SampledLoop {
     pub n: DVector<f64>,
     /// `C`: the controller's output from the state.
     pub c: DVector<f64>,
+    /// The plant input's delay (samples): the sensor's and the actuator's.
+    pub delay: usize,
+    /// The same loop without the delay, whose transfer times `z^-delay` is the loop's: the
+    /// frequency response is computed from it (a delay of `n` samples would make each point
+    /// of it an `n`-dimensional solve).
+    core: Option<Box<SampledLoop>>,
 }
 
 impl SampledLoop {
@@ -182,6 +188,10 @@ impl SampledLoop {
     /// The loop transfer `L = -C (zI - M)^-1 N` at `z = e^(j w Ts)`, `w` in rad/s; none where
     /// `zI - M` is singular (an open-loop pole on the unit circle at `w`).
     pub fn loop_gain(&self, w: f64) -> Option<Complex<f64>> {
+        if let Some(core) = &self.core {
+            let delay = Complex::from_polar(1.0, -w * self.ts * self.delay as f64);
+            return core.loop_gain(w).map(|l| l * delay);
+        }
         let z = Complex::from_polar(1.0, w * self.ts);
         let dim = self.m.nrows();
         let a = DMatrix::from_fn(dim, dim, |i, j| {
@@ -210,18 +220,53 @@ pub fn eigenvalues(a: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
 }
 
 /// The zero-order-hold discretisation `(Ad, Bd)` of `x'' = -a1 x' - a0 x + b0 u` at `ts` (s),
-/// state `[x, x']`: the exponential of the augmented matrix `[A B; 0 0] ts`.
-pub fn zoh(model: &NominalModel<f64>, ts: f64) -> (nalgebra::Matrix2<f64>, nalgebra::Vector2<f64>) {
+/// state `[x, x']`: the exponential of the augmented matrix `[A B; 0 0] ts`. None when it is
+/// not finite (coefficients so large that the transition over one sample overflows).
+pub fn zoh(
+    model: &NominalModel<f64>,
+    ts: f64,
+) -> Option<(nalgebra::Matrix2<f64>, nalgebra::Vector2<f64>)> {
     let aug = nalgebra::Matrix3::new(
         0.0, 1.0, 0.0, //
         -model.a0, -model.a1, model.b0, //
         0.0, 0.0, 0.0,
     ) * ts;
-    let e = aug.exp();
-    (
+    let e = expm(&aug)?;
+    Some((
         nalgebra::Matrix2::new(e[(0, 0)], e[(0, 1)], e[(1, 0)], e[(1, 1)]),
         nalgebra::Vector2::new(e[(0, 2)], e[(1, 2)]),
-    )
+    ))
+}
+
+/// `exp(a)` by scaling and squaring: `a / 2^s` with norm <= 1/2, its Taylor series to 20 terms
+/// (a truncation below 1e-25), squared `s` times. None when `a` or the result is not finite.
+fn expm(a: &nalgebra::Matrix3<f64>) -> Option<nalgebra::Matrix3<f64>> {
+    // the largest absolute row sum bounds every induced norm that matters here
+    let norm = (0..3)
+        .map(|i| (0..3).map(|j| a[(i, j)].abs()).sum::<f64>())
+        .fold(0.0, f64::max);
+    if !norm.is_finite() {
+        return None;
+    }
+    let squarings = if norm > 0.5 {
+        (norm / 0.5).log2().ceil() as i32
+    } else {
+        0
+    };
+    if squarings > 1000 {
+        return None;
+    }
+    let b = a / 2f64.powi(squarings);
+    let mut term = nalgebra::Matrix3::identity();
+    let mut sum = term;
+    for k in 1..=20 {
+        term = term * b / f64::from(k);
+        sum += term;
+    }
+    for _ in 0..squarings {
+        sum = sum * sum;
+    }
+    sum.iter().all(|x: &f64| x.is_finite()).then_some(sum)
 }
 
 /// A linear expression in the loop's state and the plant input (the last coefficient).
@@ -284,7 +329,14 @@ impl Builder {
             }
         }
         let c = DVector::from_fn(dim, |i, _| output[i]);
-        SampledLoop { ts, m, n, c }
+        SampledLoop {
+            ts,
+            m,
+            n,
+            c,
+            delay: 0,
+            core: None,
+        }
     }
 }
 
@@ -305,7 +357,8 @@ enum Velocity {
     Estimated(f64),
 }
 
-/// The linear sampled loop of `kind` on `model` at `ts`.
+/// The linear sampled loop of `law` on `model` at `ts`, with the delays (samples); none when
+/// the plant's transition is not finite ([`zoh`]).
 fn build_loop(
     model: &NominalModel<f64>,
     ts: f64,
@@ -313,7 +366,25 @@ fn build_loop(
     velocity: &Velocity,
     sensor_delay: usize,
     actuator_delay: usize,
-) -> SampledLoop {
+) -> Option<SampledLoop> {
+    let delay = sensor_delay + actuator_delay;
+    let mut full = realise(model, ts, law, velocity, sensor_delay, actuator_delay)?;
+    if delay > 0 {
+        full.delay = delay;
+        full.core = Some(Box::new(realise(model, ts, law, velocity, 0, 0)?));
+    }
+    Some(full)
+}
+
+/// The loop's matrices, the delay as states.
+fn realise(
+    model: &NominalModel<f64>,
+    ts: f64,
+    law: &Law,
+    velocity: &Velocity,
+    sensor_delay: usize,
+    actuator_delay: usize,
+) -> Option<SampledLoop> {
     // The sensor delays every measured signal alike: from the controller's output to what it
     // measures, that is the same transfer as a delay of the plant's input (the plant is linear
     // and time-invariant), and the loop is a scalar one. So the sensor's delay joins the
@@ -331,7 +402,7 @@ fn build_loop(
     let dim = integral + usize::from(has_integral);
     let mut b = Builder::new(dim);
 
-    let (ad, bd) = zoh(model, ts);
+    let (ad, bd) = zoh(model, ts)?;
     let u_plant = {
         let u = b.input();
         b.delay(u, act, input_delay)
@@ -389,7 +460,7 @@ fn build_loop(
             }
         }
     };
-    b.finish(ts, &output)
+    Some(b.finish(ts, &output))
 }
 
 /// Analyses `scenario` under `kind` (see the module's documentation). `base_dir` is where a
@@ -542,7 +613,18 @@ pub fn analyze<const N: usize>(
          zone, the sensor's quantisation and noise, friction, disturbances, faults"
             .to_owned(),
     );
-    let sampled = build_loop(&model, ts, &law, &velocity, sensor_delay, actuator_delay);
+    let Some(sampled) = build_loop(&model, ts, &law, &velocity, sensor_delay, actuator_delay)
+    else {
+        return Err(source.error_at(
+            &format!("controller.{}.ts", section(kind)),
+            format!(
+                "found {ts} s, at which the nominal plant's transition over one sample \
+                 (a1 = {}, a0 = {}, b0 = {}) is not finite: expected a smaller ts or smaller \
+                 model coefficients",
+                model.a1, model.a0, model.b0
+            ),
+        ));
+    };
     let closed = sampled.closed(1.0);
     let Some(eig) = eigenvalues(&closed) else {
         return Err(source.error_at(
@@ -921,7 +1003,7 @@ mod tests {
         sensor_delay: usize,
         actuator_delay: usize,
     ) {
-        let (ad, bd) = zoh(model, TS);
+        let (ad, bd) = zoh(model, TS).expect("finite");
         let mut p = nalgebra::Vector2::zeros();
         let mut state = controller.initial_state();
         let (mut dx, mut dv, mut du) = (
@@ -982,14 +1064,16 @@ mod tests {
         config.gamma = 1e-300;
         let law = ismc_law(&config);
         for (sd, ad) in [(0, 0), (2, 1)] {
-            let sampled = build_loop(&model, TS, &law, &Velocity::Measured(None), sd, ad);
+            let sampled =
+                build_loop(&model, TS, &law, &Velocity::Measured(None), sd, ad).expect("finite");
             same_as_the_controller(&config.build().expect("valid"), &model, &sampled, sd, ad);
         }
         let mut estimated = config;
         estimated.velocity = VelocitySource::Estimated { cutoff_hz: 800.0 };
         let pole = Differentiator::new(800.0, TS).expect("valid").pole();
         for (sd, ad) in [(0, 0), (1, 3)] {
-            let sampled = build_loop(&model, TS, &law, &Velocity::Estimated(pole), sd, ad);
+            let sampled =
+                build_loop(&model, TS, &law, &Velocity::Estimated(pole), sd, ad).expect("finite");
             same_as_the_controller(&estimated.build().expect("valid"), &model, &sampled, sd, ad);
         }
     }
@@ -1003,17 +1087,19 @@ mod tests {
             ki: config.ki,
             kd: config.kd,
         };
-        let sampled = build_loop(&model, TS, &law, &Velocity::Measured(None), 1, 2);
+        let sampled =
+            build_loop(&model, TS, &law, &Velocity::Measured(None), 1, 2).expect("finite");
         same_as_the_controller(&config.build().expect("valid"), &model, &sampled, 1, 2);
         let mut filtered = config;
         filtered.derivative_cutoff_hz = Some(1500.0);
         let p = LowPass::new("f", 1500.0, TS).expect("valid").pole();
-        let sampled = build_loop(&model, TS, &law, &Velocity::Measured(Some(p)), 0, 0);
+        let sampled =
+            build_loop(&model, TS, &law, &Velocity::Measured(Some(p)), 0, 0).expect("finite");
         same_as_the_controller(&filtered.build().expect("valid"), &model, &sampled, 0, 0);
         let mut estimated = config;
         estimated.velocity = VelocitySource::Estimated { cutoff_hz: 700.0 };
         let p = Differentiator::new(700.0, TS).expect("valid").pole();
-        let sampled = build_loop(&model, TS, &law, &Velocity::Estimated(p), 2, 0);
+        let sampled = build_loop(&model, TS, &law, &Velocity::Estimated(p), 2, 0).expect("finite");
         same_as_the_controller(&estimated.build().expect("valid"), &model, &sampled, 2, 0);
         // without integral action: no integral state, and still the PID as it runs
         let pd = PidConfig::new(151.77, 0.0, 0.26275);
@@ -1022,7 +1108,8 @@ mod tests {
             ki: 0.0,
             kd: pd.kd,
         };
-        let sampled = build_loop(&model, TS, &law, &Velocity::Measured(None), 0, 1);
+        let sampled =
+            build_loop(&model, TS, &law, &Velocity::Measured(None), 0, 1).expect("finite");
         assert_eq!(sampled.m.nrows(), 3);
         same_as_the_controller(&pd.build().expect("valid"), &model, &sampled, 0, 1);
     }
@@ -1037,7 +1124,7 @@ mod tests {
         let disc = (m.a1 * m.a1 - 4.0 * m.a0).sqrt();
         let (p1, p2) = ((-m.a1 + disc) / 2.0, (-m.a1 - disc) / 2.0);
         for ts in [1e-5, 1e-4, 1e-3, 1e-2] {
-            let (ad, bd) = zoh(&m, ts);
+            let (ad, bd) = zoh(&m, ts).expect("finite");
             let (e1, e2) = ((p1 * ts).exp(), (p2 * ts).exp());
             let x1 = m.b0 / (p1 * p2) + m.b0 / (p1 - p2) * (e1 / p1 - e2 / p2);
             let v1 = m.b0 / (p1 - p2) * (e1 - e2);
@@ -1052,6 +1139,29 @@ mod tests {
             assert!((ad.trace() - (e1 + e2)).abs() < 1e-12);
             assert!((ad.determinant() - (-m.a1 * ts).exp()).abs() < 1e-12);
         }
+    }
+
+    /// The exponential of a rotation by 50 rad (many squarings) beside a decay: cos, sin and
+    /// e^-3; an overflowing one is none, not inf.
+    #[test]
+    fn matrix_exponential() {
+        let (theta, lambda) = (50.0_f64, 3.0_f64);
+        let a = nalgebra::Matrix3::new(0.0, theta, 0.0, -theta, 0.0, 0.0, 0.0, 0.0, -lambda);
+        let e = expm(&a).expect("finite");
+        let exact = nalgebra::Matrix3::new(
+            theta.cos(),
+            theta.sin(),
+            0.0,
+            -theta.sin(),
+            theta.cos(),
+            0.0,
+            0.0,
+            0.0,
+            (-lambda).exp(),
+        );
+        assert!((e - exact).abs().max() < 1e-12, "{e} vs {exact}");
+        assert_eq!(expm(&(nalgebra::Matrix3::identity() * 1e300)), None);
+        assert_eq!(expm(&(nalgebra::Matrix3::identity() * f64::NAN)), None);
     }
 
     /// The largest pole radius of the closed loop with the controller's output scaled by `g`.
@@ -1078,10 +1188,10 @@ mod tests {
         let p = Differentiator::new(700.0, TS).expect("valid").pole();
         let ismc = ismc_law(&IsmcNnConfig::paper());
         let loops = [
-            build_loop(&model, TS, &pid, &Velocity::Estimated(p), 0, 0),
-            build_loop(&model, TS, &pid, &Velocity::Measured(None), 1, 1),
-            build_loop(&model, TS, &ismc, &Velocity::Measured(None), 0, 0),
-            build_loop(&model, TS, &ismc, &Velocity::Estimated(p), 0, 2),
+            build_loop(&model, TS, &pid, &Velocity::Estimated(p), 0, 0).expect("finite"),
+            build_loop(&model, TS, &pid, &Velocity::Measured(None), 1, 1).expect("finite"),
+            build_loop(&model, TS, &ismc, &Velocity::Measured(None), 0, 0).expect("finite"),
+            build_loop(&model, TS, &ismc, &Velocity::Estimated(p), 0, 2).expect("finite"),
         ];
         for (i, sampled) in loops.iter().enumerate() {
             assert!(radius(sampled, 1.0) < 1.0, "loop {i} is stable");
