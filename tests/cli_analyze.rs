@@ -538,3 +538,31 @@ fn bad_input_exits_2_with_the_key() {
         text(&out.stderr)
     );
 }
+
+/// A stdout whose reader has gone ends analyze quietly with 141, as every command.
+#[test]
+fn a_closed_stdout_ends_analyze_quietly() {
+    for json in [false, true] {
+        let mut args = vec!["analyze", "paper.toml"];
+        if json {
+            args.push("--json");
+        }
+        let mut child = Command::new(BIN)
+            .args(&args)
+            .current_dir(configs())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("the binary runs");
+        // the reader goes before the program writes anything
+        drop(child.stdout.take());
+        let out = child.wait_with_output().expect("it ends");
+        assert_eq!(
+            out.status.code(),
+            Some(141),
+            "{args:?}: {}",
+            text(&out.stderr)
+        );
+        assert!(out.stderr.is_empty(), "{args:?}: {}", text(&out.stderr));
+    }
+}

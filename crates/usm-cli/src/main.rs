@@ -431,7 +431,11 @@ impl WithScenario for Task<'_> {
                 let analysis = usm_cli::analysis::analyze(&scenario, source, kind, &self.base_dir)
                     .map_err(|e| Failure::scenario(e, file))?;
                 let text = if json {
-                    format!("{:#}\n", serde_json::json!(analysis))
+                    let json = serde_json::to_string_pretty(&analysis).map_err(|e| Failure {
+                        code: 1,
+                        message: e.to_string(),
+                    })?;
+                    format!("{json}\n")
                 } else {
                     analysis.to_text()
                 };
