@@ -37,9 +37,9 @@
 //!
 //! - gain margin: the smallest factor `g > 1` by which the controller's output may be scaled
 //!   before a closed-loop pole reaches the unit circle, `g = -1 / L` where `L` is real and
-//!   negative (in dB; none, "inf", when `L` never crosses the negative real axis beyond -1);
-//!   the gain reduction margin is the largest such `g < 1` (a conditionally stable loop, as the
-//!   ISMC's with its integral on a plant whose model term is cancelled, has one);
+//!   negative (in dB; none, "inf", when `L` never crosses the negative real axis between -1
+//!   and 0); the gain reduction margin is the largest such `g < 1`, which a conditionally
+//!   stable loop has (the PID of configs/realistic.toml, with its velocity estimator: -33 dB);
 //! - phase margin: `180 deg + arg L` at the crossover `|L| = 1` where it is smallest;
 //! - sensitivity peak: `Ms = max |1 / (1 + L)|`.
 //!
