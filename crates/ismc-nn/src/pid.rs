@@ -26,7 +26,12 @@ use crate::velocity::{
 /// `derivative_cutoff_hz`), or the derivative of the measured position through the filter of
 /// [`Differentiator`]: a derivative of the measurement, so a reference step causes no kick.
 /// The set-point weight `c` in [0, 1] adds the reference velocity (known exactly) to the
-/// derivative term; 0 by default.
+/// derivative term.
+///
+/// With the `serde` feature, a scenario file must give `kp`, `ki`, `kd` and
+/// `derivative_setpoint_weight` (none of them defaults to 0, which would quietly drop a term of
+/// the loop); a scenario runner may fill them from a preset such as
+/// [`PidConfig::pole_placement`] on the paper's model.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(
@@ -45,16 +50,16 @@ pub struct PidConfig<T> {
     pub ts: T,
     /// Proportional gain `kp` (V/mm), >= 0.
     pub kp: T,
-    /// Integral gain `ki` (V/(mm s)), >= 0. Default 0.
-    #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::zero"))]
+    /// Integral gain `ki` (V/(mm s)), >= 0 (0: no integral action). Required in a scenario
+    /// file.
     pub ki: T,
-    /// Derivative gain `kd` (V s/mm), >= 0. Default 0.
-    #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::zero"))]
+    /// Derivative gain `kd` (V s/mm), >= 0 (0: no derivative action). Required in a scenario
+    /// file.
     pub kd: T,
     /// Set-point weight `c` of the reference velocity in the derivative term (dimensionless),
-    /// in [0, 1].
-    /// Default 0 (derivative of the measurement alone).
-    #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::zero"))]
+    /// in [0, 1]: 1 puts the derivative on the error `x_d' - v` (what pole placement on the
+    /// error assumes, and what every shipped PID uses), 0 on the measurement alone (no reaction
+    /// to the reference's speed). Required in a scenario file; [`PidConfig::new`] sets 0.
     pub derivative_setpoint_weight: T,
     /// Where the derivative term's velocity comes from. Default: measured.
     #[cfg_attr(feature = "serde", serde(default))]
@@ -99,6 +104,30 @@ impl<T: Real> PidConfig<T> {
             u_max: None,
             fault: FaultAction::Zero,
         }
+    }
+
+    /// The PID that places the three closed-loop poles at `s = -p` (rad/s) on the nominal
+    /// plant `b0 / (s^2 + a1 s + a0)` of eq. (1), with the derivative on the error
+    /// (`derivative_setpoint_weight = 1`, measured velocity): the loop's characteristic
+    /// polynomial `s^3 + (a1 + b0 kd) s^2 + (a0 + b0 kp) s + b0 ki` equals `(s + p)^3` for
+    ///
+    /// ```text
+    /// kd = (3 p - a1) / b0   (V s/mm),   kp = (3 p^2 - a0) / b0   (V/mm),   ki = p^3 / b0   (V/(mm s))
+    /// ```
+    ///
+    /// at `Ts = 1e-4` s, no limits, no feed-forward. On the paper's model (26) with
+    /// `p = 500` rad/s this is `configs/paper-pid.toml`'s PID (which rounds the gains to five
+    /// digits). A gain comes out negative when `p` is too slow for the plant (`3 p < a1` or
+    /// `3 p^2 < a0`), and [`PidConfig::build`] then refuses it.
+    pub fn pole_placement(model: NominalModel<T>, p: T) -> Self {
+        let three: T = c(3.0);
+        let mut config = Self::new(
+            (three * p * p - model.a0) / model.b0,
+            p * p * p / model.b0,
+            (three * p - model.a1) / model.b0,
+        );
+        config.derivative_setpoint_weight = T::one();
+        config
     }
 
     /// Validates every parameter.

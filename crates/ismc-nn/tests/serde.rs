@@ -75,7 +75,7 @@ fn unknown_keys_and_wrong_lengths_are_rejected() {
 
 #[test]
 fn pid_from_json() {
-    let json = r#"{ "kp": 2.0, "ki": 100.0, "kd": 0.01,
+    let json = r#"{ "kp": 2.0, "ki": 100.0, "kd": 0.01, "derivative_setpoint_weight": 1.0,
                     "velocity": { "estimated": { "cutoff_hz": 500.0 } },
                     "feedforward": { "a1": 202.0, "a0": 248.4, "b0": 4940.0 } }"#;
     let c: PidConfig<f64> = serde_json::from_str(json).expect("valid JSON");
@@ -83,4 +83,50 @@ fn pid_from_json() {
     assert!(c.feedforward.is_some());
     assert!(c.build().is_ok());
     assert!(serde_json::from_str::<PidConfig<f64>>(r#"{ "kp": 1.0, "kq": 1.0 }"#).is_err());
+}
+
+/// `ki`, `kd` and the derivative's set-point weight have no default: a PID without one of them
+/// is refused, not run with that term at 0.
+#[test]
+fn pid_gains_and_setpoint_weight_are_required() {
+    let full = [
+        ("kp", "2.0"),
+        ("ki", "100.0"),
+        ("kd", "0.01"),
+        ("derivative_setpoint_weight", "1.0"),
+    ];
+    let text = |skip: &str| {
+        full.iter()
+            .filter(|(k, _)| *k != skip)
+            .map(|(k, v)| format!("{k} = {v}\n"))
+            .collect::<String>()
+    };
+    let c: PidConfig<f64> = toml::from_str(&text("")).expect("all four given");
+    assert_eq!(c.derivative_setpoint_weight, 1.0);
+    for (key, _) in full {
+        let err = toml::from_str::<PidConfig<f64>>(&text(key)).expect_err(key);
+        assert!(err.to_string().contains(key), "{key}: {err}");
+    }
+}
+
+/// `PidConfig::pole_placement` puts the three poles of the loop with the nominal plant
+/// `b0 / (s^2 + a1 s + a0)` at `-p`: the characteristic polynomial's coefficients, from the
+/// gains, are those of `(s + p)^3 = s^3 + 3p s^2 + 3p^2 s + p^3`.
+#[test]
+fn pole_placement_gives_a_triple_pole() {
+    let model = ismc_nn::NominalModel {
+        a1: 202.0,
+        a0: 248.4,
+        b0: 4940.0,
+    };
+    let p = 500.0;
+    let c = PidConfig::<f64>::pole_placement(model, p);
+    assert!((model.a1 + model.b0 * c.kd - 3.0 * p).abs() < 1e-9);
+    assert!((model.a0 + model.b0 * c.kp - 3.0 * p * p).abs() < 1e-6);
+    assert!((model.b0 * c.ki - p * p * p).abs() < 1e-3);
+    // configs/paper-pid.toml's gains, rounded to five digits
+    assert!((c.kp - 151.77).abs() < 5e-3 && (c.ki - 25304.0).abs() < 0.5);
+    assert!((c.kd - 0.26275).abs() < 5e-6);
+    assert_eq!(c.derivative_setpoint_weight, 1.0);
+    assert!(c.build().is_ok());
 }
