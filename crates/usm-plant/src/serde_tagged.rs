@@ -459,6 +459,31 @@ impl Body {
         )
     }
 
+    /// Reads the section's other keys into `T`, as [`Body::settings`]; when one of `required` is
+    /// missing, every missing one is named in one error (see [`missing_keys_message`]), `hint`
+    /// saying what would be right. Other errors (an unknown key, a wrong type) come first, as
+    /// `T`'s reader finds them.
+    pub(crate) fn settings_requiring<'de, T: de::Deserialize<'de>>(
+        self,
+        required: &[&'static str],
+        hint: &str,
+    ) -> Result<T, PathError> {
+        let missing: Vec<&str> = required
+            .iter()
+            .copied()
+            .filter(|r| !self.entries.iter().any(|(e, _)| e == r))
+            .collect();
+        match self.settings() {
+            Err(e) if e.path.is_empty() && e.message.starts_with("missing field `") => {
+                Err(PathError {
+                    path: Vec::new(),
+                    message: missing_keys_message(&missing, hint).unwrap_or(e.message),
+                })
+            }
+            other => other,
+        }
+    }
+
     /// A variant without settings: any other key is an error.
     pub(crate) fn none(self) -> Result<(), PathError> {
         match self.entries.first() {
@@ -547,6 +572,21 @@ where
         entries: rest,
     };
     read(&name, body).map_err(PathError::into_custom)
+}
+
+/// The error for required keys that a section lacks, all named at once, or none when `missing`
+/// is empty: "missing keys `a`, `b`: each is required here; give them, HINT".
+pub fn missing_keys_message(missing: &[&str], hint: &str) -> Option<String> {
+    let list: Vec<String> = missing.iter().map(|m| format!("`{m}`")).collect();
+    let (noun, verb, them) = match list.len() {
+        0 => return None,
+        1 => ("key", "it is", "it"),
+        _ => ("keys", "each is", "them"),
+    };
+    Some(format!(
+        "missing {noun} {}: {verb} required here; give {them}, {hint}",
+        list.join(", ")
+    ))
 }
 
 #[cfg(test)]

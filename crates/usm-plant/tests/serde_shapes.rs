@@ -150,7 +150,7 @@ fn each_friction_model_parses() {
         matches!(paper, FrictionConfig::Stribeck(ref p) if p.sign == FrictionSign::Paper && p.beta1 == 20.0)
     );
     let k: FrictionConfig = section(
-        "model = \"karnopp\"\nalpha0 = 1.0\nalpha1 = 1.1\nv_stick = 1e-3\nstick_rate = 1e4",
+        "model = \"karnopp\"\nalpha0 = 1.0\nalpha1 = 1.1\nalpha2 = 0.5\nv_stick = 1e-3\nstick_rate = 1e4",
     )
     .expect("karnopp");
     assert!(matches!(k, FrictionConfig::Karnopp(ref p) if p.v_stick == 1e-3));

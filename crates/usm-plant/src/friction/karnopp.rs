@@ -4,40 +4,72 @@ use super::{Friction, FrictionEval, StribeckCurve, sign};
 use crate::error::{ConfigError, positive};
 
 /// Parameters of the Karnopp model (`model = "karnopp"`): the curve of eq. (2) plus a stick
-/// band. Every field is optional; the curve defaults to the paper's values.
+/// band. In a scenario file the three levels `alpha0`, `alpha1`, `alpha2` are required: they set
+/// how much drive the stage needs to break away and to slide (level / `b0` volts), and a stage's
+/// own levels are not the paper's (which are 0.2 mV of drive); the shape rates and the band
+/// default to the paper's and to a 1 um/s band.
 ///
 /// ```toml
 /// [plant.friction]
 /// model = "karnopp"
-/// alpha0 = 1.0
-/// alpha1 = 1.1
-/// v_stick = 1e-3
-/// stick_rate = 1e4
+/// alpha0 = 250.0          # mm/s^2
+/// alpha1 = 250.0          # mm/s^2
+/// alpha2 = 100.0          # mm/s^2
+/// v_stick = 1e-3          # mm/s
+/// stick_rate = 1e4        # 1/s
 /// ```
+///
+/// [`Default`] (for code, not for files) is the paper's curve.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(deny_unknown_fields, default)
+    serde(deny_unknown_fields)
 )]
 pub struct KarnoppParams {
-    /// Coulomb level `alpha0` of eq. (2) (mm/s^2), `>= 0`; default 1.
+    /// Coulomb level `alpha0` of eq. (2) (mm/s^2), `>= 0`; required in a scenario file (the
+    /// paper's is 1).
     pub alpha0: f64,
     /// Stribeck excess `alpha1` of eq. (2) (mm/s^2), `>= 0`; static friction (breakaway
-    /// level) is `alpha0 + alpha1`; default 1.1.
+    /// level) is `alpha0 + alpha1`; required in a scenario file (the paper's is 1.1).
     pub alpha1: f64,
-    /// Viscous-like level `alpha2` of eq. (2) (mm/s^2), `>= 0`; default 0.5.
+    /// Viscous-like level `alpha2` of eq. (2) (mm/s^2), `>= 0`; required in a scenario file
+    /// (the paper's is 0.5).
     pub alpha2: f64,
-    /// Stribeck decay rate `beta1` of eq. (2) (s/mm), `>= 0`; default 20.
+    /// Stribeck decay rate `beta1` of eq. (2) (s/mm), `>= 0`; default 20 (the paper's).
+    #[cfg_attr(feature = "serde", serde(default = "paper_beta1"))]
     pub beta1: f64,
-    /// Viscous rise rate `beta2` of eq. (2) (s/mm), `>= 0`; default 1.5.
+    /// Viscous rise rate `beta2` of eq. (2) (s/mm), `>= 0`; default 1.5 (the paper's).
+    #[cfg_attr(feature = "serde", serde(default = "paper_beta2"))]
     pub beta2: f64,
     /// Half-width of the stick band `|v| < v_stick` (mm/s), `> 0`; default 1e-3. It must
     /// exceed the velocity change of one integrator step (`|x''| h`) for a reversal to be caught.
+    #[cfg_attr(feature = "serde", serde(default = "default_v_stick"))]
     pub v_stick: f64,
     /// Rate (1/s) at which a stuck mover's residual velocity inside the band relaxes to 0,
     /// `> 0`; default 1e4 (a 0.1 ms time constant). It is a stiffness for fixed-step RK4.
+    #[cfg_attr(feature = "serde", serde(default = "default_stick_rate"))]
     pub stick_rate: f64,
+}
+
+#[cfg(feature = "serde")]
+fn paper_beta1() -> f64 {
+    StribeckCurve::paper().beta1()
+}
+
+#[cfg(feature = "serde")]
+fn paper_beta2() -> f64 {
+    StribeckCurve::paper().beta2()
+}
+
+#[cfg(feature = "serde")]
+fn default_v_stick() -> f64 {
+    KarnoppParams::default().v_stick
+}
+
+#[cfg(feature = "serde")]
+fn default_stick_rate() -> f64 {
+    KarnoppParams::default().stick_rate
 }
 
 impl Default for KarnoppParams {
@@ -56,6 +88,14 @@ impl Default for KarnoppParams {
 }
 
 impl KarnoppParams {
+    /// The keys a scenario's `model = "karnopp"` section must give: the three levels.
+    pub const REQUIRED: &'static [&'static str] = &["alpha0", "alpha1", "alpha2"];
+
+    /// What the error for missing levels says would be right.
+    pub const REQUIRED_HINT: &'static str = "as the stage's friction levels in mm/s^2 (1 mV of \
+        drive is b0 / 1000 mm/s^2, 4.94 on the plant of eq. (26); the paper's levels are \
+        alpha0 = 1, alpha1 = 1.1, alpha2 = 0.5, about 0.2 mV)";
+
     /// Validates and builds the model.
     pub fn build(&self) -> Result<Karnopp, ConfigError> {
         Ok(Karnopp {

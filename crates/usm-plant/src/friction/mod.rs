@@ -318,7 +318,9 @@ impl<'de> serde::Deserialize<'de> for FrictionConfig {
             Ok(match name {
                 "none" => body.none().map(|()| Self::None)?,
                 "stribeck" => Self::Stribeck(body.settings()?),
-                "karnopp" => Self::Karnopp(body.settings()?),
+                "karnopp" => Self::Karnopp(
+                    body.settings_requiring(KarnoppParams::REQUIRED, KarnoppParams::REQUIRED_HINT)?,
+                ),
                 "lugre" => Self::Lugre(body.settings()?),
                 _ => return Err(body.unknown(VARIANTS)),
             })
