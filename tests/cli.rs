@@ -632,7 +632,7 @@ fn malformed_scenarios_exit_2_and_name_the_key() {
             "missing k2",
             replace("k2 = 2000.0", ""),
             "toml",
-            &["`controller.ismc-nn.k2`", "missing"],
+            &["`controller.ismc-nn`", "missing key `k2`"],
         ),
         (
             "k1 negative",

@@ -2,6 +2,7 @@
 
 pub mod metrics;
 pub mod parse;
+pub mod preset;
 pub mod report;
 pub mod runner;
 pub mod scenario;

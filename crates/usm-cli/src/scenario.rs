@@ -55,11 +55,13 @@ impl std::fmt::Display for ControllerKind {
 /// kind = "ismc-nn"            # or "ismc" (the same settings with L = 0), or "pid"
 ///
 /// [controller.ismc-nn]        # ismc_nn::IsmcNnConfig: ts, k1, k2, xi1, xi2, l, gamma, ...
+/// preset = "paper"            # the paper's gains (section IV-B); each key below overrides
 /// k1 = 10.0
 /// # ... model = { a1, a0, b0 } defaults to the plant's: mismatch is a one-line change
 ///
 /// [controller.pid]            # ismc_nn::PidConfig: ts, kp, ki, kd, ...
-/// kp = 20.0
+/// preset = "paper"            # the pole-placement PID of configs/paper-pid.toml
+/// kp = 200.0
 /// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -67,11 +69,25 @@ pub struct ControllerSection<const N: usize> {
     /// The controller `run` uses.
     pub kind: ControllerKind,
     /// Settings of ISMC-NN, and of ISMC (which zeroes `l`, `lambda` and `w0`). The sample time
-    /// `ts` (s) is the loop's.
-    #[serde(rename = "ismc-nn", default, skip_serializing_if = "Option::is_none")]
+    /// `ts` (s) is the loop's. `k1, k2, xi1, xi2, l, gamma` are required, or
+    /// `preset = "paper"` (text; default none) fills the paper's gains of section IV-B
+    /// (see [`crate::preset::paper_ismc_nn`]); a key the section gives wins over the preset's.
+    #[serde(
+        rename = "ismc-nn",
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "crate::preset::ismc_nn"
+    )]
     pub ismc_nn: Option<IsmcNnConfig<f64, N>>,
-    /// Settings of the PID baseline.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// Settings of the PID baseline. `kp, ki, kd, derivative_setpoint_weight` are required, or
+    /// `preset = "paper"` (text; default none) fills the pole-placement PID of
+    /// `configs/paper-pid.toml` (see [`crate::preset::paper_pid`]); a key the section gives
+    /// wins over the preset's.
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "crate::preset::pid"
+    )]
     pub pid: Option<PidConfig<f64>>,
 }
 
