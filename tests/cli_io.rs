@@ -338,14 +338,40 @@ fn signals_end_a_run_with_128_plus_the_signal_and_leave_nothing() {
 #[test]
 fn a_closed_stdout_ends_every_command_quietly() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let short = "duration=0.01";
+    // a short run, scored from its start (so that no warning on t_settle is due)
+    let (short, settle) = ("duration=0.01", "metrics.t_settle=0");
     let cases: [&[&str]; 8] = [
         &["check", &paper()],
         &["check", &paper(), "--json"],
-        &["run", &paper(), "--no-trace", "--set", short],
-        &["run", &paper(), "--no-trace", "--json", "--set", short],
-        &["compare", &paper(), "--set", short],
-        &["compare", &paper(), "--json", "--set", short],
+        &[
+            "run",
+            &paper(),
+            "--no-trace",
+            "--set",
+            short,
+            "--set",
+            settle,
+        ],
+        &[
+            "run",
+            &paper(),
+            "--no-trace",
+            "--json",
+            "--set",
+            short,
+            "--set",
+            settle,
+        ],
+        &["compare", &paper(), "--set", short, "--set", settle],
+        &[
+            "compare",
+            &paper(),
+            "--json",
+            "--set",
+            short,
+            "--set",
+            settle,
+        ],
         &["--help"],
         &["run", "--help"],
     ];

@@ -346,6 +346,10 @@ impl WithScenario for Task<'_> {
                     )));
                 }
                 let targets = TraceTargets { mcap, csv };
+                // warnings only on a scenario that can run
+                runner::check_run(&scenario, source, kind, &self.base_dir, &targets)
+                    .map_err(|e| Failure::scenario(e, file))?;
+                warn_settings(&scenario, &[kind], &self.base_dir);
                 let outcome =
                     runner::run(&scenario, source, kind, &self.base_dir, &targets, self.stop)
                         .map_err(|e| Failure::run(e, file))?;
@@ -365,6 +369,7 @@ impl WithScenario for Task<'_> {
                     runner::check(&scenario, source, kind, &self.base_dir)
                         .map_err(|e| Failure::scenario(e, file))?;
                 }
+                warn_settings(&scenario, &kinds, &self.base_dir);
                 // A controller that diverges does not stop the others: their results are
                 // printed, the diverged one named with its time, and the exit status is 1.
                 let mut outcomes = Vec::new();
@@ -410,6 +415,7 @@ impl WithScenario for Task<'_> {
                     runner::check(&scenario, source, kind, &self.base_dir)
                         .map_err(|e| Failure::scenario(e, file))?;
                 }
+                warn_settings(&scenario, &available(&scenario), &self.base_dir);
                 scenario.resolve(&self.stem, &self.base_dir);
                 let text = if json {
                     serde_json::to_string_pretty(&scenario).map_err(|e| Failure {
@@ -442,6 +448,13 @@ fn available<const N: usize>(scenario: &Scenario<N>) -> Vec<ControllerKind> {
         }
     }
     kinds
+}
+
+/// Settings that are legal but almost surely a mistake (`usm_cli::warnings`), on stderr.
+fn warn_settings<const N: usize>(scenario: &Scenario<N>, kinds: &[ControllerKind], base: &Path) {
+    for warning in usm_cli::warnings::warnings(scenario, kinds, base) {
+        note(&format!("warning: {warning}"));
+    }
 }
 
 /// A run in which the controller output its safe value is not a normal run: say so.
