@@ -244,7 +244,8 @@ fn set_to_a_variant_without_settings_refuses_the_files_settings() {
     );
     std::fs::write(dir.path().join("s.toml"), &scenario).expect("write");
     let json = r#"{"duration": 0.01, "plant": {"friction": {"model": "stribeck", "beta1": 20.0}},
-        "controller": {"kind": "pid", "pid": {"kp": 1.0}}}"#;
+        "controller": {"kind": "pid", "pid": {"kp": 1.0, "ki": 0.0, "kd": 0.0,
+        "derivative_setpoint_weight": 0.0}}}"#;
     std::fs::write(dir.path().join("s.json"), json).expect("write");
     for (file, key) in [("s.toml", "alpha0"), ("s.json", "beta1")] {
         let out = usm(
