@@ -207,6 +207,21 @@ fn an_unknown_preset_is_refused_by_its_key() {
     }
 }
 
+/// An unknown key in a section read with presets is named at its own line, and the keys
+/// expected include `preset`.
+#[test]
+fn an_unknown_key_beside_a_preset_is_located_at_its_line() {
+    let scenario = PRESETS.replacen("preset = \"paper\"\n", "preset = \"paper\"\nk3 = 1.0\n", 1);
+    let out = on_file("check", "p.toml", &scenario, &[]);
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("p.toml:6:6: `controller.ismc-nn.k3`: unknown key, expected one of: ts, k1")
+            && err.trim_end().ends_with(", fault, preset"),
+        "{err}"
+    );
+}
+
 // ---- required gains ----
 
 /// Without a preset, every missing gain of a section is named in one error, with the preset

@@ -181,7 +181,9 @@ impl<'de, A: MapAccess<'de>> MapAccess<'de> for WithPreset<A> {
                     break;
                 };
                 if key != PRESET_KEY {
-                    let read = seed.deserialize(key.as_str().into_deserializer())?;
+                    let read = seed
+                        .deserialize(key.as_str().into_deserializer())
+                        .map_err(|e: A::Error| unknown_key(&key, e))?;
                     self.seen.push(key);
                     return Ok(Some(read));
                 }
@@ -236,4 +238,19 @@ impl<'de, A: MapAccess<'de>> MapAccess<'de> for WithPreset<A> {
             }
         }
     }
+}
+
+/// An unknown key's error, at the key (so that the message is located at it, not at the
+/// section) and with `preset` among the keys expected.
+fn unknown_key<E: de::Error>(key: &str, e: E) -> E {
+    let message = e.to_string();
+    if !message.starts_with("unknown field `") {
+        return e;
+    }
+    let preset = if message.contains(", expected ") {
+        format!(", `{PRESET_KEY}`")
+    } else {
+        String::new()
+    };
+    E::custom(format_args!("at `{key}`: {message}{preset}"))
 }
