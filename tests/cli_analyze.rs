@@ -248,7 +248,8 @@ fn margins_of_a_proportional_loop_against_the_closed_form() {
         num.div(den)
     };
     let set = format!(
-        "controller.pid={{ ts = {ts}, kp = {k}, ki = 0.0, kd = 0.0, velocity = \"measured\" }}"
+        "controller.pid={{ ts = {ts}, kp = {k}, ki = 0.0, kd = 0.0, \
+         derivative_setpoint_weight = 1.0, velocity = \"measured\" }}"
     );
     let a = analyze("paper-pid.toml", &["--set", &set]);
     assert_eq!(a["stable"], true);
@@ -388,7 +389,7 @@ fn json_shape_and_infinite_margins() {
     );
     assert_eq!(s_poles(&m), s_poles(&a));
 
-    let none = "controller.pid={ kp = 0.0 }";
+    let none = "controller.pid={ kp = 0.0, ki = 0.0, kd = 0.0, derivative_setpoint_weight = 1.0 }";
     let a = analyze("paper-pid.toml", &["--set", none]);
     assert_eq!(a["stable"], true);
     assert!(

@@ -22,6 +22,7 @@ a0 = 248.4
 b0 = 4940.0
 [plant.friction]
 model = "stribeck"
+sign = "paper"
 alpha0 = 1.0
 alpha1 = 1.1
 alpha2 = 0.5
@@ -245,7 +246,15 @@ fn a_sine_is_no_move() {
     ));
     assert!(report["metrics"].get("move").is_none(), "{report}");
     let table = usm(
-        &["run", "sine.toml", "--no-trace", "--set", "duration=0.05"],
+        &[
+            "run",
+            "sine.toml",
+            "--no-trace",
+            "--set",
+            "duration=0.05",
+            "--set",
+            "metrics.t_settle=0.01",
+        ],
         dir.path(),
     );
     assert!(!text(&table.stdout).contains("settling_time"));

@@ -3,7 +3,9 @@
 pub mod analysis;
 pub mod metrics;
 pub mod parse;
+pub mod preset;
 pub mod report;
 pub mod runner;
 pub mod scenario;
 pub mod trace;
+pub mod warnings;

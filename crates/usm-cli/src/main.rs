@@ -380,6 +380,10 @@ impl WithScenario for Task<'_> {
                     )));
                 }
                 let targets = TraceTargets { mcap, csv };
+                // warnings only on a scenario that can run
+                runner::check_run(&scenario, source, kind, &self.base_dir, &targets)
+                    .map_err(|e| Failure::scenario(e, file))?;
+                warn_settings(&scenario, &[kind], &self.base_dir);
                 let mut bar = Bar::new(kind.name().to_owned(), Instant::now());
                 // The CSV on the same terminal would be broken up by the bar's redraws.
                 bar.on &= !(csv_on_stdout && std::io::stdout().is_terminal());
@@ -422,6 +426,7 @@ impl WithScenario for Task<'_> {
                     runner::check_run(&scenario, source, kind, &self.base_dir, targets)
                         .map_err(|e| Failure::scenario(e, file))?;
                 }
+                warn_settings(&scenario, &kinds, &self.base_dir);
                 let created = folders.create()?;
                 // A controller that diverges does not stop the others: their results are
                 // printed, the diverged one named with its time, and the exit status is 1.
@@ -514,6 +519,7 @@ impl WithScenario for Task<'_> {
                     runner::check(&scenario, source, kind, &self.base_dir)
                         .map_err(|e| Failure::scenario(e, file))?;
                 }
+                warn_settings(&scenario, &available(&scenario), &self.base_dir);
                 scenario.resolve(&self.stem, &self.base_dir);
                 let text = if json {
                     serde_json::to_string_pretty(&scenario).map_err(|e| Failure {
@@ -559,6 +565,13 @@ fn warn_unused_band(band: Option<f64>, outcomes: &[&RunOutcome]) {
              not end at rest away from its start), so there is no settling time to score",
             ismc_nn::Number(band)
         ));
+    }
+}
+
+/// Settings that are legal but almost surely a mistake (`usm_cli::warnings`), on stderr.
+fn warn_settings<const N: usize>(scenario: &Scenario<N>, kinds: &[ControllerKind], base: &Path) {
+    for warning in usm_cli::warnings::warnings(scenario, kinds, base) {
+        note(&format!("warning: {warning}"));
     }
 }
 
