@@ -418,3 +418,42 @@ fn a_write_failure_mid_run_leaves_no_trace() {
     assert!(err.contains("big."), "names the file: {err}");
     assert_eq!(names(dir.path()), Vec::<String>::new());
 }
+
+/// A trace named as the scenario's CSV reference, directly, through a symbolic link or with
+/// another spelling of its path, is refused with exit 2 before anything is simulated: the
+/// reference is an input of the run (and of the re-run of the trace's scenario), as the
+/// scenario file is. The reference keeps its bytes.
+#[test]
+fn a_trace_over_the_csv_reference_is_refused() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let reference = "0,0\n1,1\n2,0\n";
+    std::fs::write(dir.path().join("ref.csv"), reference).expect("write");
+    std::os::unix::fs::symlink("ref.csv", dir.path().join("link.csv")).expect("symlink");
+    let scenario = std::fs::read_to_string(paper())
+        .expect("paper.toml")
+        .replace(
+            "[reference]             # x_d = sin(2 pi t) mm\nkind = \"sine\"\namplitude = 1.0         # mm\nfrequency = 1.0         # Hz\nphase = 0.0             # rad\noffset = 0.0            # mm\n",
+            "[reference]\nkind = \"csv\"\npath = \"ref.csv\"\n",
+        );
+    assert!(scenario.contains("path = \"ref.csv\""), "the paper's reference section");
+    std::fs::write(dir.path().join("s.toml"), scenario).expect("write");
+    for args in [
+        &["--no-trace", "--csv", "ref.csv"][..],
+        &["--no-trace", "--csv", "./ref.csv"],
+        &["--no-trace", "--csv", "link.csv"],
+        &["--csv", "x.csv", "-o", "ref.csv"],
+    ] {
+        let mut all = vec!["run", "s.toml", "--set", "duration=0.01"];
+        all.extend_from_slice(args);
+        let out = usm(&all, dir.path());
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains("CSV reference"), "{args:?}: {err}");
+        assert_eq!(
+            std::fs::read_to_string(dir.path().join("ref.csv")).expect("read"),
+            reference,
+            "{args:?}"
+        );
+        assert_eq!(names(dir.path()), ["link.csv", "ref.csv", "s.toml"], "{args:?}");
+    }
+}

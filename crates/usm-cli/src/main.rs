@@ -329,11 +329,27 @@ impl WithScenario for Task<'_> {
                 } else {
                     Some(output.unwrap_or_else(|| PathBuf::from(format!("{}.mcap", self.stem))))
                 };
+                // The run's inputs: the scenario file and a CSV reference (taken from the
+                // scenario's folder, as the runner reads it).
+                let reference = match &scenario.reference {
+                    usm_plant::ReferenceConfig::Csv(p) => Some(self.base_dir.join(&p.path)),
+                    _ => None,
+                };
                 for out in mcap.iter().chain(csv.iter().filter(|_| !csv_on_stdout)) {
                     if same_file(out, file) {
                         return Err(Failure::usage(format!(
                             "the trace {} would overwrite the scenario file",
                             out.display()
+                        )));
+                    }
+                    if let Some(input) = &reference
+                        && same_file(out, input)
+                    {
+                        return Err(Failure::usage(format!(
+                            "the trace {} would overwrite the scenario's CSV reference \
+                             (`reference.path`, {}): give the trace another name",
+                            out.display(),
+                            input.display()
                         )));
                     }
                 }
