@@ -623,3 +623,38 @@ fn a_state_that_overflows_within_a_sample_names_an_unstable_loop_too() {
     assert!(err.contains("the closed loop is unstable"), "{err}");
     assert!(err.contains("gains and its sample time `ts`"), "{err}");
 }
+
+/// A reference so large that the errors' squares overflow an f64 (|e| beyond about 1e154 mm)
+/// while the state stays inside the divergence bounds (a million times that reference): the
+/// sums of `e_rms`, `u_rms` become infinite. That is an error with exit 1 that names the metric
+/// and leaves no trace, not a result whose `--json` shows `null` (serde_json's infinity). A
+/// reference of 1e100 mm, whose squares fit, still gives finite metrics and exit 0.
+#[test]
+fn metrics_that_overflow_are_an_error_not_a_null() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let paper = configs().join("paper.toml");
+    let paper = paper.to_str().expect("utf-8");
+    let run = |amplitude: &str| {
+        let set = format!("reference.amplitude={amplitude}");
+        usm(
+            &[
+                "run", paper, "--set", &set, "--set", "duration=0.01", "-o", "o.mcap", "--json",
+            ],
+            dir.path(),
+        )
+    };
+    let out = run("1e200");
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err} {}", text(&out.stdout));
+    assert!(out.stdout.is_empty(), "printed: {}", text(&out.stdout));
+    assert!(err.contains("overflowed") && err.contains("e_rms"), "{err}");
+    assert!(err.contains("no trace was written"), "{err}");
+    assert!(files_in(dir.path()).is_empty(), "{:?}", files_in(dir.path()));
+
+    let out = run("1e100");
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let metrics = &json_of(&out)["metrics"];
+    for key in ["e_rms", "e_max", "iae", "u_rms", "u_max", "u_tv"] {
+        assert!(metrics[key].as_f64().is_some_and(f64::is_finite), "{key}: {metrics}");
+    }
+}

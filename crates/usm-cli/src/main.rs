@@ -401,6 +401,12 @@ impl WithScenario for Task<'_> {
                         Err(err @ RunError::Diverged { t, .. }) => {
                             diverged.push((kind, t, err.to_string()))
                         }
+                        Err(err @ RunError::Overflow { .. }) => {
+                            return Err(Failure {
+                                code: 1,
+                                message: format!("{kind}: {err}"),
+                            });
+                        }
                         Err(err) => return Err(Failure::run(err, file)),
                     }
                 }

@@ -87,6 +87,26 @@ pub enum RunError {
         /// Whether a trace was asked for (and so not written).
         trace: bool,
     },
+    /// A metric's sum overflowed: the errors or voltages, finite, were too large for their
+    /// squares or sums to be held in an `f64` (beyond about 1e154). No trace was written.
+    #[error(
+        "the metric `{metric}` overflowed to infinity: |{signal}| reached {largest:.3e} {unit}, \
+         too large to be squared and summed; magnitudes like these are far beyond a real stage: \
+         check the reference's amplitude and the units (mm, mm/s, V){}",
+        if *.trace { "; no trace was written" } else { "" }
+    )]
+    Overflow {
+        /// The metric that is not finite, as `--json` names it.
+        metric: &'static str,
+        /// The signal it sums: "e" or "u".
+        signal: &'static str,
+        /// The largest magnitude of that signal (mm or V).
+        largest: f64,
+        /// Its unit: "mm" or "V".
+        unit: &'static str,
+        /// Whether a trace was asked for (and so not written).
+        trace: bool,
+    },
     /// The run was stopped before its end; no trace was written.
     #[error("interrupted at t = {t} s: no trace was written")]
     Interrupted {
@@ -624,6 +644,10 @@ pub fn run<const N: usize>(
     // The loop is compiled for each friction model and controller: no dispatch per stage.
     let (mut metrics, records) = sim.specialise(samples_loop)?;
     metrics.controller = Some(kind);
+    if let Some(err) = overflow(&metrics, trace.is_some()) {
+        // The trace is dropped unfinished: its temporary files are removed.
+        return Err(err);
+    }
     let end_ns = time_ns(samples.saturating_sub(1), ts);
     let Written { mcap, csv } = match trace {
         Some(trace) => trace.finish(end_ns, &metrics)?,
@@ -636,6 +660,27 @@ pub fn run<const N: usize>(
         mcap,
         csv,
     })
+}
+
+/// [`RunError::Overflow`] for the first metric of `m` that is not finite though the signal it
+/// sums is (the state stayed inside its divergence bounds); `trace`: whether a trace was asked
+/// for.
+fn overflow(m: &Metrics, trace: bool) -> Option<RunError> {
+    let sums = [
+        ("e_rms", m.e_rms, "e", m.e_max, "mm"),
+        ("iae", m.iae, "e", m.e_max, "mm"),
+        ("u_rms", m.u_rms, "u", m.u_max, "V"),
+        ("u_tv", m.u_tv, "u", m.u_max, "V"),
+    ];
+    sums.into_iter()
+        .find(|s| !s.1.is_finite())
+        .map(|(metric, _, signal, largest, unit)| RunError::Overflow {
+            metric,
+            signal,
+            largest,
+            unit,
+            trace,
+        })
 }
 
 /// A run of a scenario of whatever node count its file asks for, for [`crate::parse::parse`]:
