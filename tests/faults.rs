@@ -439,3 +439,21 @@ fn hold_repeats_the_last_output_at_a_lost_sample() {
         assert!(held > 50, "{controller}: held non-zero outputs {held}");
     }
 }
+
+/// A fault interval that starts far beyond the run is refused with its numbers as a person
+/// reads them: `t0 = 1e300 s`, not the three hundred digits of its plain decimal form.
+#[test]
+fn a_far_fault_start_is_named_in_exponent_form() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let file = faults_toml();
+    let set = "actuator.faults.dead=[{ t0 = 1e300, duration = 0.01 }]";
+    let out = usm(
+        &["check", file.to_str().expect("utf-8"), "--set", set],
+        dir.path(),
+    );
+    let stderr = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("actuator.faults.dead[0]"), "{stderr}");
+    assert!(stderr.contains("t0 = 1e300 s"), "{stderr}");
+    assert!(!stderr.contains("00000000"), "{stderr}");
+}

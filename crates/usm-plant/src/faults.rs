@@ -251,7 +251,11 @@ impl ActuatorFaults {
                 return Err(ConfigError::invalid(
                     key,
                     s.u,
-                    format!("a voltage inside the actuator's limits [{lo}, {hi}] V"),
+                    format!(
+                        "a voltage inside the actuator's limits [{}, {}] V",
+                        shown(lo),
+                        shown(hi)
+                    ),
                 ));
             }
         }
@@ -290,6 +294,16 @@ impl ActuatorFaults {
 /// 2.5020000000000002).
 fn seconds(t: f64) -> f64 {
     format!("{t:.11e}").parse().unwrap_or(t)
+}
+
+/// A number as a person reads it in a message: plain in a moderate range, in exponent form
+/// outside it (`1e300`, not three hundred digits), as `ismc_nn::Number` shows them.
+fn shown(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-4..1e7).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
 }
 
 /// Checks that `p` is a probability.
@@ -336,7 +350,8 @@ fn windows(
                 duration,
                 format!(
                     "an interval that ends by the end of the run: t0 + duration <= {end} s \
-                     (t0 = {t0} s; the last sample is at {last} s)"
+                     (t0 = {} s; the last sample is at {last} s)",
+                    shown(t0)
                 ),
             ));
         }
