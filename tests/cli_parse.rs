@@ -619,3 +619,53 @@ fn endless_pipes_are_read_up_to_the_limit() {
         "{err}"
     );
 }
+
+/// Settings go by name: a list where a table of settings is expected (`[sensor]` as `[0.0]`, `spikes = [rate, amplitude]`, an interval as `[t0, duration]`) is
+/// refused with exit 2 and the key, in TOML, in JSON and through `--set`, not read by position
+/// (which skipped the key names, their checks for unknown keys, and took extra values or
+/// defaults silently). The per-node lists `l`, `lambda` and `w0` are lists of numbers still.
+#[test]
+fn settings_given_as_a_list_are_refused_with_the_key() {
+    let faults = "[sensor.faults]\nspikes = [0.5, 1.0, 3.0]\n";
+    for (name, contents, key) in [
+        ("a.toml", format!("sensor = [0.0]\n{BASE}"), "`sensor`"),
+        ("b.toml", format!("{BASE}{faults}"), "`sensor.faults.spikes`"),
+        (
+            "c.toml",
+            format!("{BASE}[actuator.faults]\ndead = [[0.001, 0.001]]\n"),
+            "`actuator.faults.dead[0]`",
+        ),
+        (
+            "d.toml",
+            format!("sim = [\"rk4\", 10]\n{BASE}"),
+            "`sim`",
+        ),
+        (
+            "e.json",
+            r#"{"duration": 0.01, "plant": [202.0, 248.4, 4940.0, 0.0, 0.0],
+                "controller": {"kind": "ismc-nn", "ismc-nn": {"k1": 10.0, "k2": 2000.0,
+                "xi1": 800.0, "xi2": 700.0, "l": [100.0, 200.0, 200.0], "gamma": 0.1}}}"#
+                .to_owned(),
+            "`plant`",
+        ),
+    ] {
+        let (code, err) = check(name, &contents);
+        assert_eq!(code, Some(2), "{name}: {err}");
+        assert!(err.contains(key) && err.contains("list"), "{name}: {err}");
+        assert!(err.contains("by name"), "{name}: {err}");
+    }
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::write(dir.path().join("s.toml"), BASE).expect("write");
+    let out = usm(
+        &["check", "s.toml", "--set", "controller.ismc-nn.model=[202.0, 248.4, 4940.0]"],
+        dir.path(),
+    );
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("`controller.ismc-nn.model`"), "{err}");
+    let out = usm(
+        &["check", "s.toml", "--set", "controller.ismc-nn.w0=[1.0, 2.0, 3.0]"],
+        dir.path(),
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+}

@@ -225,7 +225,7 @@ pub fn parse<V: WithScenario>(
             ..ScenarioError::message("the file is not UTF-8 text")
         }
     })?;
-    let (text, nodes, regenerated) = match format {
+    let (text, nodes, regenerated, positional) = match format {
         Format::Toml => prepare_toml(text, overrides)?,
         Format::Json => prepare_json(text, overrides)?,
     };
@@ -234,6 +234,14 @@ pub fn parse<V: WithScenario>(
         format,
         regenerated,
     };
+    if let Some(path) = positional {
+        let mut err = source.error_at(&path, LISTED_SETTINGS);
+        if regenerated {
+            err.message
+                .push_str(" (in the scenario after the --set overrides)");
+        }
+        return Err(err);
+    }
     macro_rules! dispatch {
         ($($n:literal)*) => {
             match nodes {
@@ -257,12 +265,13 @@ fn node_count(l: Option<usize>) -> usize {
 fn prepare_toml(
     text: &str,
     overrides: &[Override],
-) -> Result<(String, usize, bool), ScenarioError> {
+) -> Result<(String, usize, bool, Option<String>), ScenarioError> {
     let mut table: toml::Table = toml::from_str(text).map_err(|e| toml_error(text, &e, None))?;
     let regenerated = !overrides.is_empty();
     for o in overrides {
         set_toml(&mut table, &o.path, o.value.clone())?;
     }
+    let positional = listed_settings_toml(&table, "");
     let l = table
         .get("controller")
         .and_then(|c| c.get("ismc-nn"))
@@ -274,7 +283,7 @@ fn prepare_toml(
     } else {
         text.to_owned()
     };
-    Ok((text, node_count(l), regenerated))
+    Ok((text, node_count(l), regenerated, positional))
 }
 
 fn set_toml(
@@ -304,7 +313,7 @@ fn set_toml(
 fn prepare_json(
     text: &str,
     overrides: &[Override],
-) -> Result<(String, usize, bool), ScenarioError> {
+) -> Result<(String, usize, bool, Option<String>), ScenarioError> {
     let mut doc: serde_json::Value =
         serde_json::from_str(text).map_err(|e| json_error(&e, None))?;
     let regenerated = !overrides.is_empty();
@@ -343,6 +352,7 @@ fn prepare_json(
             })?
             .insert(last.clone(), value);
     }
+    let positional = listed_settings_json(&doc, "");
     let l = doc
         .pointer("/controller/ismc-nn/l")
         .and_then(|l| l.as_array())
@@ -352,7 +362,70 @@ fn prepare_json(
     } else {
         text.to_owned()
     };
-    Ok((text, node_count(l), regenerated))
+    Ok((text, node_count(l), regenerated, positional))
+}
+
+/// The keys whose value is a list of numbers: the per-node vectors of `[controller.ismc-nn]`.
+/// Every other list in a scenario holds tables (fault intervals, sine components, disturbance
+/// terms).
+const NUMBER_LISTS: [&str; 3] = ["l", "lambda", "w0"];
+
+/// What a list where settings by name are expected is told.
+const LISTED_SETTINGS: &str = "found a list of values where settings go by name: expected a \
+    table (such as { a1 = 202.0, a0 = 248.4 }) or a list of tables; only `l`, `lambda` and \
+    `w0` take a list of numbers";
+
+/// The key path of the first list in `table` (at `prefix`) that holds values other than tables
+/// at a key that takes no list of numbers (a table of settings given by position, which the
+/// reader would take without the key names): the list's own path, or its item's when the item
+/// is a list.
+fn listed_settings_toml(table: &toml::Table, prefix: &str) -> Option<String> {
+    table.iter().find_map(|(key, value)| {
+        let path = join_key(prefix, key);
+        match value {
+            toml::Value::Table(t) => listed_settings_toml(t, &path),
+            toml::Value::Array(_) if NUMBER_LISTS.contains(&key.as_str()) => None,
+            toml::Value::Array(items) => items.iter().enumerate().find_map(|(i, item)| match item {
+                toml::Value::Table(t) => listed_settings_toml(t, &format!("{path}[{i}]")),
+                toml::Value::Array(_) => Some(format!("{path}[{i}]")),
+                _ => Some(path.clone()),
+            }),
+            _ => None,
+        }
+    })
+}
+
+/// [`listed_settings_toml`] for a JSON document.
+fn listed_settings_json(value: &serde_json::Value, prefix: &str) -> Option<String> {
+    let serde_json::Value::Object(map) = value else {
+        return None;
+    };
+    map.iter().find_map(|(key, value)| {
+        let path = join_key(prefix, key);
+        match value {
+            serde_json::Value::Object(_) => listed_settings_json(value, &path),
+            serde_json::Value::Array(_) if NUMBER_LISTS.contains(&key.as_str()) => None,
+            serde_json::Value::Array(items) => {
+                items.iter().enumerate().find_map(|(i, item)| match item {
+                    serde_json::Value::Object(_) => {
+                        listed_settings_json(item, &format!("{path}[{i}]"))
+                    }
+                    serde_json::Value::Array(_) => Some(format!("{path}[{i}]")),
+                    _ => Some(path.clone()),
+                })
+            }
+            _ => None,
+        }
+    })
+}
+
+/// `prefix.key`, or `key` at the top.
+fn join_key(prefix: &str, key: &str) -> String {
+    if prefix.is_empty() {
+        key.to_owned()
+    } else {
+        format!("{prefix}.{key}")
+    }
 }
 
 fn deserialize<const N: usize>(source: &Source) -> Result<Scenario<N>, ScenarioError> {
