@@ -669,3 +669,33 @@ fn settings_given_as_a_list_are_refused_with_the_key() {
     );
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
 }
+
+/// A message quotes what it found briefly: a 100 000-character text, key or CSV field is cut
+/// to its start and its length, so that the error stays a line a person reads (it was the
+/// whole text, 100 kB on the terminal).
+#[test]
+fn long_texts_are_quoted_briefly_in_messages() {
+    let long = "x".repeat(100_000);
+    let brief = |code: Option<i32>, err: &str, what: &str, key: &str| {
+        assert_eq!(code, Some(2), "{what}: {}", &err[..err.len().min(300)]);
+        assert!(err.len() < 1000, "{what}: {} bytes", err.len());
+        assert!(err.contains(key) && err.contains("100000 characters"), "{what}: {err}");
+    };
+    let scenario = BASE.replace("duration = 0.01", &format!("duration = \"{long}\""));
+    let (code, err) = check("a.toml", &scenario);
+    brief(code, &err, "a text", "`duration`");
+    let scenario = BASE.replace("k1 = 10.0", &format!("k1 = 10.0\n{long} = 1"));
+    let (code, err) = check("b.toml", &scenario);
+    brief(code, &err, "a key", "unknown key");
+    let scenario = format!("{BASE}[reference]\nkind = \"{long}\"\n");
+    let (code, err) = check("c.toml", &scenario);
+    brief(code, &err, "a name", "`reference.kind`");
+
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::write(dir.path().join("ref.csv"), format!("0,0\n1,{long}\n")).expect("write");
+    let scenario = format!("{BASE}[reference]\nkind = \"csv\"\npath = \"ref.csv\"\n");
+    std::fs::write(dir.path().join("s.toml"), scenario).expect("write");
+    let out = usm(&["check", "s.toml"], dir.path());
+    let err = text(&out.stderr);
+    brief(out.status.code(), &err, "a CSV field", "line 2");
+}

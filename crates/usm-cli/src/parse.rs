@@ -522,7 +522,11 @@ fn plain_words(path: Option<String>, message: &str) -> (Option<String>, String) 
     if let Some(rest) = message.strip_prefix("unknown field `")
         && let Some((key, tail)) = rest.split_once('`')
     {
-        let path = Some(join(key));
+        let full = join(key);
+        let path = Some(match full.strip_suffix(key) {
+            Some(parent) => format!("{parent}{}", clipped(key)),
+            None => full,
+        });
         let tail = if let Some(e) = tail.strip_prefix(", expected ") {
             format!(", expected {}", expected_words(e))
         } else if tail == ", there are no fields" {
@@ -544,7 +548,7 @@ fn plain_words(path: Option<String>, message: &str) -> (Option<String>, String) 
             .strip_prefix(", expected ")
             .map(expected_words)
             .unwrap_or_else(|| "another name".to_owned());
-        return (path, format!("found \"{name}\", expected {expected}"));
+        return (path, format!("found \"{}\", expected {expected}", clipped(name)));
     }
     if message == "invalid type: unit variant, expected struct variant"
         && let Some(p) = &path
@@ -611,6 +615,20 @@ fn plain_words(path: Option<String>, message: &str) -> (Option<String>, String) 
     (path, message.to_owned())
 }
 
+/// Characters of a text found that a message quotes: a longer one is cut.
+const QUOTED_CHARS: usize = 60;
+
+/// `text` as a message quotes it: whole up to [`QUOTED_CHARS`] characters, else its start and
+/// its length (a scenario may hold a text of a megabyte).
+fn clipped(text: &str) -> String {
+    let n = text.chars().count();
+    if n <= QUOTED_CHARS {
+        return text.to_owned();
+    }
+    let start: String = text.chars().take(QUOTED_CHARS).collect();
+    format!("{start}... ({n} characters)")
+}
+
 /// What serde says was found (`integer `3``, `string "x"`, `sequence`), as a reader says it.
 fn found_words(found: &str) -> String {
     let quoted = |s: &str| s.trim_matches('`').to_owned();
@@ -624,7 +642,11 @@ fn found_words(found: &str) -> String {
         return quoted(b);
     }
     if let Some(s) = found.strip_prefix("string ") {
-        return format!("the text {s}");
+        let inner = s.strip_prefix('"').and_then(|s| s.strip_suffix('"'));
+        return match inner {
+            Some(text) => format!("the text \"{}\"", clipped(text)),
+            None => format!("the text {}", clipped(s)),
+        };
     }
     if let Some(c) = found.strip_prefix("character ") {
         return format!("the text \"{}\"", quoted(c));

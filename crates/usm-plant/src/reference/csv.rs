@@ -37,6 +37,17 @@ pub struct CsvParams {
     pub ramp_in: f64,
 }
 
+/// A field as an error quotes it: whole up to 60 characters, else its start and its length.
+fn clipped(field: &str) -> String {
+    const QUOTED: usize = 60;
+    let n = field.chars().count();
+    if n <= QUOTED {
+        return field.to_owned();
+    }
+    let start: String = field.chars().take(QUOTED).collect();
+    format!("{start}... ({n} characters)")
+}
+
 impl CsvParams {
     /// Reads and parses the file, a relative path taken relative to `base`.
     pub fn build_with_base(&self, base: &Path) -> Result<CsvTrajectory, ConfigError> {
@@ -185,9 +196,14 @@ impl CsvTrajectory {
             let (ti, xi) = match (fields[0].parse::<f64>(), fields[1].parse::<f64>()) {
                 (Ok(a), Ok(b)) => (a, b),
                 (Err(_), _) if first => continue,
-                (Err(_), _) => return Err(err(format!("cannot parse time `{}`", fields[0]))),
+                (Err(_), _) => {
+                    return Err(err(format!("cannot parse time `{}`", clipped(fields[0]))));
+                }
                 (_, Err(_)) => {
-                    return Err(err(format!("cannot parse position `{}`", fields[1])));
+                    return Err(err(format!(
+                        "cannot parse position `{}`",
+                        clipped(fields[1])
+                    )));
                 }
             };
             if !ti.is_finite() {
