@@ -699,3 +699,19 @@ fn long_texts_are_quoted_briefly_in_messages() {
     let err = text(&out.stderr);
     brief(out.status.code(), &err, "a CSV field", "line 2");
 }
+
+/// A sample time far below any real one makes the duration too many samples: the message
+/// gives that sample time as `1e-300`, not as three hundred zeros.
+#[test]
+fn a_tiny_sample_time_is_named_in_exponent_form() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::write(dir.path().join("s.toml"), BASE).expect("write");
+    let out = usm(
+        &["check", "s.toml", "--set", "controller.ismc-nn.ts=1e-300"],
+        dir.path(),
+    );
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("`duration`") && err.contains("ts = 1e-300 s"), "{err}");
+    assert!(!err.contains("0000000000"), "{err}");
+}

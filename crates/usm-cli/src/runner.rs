@@ -484,8 +484,9 @@ fn build<const N: usize>(
         return Err(source.error_at(
             "duration",
             format!(
-                "found {} s, which is {steps:e} samples at ts = {ts} s: at most 1e9 samples",
-                ismc_nn::Number(scenario.duration)
+                "found {} s, which is {steps:e} samples at ts = {} s: at most 1e9 samples",
+                ismc_nn::Number(scenario.duration),
+                ismc_nn::Number(ts)
             ),
         ));
     }
