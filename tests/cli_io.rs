@@ -457,3 +457,38 @@ fn a_trace_over_the_csv_reference_is_refused() {
         assert_eq!(names(dir.path()), ["link.csv", "ref.csv", "s.toml"], "{args:?}");
     }
 }
+
+/// SIGTERM during `compare`, which writes no trace: exit 143, the message names the
+/// controller that was running and the time as the trace logs it (to the ns, not
+/// `2.5877000000000003`), and says nothing of a trace.
+#[test]
+fn a_signal_during_compare_names_the_controller_and_no_trace() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let child = Command::new(BIN)
+        .args(["compare", &paper(), "--set", FOREVER])
+        .current_dir(dir.path())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    // Long enough for the parse and the checks, far from the end of a 50 000 s run.
+    std::thread::sleep(Duration::from_millis(1500));
+    let sent = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .expect("kill runs");
+    assert!(sent.success());
+    let (status, err) = wait_at_most(child, Duration::from_secs(30), "compare");
+    assert_eq!(status.code(), Some(143), "{status:?} {err}");
+    assert!(err.contains("ismc-nn: interrupted at t = "), "{err}");
+    assert!(!err.contains("trace"), "{err}");
+    let t = err
+        .split("t = ")
+        .nth(1)
+        .and_then(|rest| rest.split(' ').next())
+        .expect("a time");
+    let decimals = t.split('.').nth(1).map_or(0, str::len);
+    assert!(decimals <= 9, "t = {t}: {err}");
+    assert!(t.parse::<f64>().is_ok_and(|t| t > 0.0), "t = {t}: {err}");
+    assert_eq!(names(dir.path()), Vec::<String>::new());
+}

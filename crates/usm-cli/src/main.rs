@@ -407,6 +407,12 @@ impl WithScenario for Task<'_> {
                                 message: format!("{kind}: {err}"),
                             });
                         }
+                        Err(err @ RunError::Interrupted { .. }) => {
+                            return Err(Failure {
+                                code: signal_status(),
+                                message: format!("{kind}: {err}"),
+                            });
+                        }
                         Err(err) => return Err(Failure::run(err, file)),
                     }
                 }

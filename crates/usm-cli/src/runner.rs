@@ -108,10 +108,16 @@ pub enum RunError {
         trace: bool,
     },
     /// The run was stopped before its end; no trace was written.
-    #[error("interrupted at t = {t} s: no trace was written")]
+    #[error(
+        "interrupted at t = {t} s{}",
+        if *.trace { ": no trace was written" } else { "" }
+    )]
     Interrupted {
-        /// Simulated time (s) of the sample at which the run stopped.
+        /// Simulated time (s) of the sample at which the run stopped, to the ns as the trace
+        /// logs it.
         t: f64,
+        /// Whether a trace was asked for (and so not written).
+        trace: bool,
     },
 }
 
@@ -831,7 +837,11 @@ impl<const N: usize> Loop<'_, N> {
                 },
             );
             if self.stop.load(Ordering::Relaxed) {
-                return Err(RunError::Interrupted { t });
+                return Err(RunError::Interrupted {
+                    // 0.3, not 0.30000000000000004
+                    t: time_ns(k, self.ts) as f64 / 1e9,
+                    trace: self.trace.is_some(),
+                });
             }
             let u_cmd = out.u();
             let applied = self.actuator.apply(u_cmd);
