@@ -638,7 +638,15 @@ fn metrics_that_overflow_are_an_error_not_a_null() {
         let set = format!("reference.amplitude={amplitude}");
         usm(
             &[
-                "run", paper, "--set", &set, "--set", "duration=0.01", "-o", "o.mcap", "--json",
+                "run",
+                paper,
+                "--set",
+                &set,
+                "--set",
+                "duration=0.01",
+                "-o",
+                "o.mcap",
+                "--json",
             ],
             dir.path(),
         )
@@ -649,12 +657,19 @@ fn metrics_that_overflow_are_an_error_not_a_null() {
     assert!(out.stdout.is_empty(), "printed: {}", text(&out.stdout));
     assert!(err.contains("overflowed") && err.contains("e_rms"), "{err}");
     assert!(err.contains("no trace was written"), "{err}");
-    assert!(files_in(dir.path()).is_empty(), "{:?}", files_in(dir.path()));
+    assert!(
+        files_in(dir.path()).is_empty(),
+        "{:?}",
+        files_in(dir.path())
+    );
 
     let out = run("1e100");
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
     let metrics = &json_of(&out)["metrics"];
     for key in ["e_rms", "e_max", "iae", "u_rms", "u_max", "u_tv"] {
-        assert!(metrics[key].as_f64().is_some_and(f64::is_finite), "{key}: {metrics}");
+        assert!(
+            metrics[key].as_f64().is_some_and(f64::is_finite),
+            "{key}: {metrics}"
+        );
     }
 }

@@ -435,7 +435,10 @@ fn a_trace_over_the_csv_reference_is_refused() {
             "[reference]             # x_d = sin(2 pi t) mm\nkind = \"sine\"\namplitude = 1.0         # mm\nfrequency = 1.0         # Hz\nphase = 0.0             # rad\noffset = 0.0            # mm\n",
             "[reference]\nkind = \"csv\"\npath = \"ref.csv\"\n",
         );
-    assert!(scenario.contains("path = \"ref.csv\""), "the paper's reference section");
+    assert!(
+        scenario.contains("path = \"ref.csv\""),
+        "the paper's reference section"
+    );
     std::fs::write(dir.path().join("s.toml"), scenario).expect("write");
     for args in [
         &["--no-trace", "--csv", "ref.csv"][..],
@@ -454,7 +457,11 @@ fn a_trace_over_the_csv_reference_is_refused() {
             reference,
             "{args:?}"
         );
-        assert_eq!(names(dir.path()), ["link.csv", "ref.csv", "s.toml"], "{args:?}");
+        assert_eq!(
+            names(dir.path()),
+            ["link.csv", "ref.csv", "s.toml"],
+            "{args:?}"
+        );
     }
 }
 

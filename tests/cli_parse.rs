@@ -629,17 +629,17 @@ fn settings_given_as_a_list_are_refused_with_the_key() {
     let faults = "[sensor.faults]\nspikes = [0.5, 1.0, 3.0]\n";
     for (name, contents, key) in [
         ("a.toml", format!("sensor = [0.0]\n{BASE}"), "`sensor`"),
-        ("b.toml", format!("{BASE}{faults}"), "`sensor.faults.spikes`"),
+        (
+            "b.toml",
+            format!("{BASE}{faults}"),
+            "`sensor.faults.spikes`",
+        ),
         (
             "c.toml",
             format!("{BASE}[actuator.faults]\ndead = [[0.001, 0.001]]\n"),
             "`actuator.faults.dead[0]`",
         ),
-        (
-            "d.toml",
-            format!("sim = [\"rk4\", 10]\n{BASE}"),
-            "`sim`",
-        ),
+        ("d.toml", format!("sim = [\"rk4\", 10]\n{BASE}"), "`sim`"),
         (
             "e.json",
             r#"{"duration": 0.01, "plant": [202.0, 248.4, 4940.0, 0.0, 0.0],
@@ -657,14 +657,24 @@ fn settings_given_as_a_list_are_refused_with_the_key() {
     let dir = tempfile::tempdir().expect("temp dir");
     std::fs::write(dir.path().join("s.toml"), BASE).expect("write");
     let out = usm(
-        &["check", "s.toml", "--set", "controller.ismc-nn.model=[202.0, 248.4, 4940.0]"],
+        &[
+            "check",
+            "s.toml",
+            "--set",
+            "controller.ismc-nn.model=[202.0, 248.4, 4940.0]",
+        ],
         dir.path(),
     );
     let err = text(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("`controller.ismc-nn.model`"), "{err}");
     let out = usm(
-        &["check", "s.toml", "--set", "controller.ismc-nn.w0=[1.0, 2.0, 3.0]"],
+        &[
+            "check",
+            "s.toml",
+            "--set",
+            "controller.ismc-nn.w0=[1.0, 2.0, 3.0]",
+        ],
         dir.path(),
     );
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
@@ -679,7 +689,10 @@ fn long_texts_are_quoted_briefly_in_messages() {
     let brief = |code: Option<i32>, err: &str, what: &str, key: &str| {
         assert_eq!(code, Some(2), "{what}: {}", &err[..err.len().min(300)]);
         assert!(err.len() < 1000, "{what}: {} bytes", err.len());
-        assert!(err.contains(key) && err.contains("100000 characters"), "{what}: {err}");
+        assert!(
+            err.contains(key) && err.contains("100000 characters"),
+            "{what}: {err}"
+        );
     };
     let scenario = BASE.replace("duration = 0.01", &format!("duration = \"{long}\""));
     let (code, err) = check("a.toml", &scenario);
@@ -712,6 +725,9 @@ fn a_tiny_sample_time_is_named_in_exponent_form() {
     );
     let err = text(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(err.contains("`duration`") && err.contains("ts = 1e-300 s"), "{err}");
+    assert!(
+        err.contains("`duration`") && err.contains("ts = 1e-300 s"),
+        "{err}"
+    );
     assert!(!err.contains("0000000000"), "{err}");
 }

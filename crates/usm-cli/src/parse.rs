@@ -385,11 +385,13 @@ fn listed_settings_toml(table: &toml::Table, prefix: &str) -> Option<String> {
         match value {
             toml::Value::Table(t) => listed_settings_toml(t, &path),
             toml::Value::Array(_) if NUMBER_LISTS.contains(&key.as_str()) => None,
-            toml::Value::Array(items) => items.iter().enumerate().find_map(|(i, item)| match item {
-                toml::Value::Table(t) => listed_settings_toml(t, &format!("{path}[{i}]")),
-                toml::Value::Array(_) => Some(format!("{path}[{i}]")),
-                _ => Some(path.clone()),
-            }),
+            toml::Value::Array(items) => {
+                items.iter().enumerate().find_map(|(i, item)| match item {
+                    toml::Value::Table(t) => listed_settings_toml(t, &format!("{path}[{i}]")),
+                    toml::Value::Array(_) => Some(format!("{path}[{i}]")),
+                    _ => Some(path.clone()),
+                })
+            }
             _ => None,
         }
     })
@@ -548,7 +550,10 @@ fn plain_words(path: Option<String>, message: &str) -> (Option<String>, String) 
             .strip_prefix(", expected ")
             .map(expected_words)
             .unwrap_or_else(|| "another name".to_owned());
-        return (path, format!("found \"{}\", expected {expected}", clipped(name)));
+        return (
+            path,
+            format!("found \"{}\", expected {expected}", clipped(name)),
+        );
     }
     if message == "invalid type: unit variant, expected struct variant"
         && let Some(p) = &path
