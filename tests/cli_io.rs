@@ -499,3 +499,35 @@ fn a_signal_during_compare_names_the_controller_and_no_trace() {
     assert!(t.parse::<f64>().is_ok_and(|t| t > 0.0), "t = {t}: {err}");
     assert_eq!(names(dir.path()), Vec::<String>::new());
 }
+
+/// An output path ending in `/` names a folder, even one that does not exist (and so does a
+/// dangling link to `nodir/`): it is refused
+/// before the run (here one of 50 000 s, which would not end), with exit 1 and in words, not
+/// after the simulation when the rename fails with "Not a directory".
+#[test]
+fn an_output_path_ending_in_a_slash_is_refused_before_the_run() {
+    for args in [["-o", "nodir/"], ["--csv", "nodir/"], ["-o", "link"]] {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let link = dir.path().join("link");
+        if args[1] == "link" {
+            std::os::unix::fs::symlink("nodir/", &link).expect("symlink");
+        }
+        let child = Command::new(BIN)
+            .args(["run", &paper(), "--set", FOREVER, "--set", SPARSE])
+            .args(args)
+            .current_dir(dir.path())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("the binary runs");
+        let (status, err) = wait_at_most(child, Duration::from_secs(30), "nodir/");
+        assert_eq!(status.code(), Some(1), "{args:?}: {err}");
+        assert!(
+            err.contains("nodir/") && err.contains("folder"),
+            "{args:?}: {err}"
+        );
+        assert!(!err.contains("os error"), "{args:?}: {err}");
+        let _ = std::fs::remove_file(&link);
+        assert_eq!(names(dir.path()), Vec::<String>::new(), "{args:?}");
+    }
+}

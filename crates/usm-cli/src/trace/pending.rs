@@ -147,6 +147,16 @@ fn resolve(given: &Path) -> Result<Target, TraceError> {
         // Not there, a dangling link, a loop: the walk below tells which.
         Ok(_) | Err(_) => {}
     }
+    // `out/` names a folder even where none is (file_name() would read it as `out`, and the
+    // rename would fail after the run).
+    if given.as_os_str().as_encoded_bytes().ends_with(b"/") {
+        return Err(TraceError::Target {
+            path: given.display().to_string(),
+            reason: "it ends in /, so it names a folder: expected a file name, such as \
+                     out/trace.mcap"
+                .to_owned(),
+        });
+    }
     if given.file_name().is_none() {
         return Err(TraceError::Target {
             path: format!("`{}`", given.display()),
@@ -172,6 +182,20 @@ fn resolve(given: &Path) -> Result<Target, TraceError> {
                 });
             }
             Ok(meta) => return Err(not_regular(given, &meta)),
+            // A dangling link to `out/` names a folder as the path itself would.
+            Err(e)
+                if e.kind() == ErrorKind::NotFound
+                    && path.as_os_str().as_encoded_bytes().ends_with(b"/") =>
+            {
+                return Err(TraceError::Target {
+                    path: given.display().to_string(),
+                    reason: format!(
+                        "it is a link to {}, which ends in /, so it names a folder: expected \
+                         a link to a file name",
+                        path.display()
+                    ),
+                });
+            }
             Err(e) if e.kind() == ErrorKind::NotFound => {
                 return Ok(Target {
                     given: given.to_owned(),
