@@ -531,3 +531,18 @@ fn an_output_path_ending_in_a_slash_is_refused_before_the_run() {
         assert_eq!(names(dir.path()), Vec::<String>::new(), "{args:?}");
     }
 }
+
+/// A trace name as long as a file name may be (250 of the 255 bytes of NAME_MAX) is written:
+/// its temporary name beside it, `.NAME.XXXXXX.tmp`, must not exceed the limit the final name
+/// keeps (it was refused with "invalid filename").
+#[test]
+fn a_trace_name_near_the_name_limit_is_written() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let name = format!("{}.mcap", "a".repeat(245));
+    let out = usm(
+        &["run", &paper(), "--set", "duration=0.01", "-o", &name],
+        dir.path(),
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert_eq!(names(dir.path()), [name]);
+}

@@ -23,6 +23,10 @@ use super::TraceError;
 /// Symbolic links followed before a path is taken for a loop (the limit Linux has).
 const MAX_LINKS: usize = 40;
 
+/// Bytes of the final file's name kept in its temporary name, `.NAME.XXXXXX.tmp`: with the
+/// 12 bytes around it, the temporary name stays within the 255 bytes of a file name.
+const MAX_TEMP_STEM: usize = 200;
+
 /// Where a trace named by the user goes, its symbolic links followed.
 #[derive(Debug)]
 struct Target {
@@ -232,11 +236,19 @@ impl PendingFile {
     /// have. An existing `target` that is not a regular file is an error, and left untouched.
     pub(super) fn create(target: &Path) -> Result<(Self, File), TraceError> {
         let target = resolve(target)?;
-        let name = target
+        let mut name = target
             .path
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| "trace".to_owned());
+        // `.NAME.XXXXXX.tmp` within the 255 bytes a file name may have, as NAME is.
+        if name.len() > MAX_TEMP_STEM {
+            let mut end = MAX_TEMP_STEM;
+            while !name.is_char_boundary(end) {
+                end -= 1;
+            }
+            name.truncate(end);
+        }
         // open(2)'s mode: 0666 less the umask, as for any new file.
         let named = tempfile::Builder::new()
             .prefix(&format!(".{name}."))
