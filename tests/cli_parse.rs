@@ -731,3 +731,20 @@ fn a_tiny_sample_time_is_named_in_exponent_form() {
     );
     assert!(!err.contains("0000000000"), "{err}");
 }
+
+/// An empty CSV reference is named as such: no "line 0", which no file has.
+#[test]
+fn an_empty_csv_reference_is_named_empty() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::write(dir.path().join("ref.csv"), "").expect("write");
+    let scenario = format!("{BASE}[reference]\nkind = \"csv\"\npath = \"ref.csv\"\n");
+    std::fs::write(dir.path().join("s.toml"), scenario).expect("write");
+    let out = usm(&["check", "s.toml"], dir.path());
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("`reference.path`") && err.contains("empty"),
+        "{err}"
+    );
+    assert!(!err.contains("line 0"), "{err}");
+}

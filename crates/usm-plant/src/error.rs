@@ -45,9 +45,12 @@ pub enum ConfigError {
         needed: u64,
     },
     /// A CSV trajectory could not be parsed.
-    #[error("CSV trajectory, line {line}: {message}")]
+    #[error(
+        "CSV trajectory, {}: {message}",
+        if *.line == 0 { "an empty file".to_owned() } else { format!("line {line}") }
+    )]
     Csv {
-        /// 1-based line number in the input.
+        /// 1-based line number in the input; 0 for a file without lines.
         line: usize,
         /// What is wrong on that line.
         message: String,
