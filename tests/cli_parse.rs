@@ -748,3 +748,23 @@ fn an_empty_csv_reference_is_named_empty() {
     );
     assert!(!err.contains("line 0"), "{err}");
 }
+
+/// `--set` of a number beyond the largest f64 says so, instead of taking it as the text
+/// "1e400" and then expecting a number.
+#[test]
+fn a_set_number_out_of_range_is_named_so() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::write(dir.path().join("s.toml"), BASE).expect("write");
+    let out = usm(
+        &["check", "s.toml", "--set", "controller.ismc-nn.k1=1e400"],
+        dir.path(),
+    );
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("controller.ismc-nn.k1") && err.contains("1e400"),
+        "{err}"
+    );
+    assert!(err.contains("largest"), "{err}");
+    assert!(!err.contains("the text"), "{err}");
+}

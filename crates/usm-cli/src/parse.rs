@@ -165,10 +165,21 @@ impl std::str::FromStr for Override {
             return Err(format!("`{key}`: a key path is names separated by dots"));
         }
         let raw = raw.trim();
-        let value = toml::from_str::<toml::Table>(&format!("v = {raw}"))
+        let parsed = toml::from_str::<toml::Table>(&format!("v = {raw}"))
             .ok()
-            .and_then(|mut t| t.remove("v"))
-            .unwrap_or_else(|| toml::Value::String(raw.to_owned()));
+            .and_then(|mut t| t.remove("v"));
+        // A number too large for an f64 (1e400) is not text: say so rather than expect a
+        // number of the text "1e400".
+        if parsed.is_none()
+            && raw.parse::<f64>().is_ok_and(f64::is_infinite)
+            && !raw.to_ascii_lowercase().contains("inf")
+        {
+            return Err(format!(
+                "`{}`: {raw} is beyond the largest number, about +-1.8e308",
+                key.trim()
+            ));
+        }
+        let value = parsed.unwrap_or_else(|| toml::Value::String(raw.to_owned()));
         Ok(Self { path, value })
     }
 }
