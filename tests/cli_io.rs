@@ -444,3 +444,131 @@ fn a_write_failure_mid_run_leaves_no_trace() {
     assert!(err.contains("big."), "names the file: {err}");
     assert_eq!(names(dir.path()), Vec::<String>::new());
 }
+
+/// A trace named as the scenario's CSV reference, directly, through a symbolic link or with
+/// another spelling of its path, is refused with exit 2 before anything is simulated: the
+/// reference is an input of the run (and of the re-run of the trace's scenario), as the
+/// scenario file is. The reference keeps its bytes.
+#[test]
+fn a_trace_over_the_csv_reference_is_refused() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let reference = "0,0\n1,1\n2,0\n";
+    std::fs::write(dir.path().join("ref.csv"), reference).expect("write");
+    std::os::unix::fs::symlink("ref.csv", dir.path().join("link.csv")).expect("symlink");
+    let scenario = std::fs::read_to_string(paper())
+        .expect("paper.toml")
+        .replace(
+            "[reference]             # x_d = sin(2 pi t) mm\nkind = \"sine\"\namplitude = 1.0         # mm\nfrequency = 1.0         # Hz\nphase = 0.0             # rad\noffset = 0.0            # mm\n",
+            "[reference]\nkind = \"csv\"\npath = \"ref.csv\"\n",
+        );
+    assert!(
+        scenario.contains("path = \"ref.csv\""),
+        "the paper's reference section"
+    );
+    std::fs::write(dir.path().join("s.toml"), scenario).expect("write");
+    for args in [
+        &["--no-trace", "--csv", "ref.csv"][..],
+        &["--no-trace", "--csv", "./ref.csv"],
+        &["--no-trace", "--csv", "link.csv"],
+        &["--csv", "x.csv", "-o", "ref.csv"],
+    ] {
+        let mut all = vec!["run", "s.toml", "--set", "duration=0.01"];
+        all.extend_from_slice(args);
+        let out = usm(&all, dir.path());
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains("CSV reference"), "{args:?}: {err}");
+        assert_eq!(
+            std::fs::read_to_string(dir.path().join("ref.csv")).expect("read"),
+            reference,
+            "{args:?}"
+        );
+        assert_eq!(
+            names(dir.path()),
+            ["link.csv", "ref.csv", "s.toml"],
+            "{args:?}"
+        );
+    }
+}
+
+/// SIGTERM during `compare`, which writes no trace: exit 143, the message names the
+/// controller that was running and the time as the trace logs it (to the ns, not
+/// `2.5877000000000003`), and says nothing of a trace.
+#[test]
+fn a_signal_during_compare_names_the_controller_and_no_trace() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let child = Command::new(BIN)
+        .args(["compare", &paper(), "--set", FOREVER])
+        .current_dir(dir.path())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    // Long enough for the parse and the checks, far from the end of a 50 000 s run.
+    std::thread::sleep(Duration::from_millis(1500));
+    let sent = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .expect("kill runs");
+    assert!(sent.success());
+    let (status, err) = wait_at_most(child, Duration::from_secs(30), "compare");
+    assert_eq!(status.code(), Some(143), "{status:?} {err}");
+    assert!(err.contains("ismc-nn: interrupted at t = "), "{err}");
+    assert!(!err.contains("trace"), "{err}");
+    let t = err
+        .split("t = ")
+        .nth(1)
+        .and_then(|rest| rest.split(' ').next())
+        .expect("a time");
+    let decimals = t.split('.').nth(1).map_or(0, str::len);
+    assert!(decimals <= 9, "t = {t}: {err}");
+    assert!(t.parse::<f64>().is_ok_and(|t| t > 0.0), "t = {t}: {err}");
+    assert_eq!(names(dir.path()), Vec::<String>::new());
+}
+
+/// An output path ending in `/` names a folder, even one that does not exist (and so does a
+/// dangling link to `nodir/`): it is refused
+/// before the run (here one of 50 000 s, which would not end), with exit 1 and in words, not
+/// after the simulation when the rename fails with "Not a directory".
+#[test]
+fn an_output_path_ending_in_a_slash_is_refused_before_the_run() {
+    for args in [["-o", "nodir/"], ["--csv", "nodir/"], ["-o", "link"]] {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let link = dir.path().join("link");
+        if args[1] == "link" {
+            std::os::unix::fs::symlink("nodir/", &link).expect("symlink");
+        }
+        let child = Command::new(BIN)
+            .args(["run", &paper(), "--set", FOREVER, "--set", SPARSE])
+            .args(args)
+            .current_dir(dir.path())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("the binary runs");
+        let (status, err) = wait_at_most(child, Duration::from_secs(30), "nodir/");
+        assert_eq!(status.code(), Some(1), "{args:?}: {err}");
+        assert!(
+            err.contains("nodir/") && err.contains("folder"),
+            "{args:?}: {err}"
+        );
+        assert!(!err.contains("os error"), "{args:?}: {err}");
+        let _ = std::fs::remove_file(&link);
+        assert_eq!(names(dir.path()), Vec::<String>::new(), "{args:?}");
+    }
+}
+
+/// A trace name as long as a file name may be (250 of the 255 bytes of NAME_MAX) is written:
+/// its temporary name beside it, `.NAME.XXXXXX.tmp`, must not exceed the limit the final name
+/// keeps (it was refused with "invalid filename").
+#[test]
+fn a_trace_name_near_the_name_limit_is_written() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let name = format!("{}.mcap", "a".repeat(245));
+    let out = usm(
+        &["run", &paper(), "--set", "duration=0.01", "-o", &name],
+        dir.path(),
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert_eq!(names(dir.path()), [name]);
+}

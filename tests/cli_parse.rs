@@ -620,3 +620,152 @@ fn endless_pipes_are_read_up_to_the_limit() {
         "{err}"
     );
 }
+
+/// Settings go by name: a list where a table of settings is expected (`[sensor]` as `[0.0]`, `spikes = [rate, amplitude]`, an interval as `[t0, duration]`) is
+/// refused with exit 2 and the key, in TOML, in JSON and through `--set`, not read by position
+/// (which skipped the key names, their checks for unknown keys, and took extra values or
+/// defaults silently). The per-node lists `l`, `lambda` and `w0` are lists of numbers still.
+#[test]
+fn settings_given_as_a_list_are_refused_with_the_key() {
+    let faults = "[sensor.faults]\nspikes = [0.5, 1.0, 3.0]\n";
+    for (name, contents, key) in [
+        ("a.toml", format!("sensor = [0.0]\n{BASE}"), "`sensor`"),
+        (
+            "b.toml",
+            format!("{BASE}{faults}"),
+            "`sensor.faults.spikes`",
+        ),
+        (
+            "c.toml",
+            format!("{BASE}[actuator.faults]\ndead = [[0.001, 0.001]]\n"),
+            "`actuator.faults.dead[0]`",
+        ),
+        ("d.toml", format!("sim = [\"rk4\", 10]\n{BASE}"), "`sim`"),
+        (
+            "e.json",
+            r#"{"duration": 0.01, "plant": [202.0, 248.4, 4940.0, 0.0, 0.0],
+                "controller": {"kind": "ismc-nn", "ismc-nn": {"k1": 10.0, "k2": 2000.0,
+                "xi1": 800.0, "xi2": 700.0, "l": [100.0, 200.0, 200.0], "gamma": 0.1}}}"#
+                .to_owned(),
+            "`plant`",
+        ),
+    ] {
+        let (code, err) = check(name, &contents);
+        assert_eq!(code, Some(2), "{name}: {err}");
+        assert!(err.contains(key) && err.contains("list"), "{name}: {err}");
+        assert!(err.contains("by name"), "{name}: {err}");
+    }
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::write(dir.path().join("s.toml"), BASE).expect("write");
+    let out = usm(
+        &[
+            "check",
+            "s.toml",
+            "--set",
+            "controller.ismc-nn.model=[202.0, 248.4, 4940.0]",
+        ],
+        dir.path(),
+    );
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("`controller.ismc-nn.model`"), "{err}");
+    let out = usm(
+        &[
+            "check",
+            "s.toml",
+            "--set",
+            "controller.ismc-nn.w0=[1.0, 2.0, 3.0]",
+        ],
+        dir.path(),
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+}
+
+/// A message quotes what it found briefly: a 100 000-character text, key or CSV field is cut
+/// to its start and its length, so that the error stays a line a person reads (it was the
+/// whole text, 100 kB on the terminal).
+#[test]
+fn long_texts_are_quoted_briefly_in_messages() {
+    let long = "x".repeat(100_000);
+    let brief = |code: Option<i32>, err: &str, what: &str, key: &str| {
+        assert_eq!(code, Some(2), "{what}: {}", &err[..err.len().min(300)]);
+        assert!(err.len() < 1000, "{what}: {} bytes", err.len());
+        assert!(
+            err.contains(key) && err.contains("100000 characters"),
+            "{what}: {err}"
+        );
+    };
+    let scenario = BASE.replace("duration = 0.01", &format!("duration = \"{long}\""));
+    let (code, err) = check("a.toml", &scenario);
+    brief(code, &err, "a text", "`duration`");
+    let scenario = BASE.replace("k1 = 10.0", &format!("k1 = 10.0\n{long} = 1"));
+    let (code, err) = check("b.toml", &scenario);
+    brief(code, &err, "a key", "unknown key");
+    let scenario = format!("{BASE}[reference]\nkind = \"{long}\"\n");
+    let (code, err) = check("c.toml", &scenario);
+    brief(code, &err, "a name", "`reference.kind`");
+
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::write(dir.path().join("ref.csv"), format!("0,0\n1,{long}\n")).expect("write");
+    let scenario = format!("{BASE}[reference]\nkind = \"csv\"\npath = \"ref.csv\"\n");
+    std::fs::write(dir.path().join("s.toml"), scenario).expect("write");
+    let out = usm(&["check", "s.toml"], dir.path());
+    let err = text(&out.stderr);
+    brief(out.status.code(), &err, "a CSV field", "line 2");
+}
+
+/// A sample time far below any real one makes the duration too many samples: the message
+/// gives that sample time as `1e-300`, not as three hundred zeros.
+#[test]
+fn a_tiny_sample_time_is_named_in_exponent_form() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::write(dir.path().join("s.toml"), BASE).expect("write");
+    let out = usm(
+        &["check", "s.toml", "--set", "controller.ismc-nn.ts=1e-300"],
+        dir.path(),
+    );
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("`duration`") && err.contains("ts = 1e-300 s"),
+        "{err}"
+    );
+    assert!(!err.contains("0000000000"), "{err}");
+}
+
+/// An empty CSV reference is named as such: no "line 0", which no file has.
+#[test]
+fn an_empty_csv_reference_is_named_empty() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::write(dir.path().join("ref.csv"), "").expect("write");
+    let scenario = format!("{BASE}[reference]\nkind = \"csv\"\npath = \"ref.csv\"\n");
+    std::fs::write(dir.path().join("s.toml"), scenario).expect("write");
+    let out = usm(&["check", "s.toml"], dir.path());
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("`reference.path`") && err.contains("empty"),
+        "{err}"
+    );
+    assert!(!err.contains("line 0"), "{err}");
+}
+
+/// `--set` of a number beyond the largest f64 says so, instead of taking it as the text
+/// "1e400" and then expecting a number.
+#[test]
+fn a_set_number_out_of_range_is_named_so() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::write(dir.path().join("s.toml"), BASE).expect("write");
+    let out = usm(
+        &["check", "s.toml", "--set", "controller.ismc-nn.k1=1e400"],
+        dir.path(),
+    );
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("controller.ismc-nn.k1") && err.contains("1e400"),
+        "{err}"
+    );
+    assert!(err.contains("largest"), "{err}");
+    assert!(!err.contains("the text"), "{err}");
+}

@@ -164,10 +164,21 @@ impl std::str::FromStr for Override {
             return Err(format!("`{key}`: a key path is names separated by dots"));
         }
         let raw = raw.trim();
-        let value = toml::from_str::<toml::Table>(&format!("v = {raw}"))
+        let parsed = toml::from_str::<toml::Table>(&format!("v = {raw}"))
             .ok()
-            .and_then(|mut t| t.remove("v"))
-            .unwrap_or_else(|| toml::Value::String(raw.to_owned()));
+            .and_then(|mut t| t.remove("v"));
+        // A number too large for an f64 (1e400) is not text: say so rather than expect a
+        // number of the text "1e400".
+        if parsed.is_none()
+            && raw.parse::<f64>().is_ok_and(f64::is_infinite)
+            && !raw.to_ascii_lowercase().contains("inf")
+        {
+            return Err(format!(
+                "`{}`: {raw} is beyond the largest number, about +-1.8e308",
+                key.trim()
+            ));
+        }
+        let value = parsed.unwrap_or_else(|| toml::Value::String(raw.to_owned()));
         Ok(Self { path, value })
     }
 }
@@ -224,7 +235,7 @@ pub fn parse<V: WithScenario>(
             ..ScenarioError::message("the file is not UTF-8 text")
         }
     })?;
-    let (text, nodes, regenerated) = match format {
+    let (text, nodes, regenerated, positional) = match format {
         Format::Toml => prepare_toml(text, overrides)?,
         Format::Json => prepare_json(text, overrides)?,
     };
@@ -233,6 +244,14 @@ pub fn parse<V: WithScenario>(
         format,
         regenerated,
     };
+    if let Some(path) = positional {
+        let mut err = source.error_at(&path, LISTED_SETTINGS);
+        if regenerated {
+            err.message
+                .push_str(" (in the scenario after the --set overrides)");
+        }
+        return Err(err);
+    }
     macro_rules! dispatch {
         ($($n:literal)*) => {
             match nodes {
@@ -256,12 +275,13 @@ fn node_count(l: Option<usize>) -> usize {
 fn prepare_toml(
     text: &str,
     overrides: &[Override],
-) -> Result<(String, usize, bool), ScenarioError> {
+) -> Result<(String, usize, bool, Option<String>), ScenarioError> {
     let mut table: toml::Table = toml::from_str(text).map_err(|e| toml_error(text, &e, None))?;
     let regenerated = !overrides.is_empty();
     for o in overrides {
         set_toml(&mut table, &o.path, o.value.clone())?;
     }
+    let positional = listed_settings_toml(&table, "");
     let l = table
         .get("controller")
         .and_then(|c| c.get("ismc-nn"))
@@ -273,7 +293,7 @@ fn prepare_toml(
     } else {
         text.to_owned()
     };
-    Ok((text, node_count(l), regenerated))
+    Ok((text, node_count(l), regenerated, positional))
 }
 
 fn set_toml(
@@ -303,7 +323,7 @@ fn set_toml(
 fn prepare_json(
     text: &str,
     overrides: &[Override],
-) -> Result<(String, usize, bool), ScenarioError> {
+) -> Result<(String, usize, bool, Option<String>), ScenarioError> {
     let mut doc: serde_json::Value =
         serde_json::from_str(text).map_err(|e| json_error(&e, None))?;
     let regenerated = !overrides.is_empty();
@@ -342,6 +362,7 @@ fn prepare_json(
             })?
             .insert(last.clone(), value);
     }
+    let positional = listed_settings_json(&doc, "");
     let l = doc
         .pointer("/controller/ismc-nn/l")
         .and_then(|l| l.as_array())
@@ -351,7 +372,72 @@ fn prepare_json(
     } else {
         text.to_owned()
     };
-    Ok((text, node_count(l), regenerated))
+    Ok((text, node_count(l), regenerated, positional))
+}
+
+/// The keys whose value is a list of numbers: the per-node vectors of `[controller.ismc-nn]`.
+/// Every other list in a scenario holds tables (fault intervals, sine components, disturbance
+/// terms).
+const NUMBER_LISTS: [&str; 3] = ["l", "lambda", "w0"];
+
+/// What a list where settings by name are expected is told.
+const LISTED_SETTINGS: &str = "found a list of values where settings go by name: expected a \
+    table (such as { a1 = 202.0, a0 = 248.4 }) or a list of tables; only `l`, `lambda` and \
+    `w0` take a list of numbers";
+
+/// The key path of the first list in `table` (at `prefix`) that holds values other than tables
+/// at a key that takes no list of numbers (a table of settings given by position, which the
+/// reader would take without the key names): the list's own path, or its item's when the item
+/// is a list.
+fn listed_settings_toml(table: &toml::Table, prefix: &str) -> Option<String> {
+    table.iter().find_map(|(key, value)| {
+        let path = join_key(prefix, key);
+        match value {
+            toml::Value::Table(t) => listed_settings_toml(t, &path),
+            toml::Value::Array(_) if NUMBER_LISTS.contains(&key.as_str()) => None,
+            toml::Value::Array(items) => {
+                items.iter().enumerate().find_map(|(i, item)| match item {
+                    toml::Value::Table(t) => listed_settings_toml(t, &format!("{path}[{i}]")),
+                    toml::Value::Array(_) => Some(format!("{path}[{i}]")),
+                    _ => Some(path.clone()),
+                })
+            }
+            _ => None,
+        }
+    })
+}
+
+/// [`listed_settings_toml`] for a JSON document.
+fn listed_settings_json(value: &serde_json::Value, prefix: &str) -> Option<String> {
+    let serde_json::Value::Object(map) = value else {
+        return None;
+    };
+    map.iter().find_map(|(key, value)| {
+        let path = join_key(prefix, key);
+        match value {
+            serde_json::Value::Object(_) => listed_settings_json(value, &path),
+            serde_json::Value::Array(_) if NUMBER_LISTS.contains(&key.as_str()) => None,
+            serde_json::Value::Array(items) => {
+                items.iter().enumerate().find_map(|(i, item)| match item {
+                    serde_json::Value::Object(_) => {
+                        listed_settings_json(item, &format!("{path}[{i}]"))
+                    }
+                    serde_json::Value::Array(_) => Some(format!("{path}[{i}]")),
+                    _ => Some(path.clone()),
+                })
+            }
+            _ => None,
+        }
+    })
+}
+
+/// `prefix.key`, or `key` at the top.
+fn join_key(prefix: &str, key: &str) -> String {
+    if prefix.is_empty() {
+        key.to_owned()
+    } else {
+        format!("{prefix}.{key}")
+    }
 }
 
 fn deserialize<const N: usize>(source: &Source) -> Result<Scenario<N>, ScenarioError> {
@@ -448,7 +534,11 @@ fn plain_words(path: Option<String>, message: &str) -> (Option<String>, String) 
     if let Some(rest) = message.strip_prefix("unknown field `")
         && let Some((key, tail)) = rest.split_once('`')
     {
-        let path = Some(join(key));
+        let full = join(key);
+        let path = Some(match full.strip_suffix(key) {
+            Some(parent) => format!("{parent}{}", clipped(key)),
+            None => full,
+        });
         let tail = if let Some(e) = tail.strip_prefix(", expected ") {
             format!(", expected {}", expected_words(e))
         } else if tail == ", there are no fields" {
@@ -470,7 +560,10 @@ fn plain_words(path: Option<String>, message: &str) -> (Option<String>, String) 
             .strip_prefix(", expected ")
             .map(expected_words)
             .unwrap_or_else(|| "another name".to_owned());
-        return (path, format!("found \"{name}\", expected {expected}"));
+        return (
+            path,
+            format!("found \"{}\", expected {expected}", clipped(name)),
+        );
     }
     if message == "invalid type: unit variant, expected struct variant"
         && let Some(p) = &path
@@ -537,6 +630,20 @@ fn plain_words(path: Option<String>, message: &str) -> (Option<String>, String) 
     (path, message.to_owned())
 }
 
+/// Characters of a text found that a message quotes: a longer one is cut.
+const QUOTED_CHARS: usize = 60;
+
+/// `text` as a message quotes it: whole up to [`QUOTED_CHARS`] characters, else its start and
+/// its length (a scenario may hold a text of a megabyte).
+fn clipped(text: &str) -> String {
+    let n = text.chars().count();
+    if n <= QUOTED_CHARS {
+        return text.to_owned();
+    }
+    let start: String = text.chars().take(QUOTED_CHARS).collect();
+    format!("{start}... ({n} characters)")
+}
+
 /// What serde says was found (`integer `3``, `string "x"`, `sequence`), as a reader says it.
 fn found_words(found: &str) -> String {
     let quoted = |s: &str| s.trim_matches('`').to_owned();
@@ -550,7 +657,11 @@ fn found_words(found: &str) -> String {
         return quoted(b);
     }
     if let Some(s) = found.strip_prefix("string ") {
-        return format!("the text {s}");
+        let inner = s.strip_prefix('"').and_then(|s| s.strip_suffix('"'));
+        return match inner {
+            Some(text) => format!("the text \"{}\"", clipped(text)),
+            None => format!("the text {}", clipped(s)),
+        };
     }
     if let Some(c) = found.strip_prefix("character ") {
         return format!("the text \"{}\"", quoted(c));

@@ -87,11 +87,37 @@ pub enum RunError {
         /// Whether a trace was asked for (and so not written).
         trace: bool,
     },
+    /// A metric's sum overflowed: the errors or voltages, finite, were too large for their
+    /// squares or sums to be held in an `f64` (beyond about 1e154). No trace was written.
+    #[error(
+        "the metric `{metric}` overflowed to infinity: |{signal}| reached {largest:.3e} {unit}, \
+         too large to be squared and summed; magnitudes like these are far beyond a real stage: \
+         check the reference's amplitude and the units (mm, mm/s, V){}",
+        if *.trace { "; no trace was written" } else { "" }
+    )]
+    Overflow {
+        /// The metric that is not finite, as `--json` names it.
+        metric: &'static str,
+        /// The signal it sums: "e" or "u".
+        signal: &'static str,
+        /// The largest magnitude of that signal (mm or V).
+        largest: f64,
+        /// Its unit: "mm" or "V".
+        unit: &'static str,
+        /// Whether a trace was asked for (and so not written).
+        trace: bool,
+    },
     /// The run was stopped before its end; no trace was written.
-    #[error("interrupted at t = {t} s: no trace was written")]
+    #[error(
+        "interrupted at t = {t} s{}",
+        if *.trace { ": no trace was written" } else { "" }
+    )]
     Interrupted {
-        /// Simulated time (s) of the sample at which the run stopped.
+        /// Simulated time (s) of the sample at which the run stopped, to the ns as the trace
+        /// logs it.
         t: f64,
+        /// Whether a trace was asked for (and so not written).
+        trace: bool,
     },
 }
 
@@ -478,8 +504,9 @@ fn build<const N: usize>(
         return Err(source.error_at(
             "duration",
             format!(
-                "found {} s, which is {steps:e} samples at ts = {ts} s: at most 1e9 samples",
-                ismc_nn::Number(scenario.duration)
+                "found {} s, which is {steps:e} samples at ts = {} s: at most 1e9 samples",
+                ismc_nn::Number(scenario.duration),
+                ismc_nn::Number(ts)
             ),
         ));
     }
@@ -728,6 +755,10 @@ pub fn run_staged<const N: usize>(
     // The loop is compiled for each friction model and controller: no dispatch per stage.
     let (mut metrics, records) = sim.specialise(samples_loop)?;
     metrics.controller = Some(kind);
+    if let Some(err) = overflow(&metrics, trace.is_some()) {
+        // The trace is dropped unfinished: its temporary files are removed.
+        return Err(err);
+    }
     let end_ns = time_ns(samples.saturating_sub(1), ts);
     let trace = trace.map(|t| t.complete(end_ns, &metrics)).transpose()?;
     Ok(Staged {
@@ -740,6 +771,27 @@ pub fn run_staged<const N: usize>(
         },
         trace,
     })
+}
+
+/// [`RunError::Overflow`] for the first metric of `m` that is not finite though the signal it
+/// sums is (the state stayed inside its divergence bounds); `trace`: whether a trace was asked
+/// for.
+fn overflow(m: &Metrics, trace: bool) -> Option<RunError> {
+    let sums = [
+        ("e_rms", m.e_rms, "e", m.e_max, "mm"),
+        ("iae", m.iae, "e", m.e_max, "mm"),
+        ("u_rms", m.u_rms, "u", m.u_max, "V"),
+        ("u_tv", m.u_tv, "u", m.u_max, "V"),
+    ];
+    sums.into_iter()
+        .find(|s| !s.1.is_finite())
+        .map(|(metric, _, signal, largest, unit)| RunError::Overflow {
+            metric,
+            signal,
+            largest,
+            unit,
+            trace,
+        })
 }
 
 /// A run of a scenario of whatever node count its file asks for, for [`crate::parse::parse`]:
@@ -894,7 +946,11 @@ impl<const N: usize> Loop<'_, N> {
                 },
             );
             if self.stop.load(Ordering::Relaxed) {
-                return Err(RunError::Interrupted { t });
+                return Err(RunError::Interrupted {
+                    // 0.3, not 0.30000000000000004
+                    t: time_ns(k, self.ts) as f64 / 1e9,
+                    trace: self.trace.is_some(),
+                });
             }
             let u_cmd = out.u();
             let applied = self.actuator.apply(u_cmd);

@@ -23,6 +23,10 @@ use super::TraceError;
 /// Symbolic links followed before a path is taken for a loop (the limit Linux has).
 const MAX_LINKS: usize = 40;
 
+/// Bytes of the final file's name kept in its temporary name, `.NAME.XXXXXX.tmp`: with the
+/// 12 bytes around it, the temporary name stays within the 255 bytes of a file name.
+const MAX_TEMP_STEM: usize = 200;
+
 /// Where a trace named by the user goes, its symbolic links followed.
 #[derive(Debug)]
 struct Target {
@@ -147,6 +151,16 @@ fn resolve(given: &Path) -> Result<Target, TraceError> {
         // Not there, a dangling link, a loop: the walk below tells which.
         Ok(_) | Err(_) => {}
     }
+    // `out/` names a folder even where none is (file_name() would read it as `out`, and the
+    // rename would fail after the run).
+    if given.as_os_str().as_encoded_bytes().ends_with(b"/") {
+        return Err(TraceError::Target {
+            path: given.display().to_string(),
+            reason: "it ends in /, so it names a folder: expected a file name, such as \
+                     out/trace.mcap"
+                .to_owned(),
+        });
+    }
     if given.file_name().is_none() {
         return Err(TraceError::Target {
             path: format!("`{}`", given.display()),
@@ -172,6 +186,20 @@ fn resolve(given: &Path) -> Result<Target, TraceError> {
                 });
             }
             Ok(meta) => return Err(not_regular(given, &meta)),
+            // A dangling link to `out/` names a folder as the path itself would.
+            Err(e)
+                if e.kind() == ErrorKind::NotFound
+                    && path.as_os_str().as_encoded_bytes().ends_with(b"/") =>
+            {
+                return Err(TraceError::Target {
+                    path: given.display().to_string(),
+                    reason: format!(
+                        "it is a link to {}, which ends in /, so it names a folder: expected \
+                         a link to a file name",
+                        path.display()
+                    ),
+                });
+            }
             Err(e) if e.kind() == ErrorKind::NotFound => {
                 return Ok(Target {
                     given: given.to_owned(),
@@ -208,11 +236,19 @@ impl PendingFile {
     /// have. An existing `target` that is not a regular file is an error, and left untouched.
     pub(super) fn create(target: &Path) -> Result<(Self, File), TraceError> {
         let target = resolve(target)?;
-        let name = target
+        let mut name = target
             .path
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| "trace".to_owned());
+        // `.NAME.XXXXXX.tmp` within the 255 bytes a file name may have, as NAME is.
+        if name.len() > MAX_TEMP_STEM {
+            let mut end = MAX_TEMP_STEM;
+            while !name.is_char_boundary(end) {
+                end -= 1;
+            }
+            name.truncate(end);
+        }
         // open(2)'s mode: 0666 less the umask, as for any new file.
         let named = tempfile::Builder::new()
             .prefix(&format!(".{name}."))
