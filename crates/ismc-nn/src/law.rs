@@ -8,6 +8,7 @@ use crate::sliding::{SlidingVariables, SurfaceGains};
 ///
 /// The plant may differ (parameter mismatch); the law only ever uses these numbers.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct NominalModel<T> {

@@ -88,6 +88,7 @@ impl<T: Real> Clamp<T> {
 /// raises a fault flag and leaves the controller state as it was, but for a count of missed
 /// samples, so that the next good sample integrates and differentiates over the whole gap.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
 pub enum FaultAction {

@@ -28,6 +28,11 @@ use crate::velocity::{
 /// The set-point weight `c` in [0, 1] adds the reference velocity (known exactly) to the
 /// derivative term; 0 by default.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[cfg_attr(
+    feature = "schema",
+    schemars(bound = "T: Real + schemars::JsonSchema + serde::Serialize")
+)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(
     feature = "serde",
@@ -42,19 +47,23 @@ use crate::velocity::{
 pub struct PidConfig<T> {
     /// Sample time `Ts` (s), > 0. Default 1e-4.
     #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::ts"))]
+    #[cfg_attr(feature = "schema", schemars(default = "crate::serde_defaults::ts::<T>"))]
     pub ts: T,
     /// Proportional gain `kp` (V/mm), >= 0.
     pub kp: T,
     /// Integral gain `ki` (V/(mm s)), >= 0. Default 0.
     #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::zero"))]
+    #[cfg_attr(feature = "schema", schemars(default = "crate::serde_defaults::zero::<T>"))]
     pub ki: T,
     /// Derivative gain `kd` (V s/mm), >= 0. Default 0.
     #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::zero"))]
+    #[cfg_attr(feature = "schema", schemars(default = "crate::serde_defaults::zero::<T>"))]
     pub kd: T,
     /// Set-point weight `c` of the reference velocity in the derivative term (dimensionless),
     /// in [0, 1].
     /// Default 0 (derivative of the measurement alone).
     #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::zero"))]
+    #[cfg_attr(feature = "schema", schemars(default = "crate::serde_defaults::zero::<T>"))]
     pub derivative_setpoint_weight: T,
     /// Where the derivative term's velocity comes from. Default: measured.
     #[cfg_attr(feature = "serde", serde(default))]

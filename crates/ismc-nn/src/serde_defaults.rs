@@ -71,3 +71,15 @@ where
 
     deserializer.deserialize_seq(ListOf::<T, N>(core::marker::PhantomData))
 }
+
+/// The schema of a per-node vector (`l`, `lambda`, `w0`): a list of 1 to 8 numbers. The length
+/// of `l` fixes the node count; `lambda` and `w0` must have the same.
+#[cfg(feature = "schema")]
+pub(crate) fn per_node_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+    schemars::json_schema!({
+        "type": "array",
+        "items": { "type": "number" },
+        "minItems": 1,
+        "maxItems": 8,
+    })
+}

@@ -5,6 +5,7 @@ use crate::real::{Real, c};
 
 /// The positive gains of the sliding surface (eq. (8)) and of the backstepping law (eq. (12), (22)).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct SurfaceGains<T> {

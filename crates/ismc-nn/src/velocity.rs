@@ -8,6 +8,7 @@ use crate::real::{Real, c, to_f64};
 /// In a scenario file: `velocity = "measured"`, or
 /// `velocity = { estimated = { cutoff_hz = 300.0 } }`.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(
     feature = "serde",
@@ -54,6 +55,7 @@ pub(crate) fn feedback_velocity<T: Real>(
 
 /// Which velocity feeds the friction compensation `W.Phi(v) sign(v)` and its adaptation (eq. (20)).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
 pub enum FrictionVelocity {

@@ -5,4 +5,5 @@ pub mod parse;
 pub mod report;
 pub mod runner;
 pub mod scenario;
+pub mod schema;
 pub mod trace;

@@ -95,6 +95,22 @@ enum Command {
         #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
         set: Vec<Override>,
     },
+    /// Print the JSON Schema of a scenario file (what configs/scenario.schema.json holds).
+    #[command(
+        after_help = "Example:\n  usm-cli schema > configs/scenario.schema.json\n\nA scenario file whose first line is `#:schema ./scenario.schema.json` is completed and\nchecked as it is typed by editors that read Taplo's directive (VS Code's Even Better TOML)."
+    )]
+    Schema,
+    /// Print the reference of a scenario section, variant or key: each field's type, unit,
+    /// default and meaning.
+    #[command(
+        after_help = "Examples:\n  usm-cli describe\n  usm-cli describe reference.point-to-point\n  usm-cli describe plant.friction.karnopp\n  usm-cli describe controller.ismc-nn"
+    )]
+    Describe {
+        /// A section, variant or key, e.g. `plant.friction.karnopp`; none: the top-level
+        /// sections.
+        #[arg(value_name = "KEY.PATH")]
+        path: Option<String>,
+    },
 }
 
 /// A failure and the exit status it gives.
@@ -226,6 +242,12 @@ fn execute(command: Command, stop: &AtomicBool) -> Result<(), Failure> {
         Command::Run { scenario, set, .. }
         | Command::Compare { scenario, set, .. }
         | Command::Check { scenario, set, .. } => (scenario.clone(), set.clone()),
+        Command::Schema => return emit(&usm_cli::schema::scenario_schema_text(), false),
+        Command::Describe { path } => {
+            let text = usm_cli::schema::describe(path.as_deref().unwrap_or(""))
+                .map_err(Failure::usage)?;
+            return emit(&text, false);
+        }
     };
     let bytes = parse::read_scenario_file(&path).map_err(|e| Failure {
         // too large: a bad scenario (2); unreadable: an I/O failure (1)
@@ -405,6 +427,7 @@ impl WithScenario for Task<'_> {
                     }),
                 }
             }
+            Command::Schema | Command::Describe { .. } => Ok(()),
             Command::Check { json, .. } => {
                 for kind in available(&scenario) {
                     runner::check(&scenario, source, kind, &self.base_dir)

@@ -19,7 +19,18 @@ use usm_plant::{
 pub const MAX_NODES: usize = 8;
 
 /// Which controller drives the plant.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    Hash,
+    Serialize,
+    Deserialize,
+    clap::ValueEnum,
+    schemars::JsonSchema,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum ControllerKind {
     /// ISMC with the jump-basis network, eq. (22) with eq. (20), (21), (25).
@@ -61,7 +72,7 @@ impl std::fmt::Display for ControllerKind {
 /// [controller.pid]            # ismc_nn::PidConfig: ts, kp, ki, kd, ...
 /// kp = 20.0
 /// ```
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerSection<const N: usize> {
     /// The controller `run` uses.
@@ -84,7 +95,7 @@ pub struct ControllerSection<const N: usize> {
 /// level = 1                 # zstd: 1..=22; lz4: 0 (fast) or 1..=12 (high compression)
 /// chunk_size = 1048576      # bytes of messages per MCAP chunk, before compression
 /// ```
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct TraceConfig {
     /// Keep every `every`-th controller sample (>= 1); default 1 (all). The metrics always use
@@ -161,7 +172,7 @@ impl TraceConfig {
 }
 
 /// `[metrics]`: how the run is scored (docs/design.md §5).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct MetricsConfig {
     /// Time from which `e_ss` takes the band of the error (s), finite and >= 0; default 1.
@@ -175,7 +186,7 @@ impl Default for MetricsConfig {
 }
 
 /// A whole scenario file with network node count `N`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario<const N: usize> {
     /// The scenario's name; default: the file's stem.

@@ -15,6 +15,7 @@ use crate::faults::ActuatorFaults;
 /// dead_zone = 0.0 # V
 /// ```
 #[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),

@@ -49,6 +49,7 @@ pub enum DisturbanceConfig {
 
 /// `d = value` (mm/s^2).
 #[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
@@ -61,6 +62,7 @@ pub struct ConstantDisturbance {
 
 /// `d = amplitude sin(2 pi frequency t + phase)`.
 #[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
@@ -83,6 +85,7 @@ pub struct SineDisturbance {
 /// stage (weight 1/6) of the substep ending there sees the new value, so the response starts
 /// `h/6` early. The adaptive integrator narrows its step onto the jump (down to `h_min`).
 #[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
@@ -97,6 +100,7 @@ pub struct StepDisturbance {
 
 /// Band-limited Gaussian noise, see [`BandLimitedNoise`].
 #[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
@@ -111,6 +115,7 @@ pub struct NoiseDisturbance {
 
 /// The sum of several disturbance terms.
 #[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
@@ -138,6 +143,46 @@ impl<'de> serde::Deserialize<'de> for DisturbanceConfig {
                 _ => return Err(body.unknown(VARIANTS)),
             })
         })
+    }
+}
+
+/// The schema of what the reader above accepts (see [`crate::serde_tagged::tagged_schema`]).
+#[cfg(feature = "schema")]
+impl schemars::JsonSchema for DisturbanceConfig {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "DisturbanceConfig".into()
+    }
+
+    fn json_schema(generator: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        use crate::serde_tagged::{SchemaVariant, tagged_schema};
+        tagged_schema(
+            "kind",
+            "The disturbance d(t) of eq. (1) (mm/s^2), chosen by `kind`; default \"none\".",
+            vec![
+                SchemaVariant::bare("none", "d = 0 (the default)."),
+                SchemaVariant::with::<ConstantDisturbance>(generator, "constant", "d = value."),
+                SchemaVariant::with::<SineDisturbance>(
+                    generator,
+                    "sine",
+                    "d = amplitude sin(2 pi frequency t + phase).",
+                ),
+                SchemaVariant::with::<StepDisturbance>(
+                    generator,
+                    "step",
+                    "d = value for t >= time, 0 before.",
+                ),
+                SchemaVariant::with::<NoiseDisturbance>(
+                    generator,
+                    "noise",
+                    "Band-limited Gaussian noise, seeded by the scenario's seed.",
+                ),
+                SchemaVariant::with::<SumDisturbance>(
+                    generator,
+                    "sum",
+                    "The sum of the terms in `terms`, each a disturbance with its own kind.",
+                ),
+            ],
+        )
     }
 }
 

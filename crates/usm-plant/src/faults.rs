@@ -22,6 +22,7 @@ use crate::sensor::Measurement;
 /// stuck = [{ t0 = 1.0, duration = 0.02 }]   # s, s
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
@@ -44,6 +45,7 @@ pub struct Interval {
 /// saturated = [{ t0 = 2.0, duration = 0.01, u = 10.0 }]   # s, s, V
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
@@ -65,6 +67,7 @@ pub struct StuckOutput {
 /// Position spikes: at each sample, with probability `rate`, `+amplitude` or `-amplitude`
 /// (equally likely) is added to the measured position.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
@@ -84,6 +87,7 @@ pub struct Spikes {
 /// (position and velocity), and with probability `missing_rate` no measurement arrives at all.
 /// The two are exclusive: `nan_rate + missing_rate <= 1`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
@@ -110,6 +114,7 @@ pub struct Dropouts {
 /// dropouts = { nan_rate = 1e-3, missing_rate = 1e-3 }
 /// ```
 #[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
@@ -143,6 +148,7 @@ pub struct SensorFaults {
 /// dead = [{ t0 = 3.0, duration = 0.01 }]                  # u = 0 V
 /// ```
 #[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),

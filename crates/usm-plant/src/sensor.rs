@@ -17,6 +17,7 @@ use crate::rng::{Gaussian, RandomStreams, StreamId};
 /// velocity_noise_std = 0.0 # mm/s
 /// ```
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),

@@ -549,6 +549,94 @@ where
     read(&name, body).map_err(PathError::into_custom)
 }
 
+/// One variant of a tagged section, for [`tagged_schema`].
+#[cfg(feature = "schema")]
+pub(crate) struct SchemaVariant {
+    /// The tag's value that selects it (`"karnopp"`).
+    pub(crate) name: &'static str,
+    /// One line of meaning.
+    pub(crate) description: &'static str,
+    /// The schema of its settings (an object of its other keys); none: it takes no other key.
+    pub(crate) settings: Option<schemars::Schema>,
+}
+
+#[cfg(feature = "schema")]
+impl SchemaVariant {
+    /// A variant whose other keys are the fields of `T`.
+    pub(crate) fn with<T: schemars::JsonSchema>(
+        generator: &mut schemars::SchemaGenerator,
+        name: &'static str,
+        description: &'static str,
+    ) -> Self {
+        Self {
+            name,
+            description,
+            settings: Some(T::json_schema(generator)),
+        }
+    }
+
+    /// A variant that takes no key but the tag.
+    pub(crate) fn bare(name: &'static str, description: &'static str) -> Self {
+        Self {
+            name,
+            description,
+            settings: None,
+        }
+    }
+}
+
+/// The JSON Schema of a section that [`deserialize_tagged`] reads: one object per variant
+/// (`oneOf`), each with the tag as a `const`, the tag required, and no key but the tag and the
+/// variant's own settings (`additionalProperties: false`), as the reader accepts.
+#[cfg(feature = "schema")]
+pub(crate) fn tagged_schema(
+    tag: &'static str,
+    description: &'static str,
+    variants: Vec<SchemaVariant>,
+) -> schemars::Schema {
+    use serde_json::{Map, Value, json};
+    let one_of: Vec<Value> = variants
+        .into_iter()
+        .map(|variant| {
+            let mut object = variant
+                .settings
+                .and_then(|s| s.as_object().cloned())
+                .unwrap_or_default();
+            let mut properties = Map::new();
+            properties.insert(
+                tag.to_owned(),
+                json!({ "const": variant.name, "description": variant.description }),
+            );
+            if let Some(Value::Object(fields)) = object.remove("properties") {
+                properties.extend(fields);
+            }
+            let mut required = vec![Value::String(tag.to_owned())];
+            if let Some(Value::Array(fields)) = object.remove("required") {
+                required.extend(fields);
+            }
+            // the settings type's own title and description name the Rust type: the variant's
+            // line says what it is
+            object.remove("title");
+            object.insert("title".to_owned(), Value::String(variant.name.to_owned()));
+            object.insert(
+                "description".to_owned(),
+                Value::String(variant.description.to_owned()),
+            );
+            object.insert("type".to_owned(), json!("object"));
+            object.insert("properties".to_owned(), Value::Object(properties));
+            object.insert("required".to_owned(), Value::Array(required));
+            object.insert("additionalProperties".to_owned(), Value::Bool(false));
+            Value::Object(object)
+        })
+        .collect();
+    let schema = json!({
+        "description": description,
+        "type": "object",
+        "oneOf": one_of,
+    });
+    schemars::Schema::try_from(schema).unwrap_or_default()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

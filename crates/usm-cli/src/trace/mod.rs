@@ -392,7 +392,9 @@ impl TraceError {
 }
 
 /// How the MCAP trace's chunks are compressed, `[trace] compression`.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum Compression {
     /// Zstandard (`"zstd"`, the default, at level 1): files about 40 % smaller than LZ4's, as

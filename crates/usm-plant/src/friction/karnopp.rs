@@ -15,6 +15,7 @@ use crate::error::{ConfigError, positive};
 /// stick_rate = 1e4
 /// ```
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),

@@ -14,6 +14,7 @@ use crate::error::{ConfigError, non_negative, positive};
 /// sigma2 = 0.0
 /// ```
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),

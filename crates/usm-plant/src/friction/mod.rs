@@ -112,6 +112,7 @@ pub fn sign(v: f64) -> f64 {
 
 /// Which way eq. (2)'s friction acts (docs/design.md §1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
@@ -323,6 +324,40 @@ impl<'de> serde::Deserialize<'de> for FrictionConfig {
                 _ => return Err(body.unknown(VARIANTS)),
             })
         })
+    }
+}
+
+/// The schema of what the reader above accepts (see [`crate::serde_tagged::tagged_schema`]).
+#[cfg(feature = "schema")]
+impl schemars::JsonSchema for FrictionConfig {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "FrictionConfig".into()
+    }
+
+    fn json_schema(generator: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        use crate::serde_tagged::{SchemaVariant, tagged_schema};
+        tagged_schema(
+            "model",
+            "The friction model F of eq. (1), chosen by `model`; default \"none\".",
+            vec![
+                SchemaVariant::bare("none", "No friction, F = 0 (the default)."),
+                SchemaVariant::with::<StribeckParams>(
+                    generator,
+                    "stribeck",
+                    "Eq. (2): static friction, discontinuous at v = 0; every level defaults to the paper's.",
+                ),
+                SchemaVariant::with::<KarnoppParams>(
+                    generator,
+                    "karnopp",
+                    "Eq. (2) with a Karnopp stick band: the mover sticks below v_stick.",
+                ),
+                SchemaVariant::with::<LuGreParams>(
+                    generator,
+                    "lugre",
+                    "LuGre dynamic friction (bristle state z) whose steady state is eq. (2).",
+                ),
+            ],
+        )
     }
 }
 

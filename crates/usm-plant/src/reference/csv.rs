@@ -24,6 +24,7 @@ pub const MAX_CSV_SAMPLES: usize = 10_000_000;
 /// ramp_in = 0.0
 /// ```
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),

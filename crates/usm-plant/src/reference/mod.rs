@@ -85,6 +85,49 @@ impl<'de> serde::Deserialize<'de> for ReferenceConfig {
     }
 }
 
+/// The schema of what the reader above accepts (see [`crate::serde_tagged::tagged_schema`]).
+#[cfg(feature = "schema")]
+impl schemars::JsonSchema for ReferenceConfig {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "ReferenceConfig".into()
+    }
+
+    fn json_schema(generator: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        use crate::serde_tagged::{SchemaVariant, tagged_schema};
+        tagged_schema(
+            "kind",
+            "The reference trajectory x_d(t) (mm), chosen by `kind`; default \"sine\" (sin(2 pi t) mm).",
+            vec![
+                SchemaVariant::with::<SineParams>(
+                    generator,
+                    "sine",
+                    "x_d = offset + amplitude sin(2 pi frequency t + phase).",
+                ),
+                SchemaVariant::with::<MultiSineParams>(
+                    generator,
+                    "multi-sine",
+                    "x_d = offset + the sum of the sines in `components`.",
+                ),
+                SchemaVariant::with::<TriangleParams>(
+                    generator,
+                    "triangle",
+                    "A triangle wave between offset - amplitude and offset + amplitude, its reversals smoothed.",
+                ),
+                SchemaVariant::with::<PointToPointParams>(
+                    generator,
+                    "point-to-point",
+                    "A time-optimal move from `start` to `target` within velocity, acceleration and jerk bounds.",
+                ),
+                SchemaVariant::with::<CsvParams>(
+                    generator,
+                    "csv",
+                    "x_d through the `time, position` samples (s, mm) of a CSV file: a cubic spline, at rest at both ends.",
+                ),
+            ],
+        )
+    }
+}
+
 impl Default for ReferenceConfig {
     fn default() -> Self {
         Self::Sine(SineParams::default())

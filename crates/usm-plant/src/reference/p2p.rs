@@ -16,6 +16,7 @@ use crate::error::{ConfigError, finite, positive};
 /// j_max = 10000.0
 /// ```
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
