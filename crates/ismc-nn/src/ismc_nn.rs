@@ -43,7 +43,10 @@ use crate::velocity::{
 pub struct IsmcNnConfig<T, const N: usize> {
     /// Sample time `Ts` (s), > 0. Default 1e-4.
     #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::ts"))]
-    #[cfg_attr(feature = "schema", schemars(default = "crate::serde_defaults::ts::<T>"))]
+    #[cfg_attr(
+        feature = "schema",
+        schemars(default = "crate::serde_defaults::ts::<T>")
+    )]
     pub ts: T,
     /// `k1` of eq. (8) (dimensionless), > 0. Paper: 10.
     pub k1: T,
@@ -59,7 +62,10 @@ pub struct IsmcNnConfig<T, const N: usize> {
     pub model: Option<NominalModel<T>>,
     /// Velocity scale `v_s` of the jump basis, eq. (3) (mm/s), > 0. Default 1 (the paper).
     #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::one"))]
-    #[cfg_attr(feature = "schema", schemars(default = "crate::serde_defaults::one::<T>"))]
+    #[cfg_attr(
+        feature = "schema",
+        schemars(default = "crate::serde_defaults::one::<T>")
+    )]
     pub v_s: T,
     /// Adaptation rates `L = diag(l_1..l_N)` of eq. (20) (1/s^2: `W` in mm/s^2 per `theta` in
     /// mm/s, per second), each >= 0.
@@ -82,7 +88,10 @@ pub struct IsmcNnConfig<T, const N: usize> {
             deserialize_with = "crate::serde_defaults::vector"
         )
     )]
-    #[cfg_attr(feature = "schema", schemars(default = "crate::serde_defaults::zeros::<T, N>"))]
+    #[cfg_attr(
+        feature = "schema",
+        schemars(default = "crate::serde_defaults::zeros::<T, N>")
+    )]
     #[cfg_attr(
         feature = "schema",
         schemars(schema_with = "crate::serde_defaults::per_node_schema")
@@ -99,7 +108,10 @@ pub struct IsmcNnConfig<T, const N: usize> {
             deserialize_with = "crate::serde_defaults::vector"
         )
     )]
-    #[cfg_attr(feature = "schema", schemars(default = "crate::serde_defaults::zeros::<T, N>"))]
+    #[cfg_attr(
+        feature = "schema",
+        schemars(default = "crate::serde_defaults::zeros::<T, N>")
+    )]
     #[cfg_attr(
         feature = "schema",
         schemars(schema_with = "crate::serde_defaults::per_node_schema")
@@ -107,7 +119,10 @@ pub struct IsmcNnConfig<T, const N: usize> {
     pub w0: SVector<T, N>,
     /// Initial robust gain `km(0)` (mm/s^2), >= 0. Default 0 (the paper).
     #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::zero"))]
-    #[cfg_attr(feature = "schema", schemars(default = "crate::serde_defaults::zero::<T>"))]
+    #[cfg_attr(
+        feature = "schema",
+        schemars(default = "crate::serde_defaults::zero::<T>")
+    )]
     pub km0: T,
     /// Upper bound of the projection of `km` onto `[0, km_max]` (mm/s^2), > 0. Default none:
     /// eq. (21) only ever grows, so a real loop wants a bound.
@@ -116,7 +131,10 @@ pub struct IsmcNnConfig<T, const N: usize> {
     /// Leakage of `km`: `km' = gamma |theta| - km_leak km` (1/s), >= 0 with `ts * km_leak <= 1`.
     /// Default 0 (eq. (21)).
     #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::zero"))]
-    #[cfg_attr(feature = "schema", schemars(default = "crate::serde_defaults::zero::<T>"))]
+    #[cfg_attr(
+        feature = "schema",
+        schemars(default = "crate::serde_defaults::zero::<T>")
+    )]
     pub km_leak: T,
     /// Boundary layer width `phi` (mm/s): the robust term uses `sat(theta / phi)` in place of
     /// `sign(theta)`, against chattering. Default none (`sign`, the paper).
@@ -125,12 +143,18 @@ pub struct IsmcNnConfig<T, const N: usize> {
     /// Dead zone on adaptation (mm/s), >= 0: while `|theta| < dead_zone`, neither `W` nor `km`
     /// adapts (without it `km` grows steadily on sensor noise). Default 0 (off).
     #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::zero"))]
-    #[cfg_attr(feature = "schema", schemars(default = "crate::serde_defaults::zero::<T>"))]
+    #[cfg_attr(
+        feature = "schema",
+        schemars(default = "crate::serde_defaults::zero::<T>")
+    )]
     pub dead_zone: T,
     /// Rest threshold (mm/s), >= 0: while `|x_d'| < rest_velocity`, neither `W` nor `km` adapts
     /// (every adaptive law here drifts at standstill). Default 0 (off).
     #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::zero"))]
-    #[cfg_attr(feature = "schema", schemars(default = "crate::serde_defaults::zero::<T>"))]
+    #[cfg_attr(
+        feature = "schema",
+        schemars(default = "crate::serde_defaults::zero::<T>")
+    )]
     pub rest_velocity: T,
     /// Lower output limit `u_min` (V). Default none.
     #[cfg_attr(feature = "serde", serde(default))]

@@ -47,23 +47,35 @@ use crate::velocity::{
 pub struct PidConfig<T> {
     /// Sample time `Ts` (s), > 0. Default 1e-4.
     #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::ts"))]
-    #[cfg_attr(feature = "schema", schemars(default = "crate::serde_defaults::ts::<T>"))]
+    #[cfg_attr(
+        feature = "schema",
+        schemars(default = "crate::serde_defaults::ts::<T>")
+    )]
     pub ts: T,
     /// Proportional gain `kp` (V/mm), >= 0.
     pub kp: T,
     /// Integral gain `ki` (V/(mm s)), >= 0. Default 0.
     #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::zero"))]
-    #[cfg_attr(feature = "schema", schemars(default = "crate::serde_defaults::zero::<T>"))]
+    #[cfg_attr(
+        feature = "schema",
+        schemars(default = "crate::serde_defaults::zero::<T>")
+    )]
     pub ki: T,
     /// Derivative gain `kd` (V s/mm), >= 0. Default 0.
     #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::zero"))]
-    #[cfg_attr(feature = "schema", schemars(default = "crate::serde_defaults::zero::<T>"))]
+    #[cfg_attr(
+        feature = "schema",
+        schemars(default = "crate::serde_defaults::zero::<T>")
+    )]
     pub kd: T,
     /// Set-point weight `c` of the reference velocity in the derivative term (dimensionless),
     /// in [0, 1].
     /// Default 0 (derivative of the measurement alone).
     #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::zero"))]
-    #[cfg_attr(feature = "schema", schemars(default = "crate::serde_defaults::zero::<T>"))]
+    #[cfg_attr(
+        feature = "schema",
+        schemars(default = "crate::serde_defaults::zero::<T>")
+    )]
     pub derivative_setpoint_weight: T,
     /// Where the derivative term's velocity comes from. Default: measured.
     #[cfg_attr(feature = "serde", serde(default))]
@@ -73,7 +85,8 @@ pub struct PidConfig<T> {
     /// filtered by its estimator already. Default none (the measured velocity as it is).
     #[cfg_attr(feature = "serde", serde(default))]
     pub derivative_cutoff_hz: Option<T>,
-    /// Bound on the integral's contribution `|I| <= integral_limit` (V), > 0. Default none.
+    /// Bound on the integral's contribution `|I| <= integral_limit` (V), > 0. Default none (no
+    /// bound).
     #[cfg_attr(feature = "serde", serde(default))]
     pub integral_limit: Option<T>,
     /// Nominal model for the feed-forward `u_ff`. Default none (no feed-forward).

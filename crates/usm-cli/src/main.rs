@@ -244,8 +244,8 @@ fn execute(command: Command, stop: &AtomicBool) -> Result<(), Failure> {
         | Command::Check { scenario, set, .. } => (scenario.clone(), set.clone()),
         Command::Schema => return emit(&usm_cli::schema::scenario_schema_text(), false),
         Command::Describe { path } => {
-            let text = usm_cli::schema::describe(path.as_deref().unwrap_or(""))
-                .map_err(Failure::usage)?;
+            let text =
+                usm_cli::schema::describe(path.as_deref().unwrap_or("")).map_err(Failure::usage)?;
             return emit(&text, false);
         }
     };
@@ -440,10 +440,15 @@ impl WithScenario for Task<'_> {
                         message: e.to_string(),
                     })?
                 } else {
-                    toml::to_string(&scenario).map_err(|e| Failure {
+                    let text = toml::to_string(&scenario).map_err(|e| Failure {
                         code: 1,
                         message: e.to_string(),
-                    })?
+                    })?;
+                    let value = serde_json::to_value(&scenario).map_err(|e| Failure {
+                        code: 1,
+                        message: e.to_string(),
+                    })?;
+                    usm_cli::schema::annotate_toml(&text, &value)
                 };
                 emit(&format!("{text}\n"), false)
             }
