@@ -480,3 +480,28 @@ fn check_prints_units_and_unset_settings() {
     let value: Value = serde_json::from_str(&json).expect("plain JSON");
     assert_eq!(value["controller"]["pid"]["kp"], 2.0);
 }
+
+/// Every `usm-cli describe ...` the README points at describes something.
+#[test]
+fn the_readme_describes_exist() {
+    let readme = std::fs::read_to_string(root().join("README.md")).expect("README.md");
+    let mut paths: Vec<&str> = readme
+        .split("`usm-cli describe")
+        .skip(1)
+        .filter_map(|rest| rest.split('`').next())
+        .map(str::trim)
+        .filter(|p| !p.chars().any(|c| c.is_uppercase()))
+        .collect();
+    paths.sort();
+    paths.dedup();
+    assert!(
+        paths.len() >= 10,
+        "the README's section table points at describe: {paths:?}"
+    );
+    for path in paths {
+        let args: Vec<&str> = path.split_whitespace().collect();
+        let (code, out, stderr) = describe(&args);
+        assert_eq!(code, Some(0), "usm-cli describe {path}: {stderr}");
+        assert!(!out.is_empty());
+    }
+}

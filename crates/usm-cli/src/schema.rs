@@ -316,6 +316,7 @@ fn type_words(root: &Value, schema: &Value) -> String {
                 let min = schema.get("minItems").and_then(Value::as_u64);
                 let max = schema.get("maxItems").and_then(Value::as_u64);
                 match (min, max) {
+                    _ if items.contains(' ') => format!("list, each a {items}"),
                     (Some(a), Some(b)) => format!("list of {a} to {b} {items}s"),
                     _ => format!("list of {items}s"),
                 }

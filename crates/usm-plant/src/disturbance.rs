@@ -146,7 +146,7 @@ impl<'de> serde::Deserialize<'de> for DisturbanceConfig {
     }
 }
 
-/// The schema of what the reader above accepts (see [`crate::serde_tagged::tagged_schema`]).
+/// The schema of what the reader above accepts (see `serde_tagged::tagged_schema`).
 #[cfg(feature = "schema")]
 impl schemars::JsonSchema for DisturbanceConfig {
     fn schema_name() -> std::borrow::Cow<'static, str> {

@@ -327,7 +327,7 @@ impl<'de> serde::Deserialize<'de> for FrictionConfig {
     }
 }
 
-/// The schema of what the reader above accepts (see [`crate::serde_tagged::tagged_schema`]).
+/// The schema of what the reader above accepts (see `serde_tagged::tagged_schema`).
 #[cfg(feature = "schema")]
 impl schemars::JsonSchema for FrictionConfig {
     fn schema_name() -> std::borrow::Cow<'static, str> {

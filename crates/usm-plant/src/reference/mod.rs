@@ -85,7 +85,7 @@ impl<'de> serde::Deserialize<'de> for ReferenceConfig {
     }
 }
 
-/// The schema of what the reader above accepts (see [`crate::serde_tagged::tagged_schema`]).
+/// The schema of what the reader above accepts (see `serde_tagged::tagged_schema`).
 #[cfg(feature = "schema")]
 impl schemars::JsonSchema for ReferenceConfig {
     fn schema_name() -> std::borrow::Cow<'static, str> {
