@@ -343,7 +343,12 @@ fn default_words(schema: &Value, required: bool) -> String {
         }
         Some(v) => v.to_string(),
         None if required => "required".to_owned(),
-        None => "-".to_owned(),
+        // an optional setting whose default depends on others (`h_min`: `Ts / 1000`): what
+        // its description says it takes
+        None => match unset_words(description(schema)).strip_prefix("unset: default ") {
+            Some(default) => default.to_owned(),
+            None => "-".to_owned(),
+        },
     }
 }
 
