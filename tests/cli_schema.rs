@@ -505,3 +505,31 @@ fn the_readme_describes_exist() {
         assert!(!out.is_empty());
     }
 }
+
+/// A list of tables is described by its entries' fields; a name with settings by its
+/// settings.
+#[test]
+fn describe_lists_and_named_settings() {
+    let (code, out, _) = describe(&["reference.multi-sine.components"]);
+    assert_eq!(code, Some(0));
+    assert_eq!(
+        row(&out, "amplitude")[..4],
+        ["amplitude", "number", "mm", "required"]
+    );
+    assert_eq!(row(&out, "phase")[..4], ["phase", "number", "rad", "0.0"]);
+    let (code, out, _) = describe(&["disturbance.sum.terms.noise"]);
+    assert_eq!(code, Some(0));
+    assert_eq!(
+        row(&out, "std")[..4],
+        ["std", "number", "mm/s^2", "required"]
+    );
+    let (code, out, _) = describe(&["controller.pid.velocity.estimated"]);
+    assert_eq!(code, Some(0));
+    assert_eq!(
+        row(&out, "cutoff_hz")[..4],
+        ["cutoff_hz", "number", "Hz", "required"]
+    );
+    let (code, _, stderr) = describe(&["controller.pid.velocity.guessed"]);
+    assert_eq!(code, Some(2));
+    assert!(stderr.contains("expected one of: estimated"), "{stderr}");
+}

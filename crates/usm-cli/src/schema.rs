@@ -31,6 +31,9 @@ pub fn scenario_schema_text() -> String {
 struct Node<'a> {
     root: &'a Value,
     schema: &'a Value,
+    /// The schema as the parent gives it, before [`resolve`]: where a field's own default and
+    /// description are.
+    raw: &'a Value,
 }
 
 impl<'a> Node<'a> {
@@ -38,15 +41,47 @@ impl<'a> Node<'a> {
         Self {
             root,
             schema: resolve(root, schema),
+            raw: schema,
+        }
+    }
+
+    /// A list's entry, for a list of tables; any other node is itself.
+    fn element(&self) -> Node<'a> {
+        match self.schema.get("items") {
+            Some(items) => Node {
+                raw: self.raw,
+                ..Node::new(self.root, items)
+            },
+            None => self.same(),
+        }
+    }
+
+    fn same(&self) -> Node<'a> {
+        Node {
+            root: self.root,
+            schema: self.schema,
+            raw: self.raw,
+        }
+    }
+
+    /// The node's description: the field's own, else its type's.
+    fn description(&self) -> &'a str {
+        match description(self.raw) {
+            "" => description(self.schema),
+            d => d,
         }
     }
 
     fn properties(&self) -> Option<&'a Map<String, Value>> {
-        self.schema.get("properties").and_then(Value::as_object)
+        self.element()
+            .schema
+            .get("properties")
+            .and_then(Value::as_object)
     }
 
     fn required(&self) -> Vec<&'a str> {
-        self.schema
+        self.element()
+            .schema
             .get("required")
             .and_then(Value::as_array)
             .map(|r| r.iter().filter_map(Value::as_str).collect())
@@ -55,7 +90,7 @@ impl<'a> Node<'a> {
 
     /// A tagged section's variants: the tag's key and each (name, variant).
     fn variants(&self) -> Option<(&'a str, Vec<(&'a str, &'a Value)>)> {
-        let one_of = self.schema.get("oneOf")?.as_array()?;
+        let one_of = self.element().schema.get("oneOf")?.as_array()?;
         let mut tag = None;
         let mut out = Vec::new();
         for variant in one_of {
@@ -86,8 +121,11 @@ impl<'a> Node<'a> {
             .get("oneOf")?
             .as_array()?
             .iter()
-            .find_map(|v| v.get("properties")?.get(key))
-            .map(|field| Node::new(self.root, field))
+            .find_map(|v| Some((v, v.get("properties")?.get(key)?)))
+            .map(|(variant, field)| Node {
+                raw: variant,
+                ..Node::new(self.root, field)
+            })
     }
 
     /// The child at `key` of a value `here` of this node: for a tagged section, the field of
@@ -109,10 +147,7 @@ impl<'a> Node<'a> {
         {
             return Node::new(self.root, variant);
         }
-        Node {
-            root: self.root,
-            schema: self.schema,
-        }
+        self.same()
     }
 
     /// The names a path may continue with here.
@@ -120,8 +155,19 @@ impl<'a> Node<'a> {
         if let Some((_, variants)) = self.variants() {
             return variants.iter().map(|(n, _)| (*n).to_owned()).collect();
         }
-        self.properties()
-            .map(|p| p.keys().cloned().collect())
+        if let Some(properties) = self.properties() {
+            return properties.keys().cloned().collect();
+        }
+        self.schema
+            .get("oneOf")
+            .and_then(Value::as_array)
+            .map(|variants| {
+                variants
+                    .iter()
+                    .filter_map(|v| v.get("properties")?.as_object())
+                    .flat_map(|p| p.keys().cloned())
+                    .collect()
+            })
             .unwrap_or_default()
     }
 }
@@ -388,10 +434,15 @@ pub fn describe(path: &str) -> Result<String, String> {
     } else {
         path.to_owned()
     };
-    let mut out = format!("{title}: {}\n", meaning(description(node.schema)));
+    let mut out = format!("{title}: {}\n", meaning(node.description()));
     if let Some((tag, variants)) = node.variants() {
+        let list = if node.schema.get("items").is_some() {
+            "a list ([[...]] in TOML); each entry "
+        } else {
+            ""
+        };
         out.push_str(&format!(
-            "\nchosen by `{tag}` = one of (then `usm-cli describe {path}.NAME`):\n"
+            "\n{list}chosen by `{tag}` = one of (then `usm-cli describe {path}.NAME`):\n"
         ));
         let width = variants.iter().map(|(n, _)| n.len()).max().unwrap_or(0);
         for (name, variant) in variants {
@@ -407,13 +458,16 @@ pub fn describe(path: &str) -> Result<String, String> {
         let required = false;
         out.push_str(&format!(
             "\ntype: {}\nunit: {}\ndefault: {}\n",
-            type_words(&schema, node.schema),
-            unit(description(node.schema)).unwrap_or_else(|| "-".to_owned()),
-            default_words(node.schema, required)
+            type_words(&schema, node.raw),
+            unit(node.description()).unwrap_or_else(|| "-".to_owned()),
+            default_words(node.raw, required)
         ));
         return Ok(out);
     };
     let required = node.required();
+    if node.schema.get("items").is_some() {
+        out.push_str("\na list ([[...]] in TOML); each entry:\n");
+    }
     let rows: Vec<[String; 5]> = properties
         .iter()
         .map(|(key, field)| {
@@ -583,10 +637,7 @@ fn locate<'a>(
     name: &str,
     index: Option<usize>,
 ) -> Option<(Node<'a>, Option<&'a Value>)> {
-    let mut node = Node {
-        root: root.root,
-        schema: root.schema,
-    };
+    let mut node = root.same();
     let mut here = Some(value);
     let keys: Vec<&str> = name
         .split('.')

@@ -605,7 +605,12 @@ pub(crate) fn tagged_schema(
             let mut properties = Map::new();
             properties.insert(
                 tag.to_owned(),
-                json!({ "const": variant.name, "description": variant.description }),
+                // `enum` beside `const`: editors that read only draft 4 still see the name
+                json!({
+                    "const": variant.name,
+                    "enum": [variant.name],
+                    "description": variant.description,
+                }),
             );
             if let Some(Value::Object(fields)) = object.remove("properties") {
                 properties.extend(fields);
