@@ -533,3 +533,48 @@ fn describe_lists_and_named_settings() {
     assert_eq!(code, Some(2));
     assert!(stderr.contains("expected one of: estimated"), "{stderr}");
 }
+
+/// Every number a scenario sets states its unit (or that it has none: "dimensionless"), in
+/// words `describe` and `check` find; the one exception is Dormand-Prince's absolute tolerance,
+/// which applies to every state in its own unit.
+#[test]
+fn every_number_has_a_unit() {
+    fn walk(root: &Value, schema: &Value, at: &str, missing: &mut Vec<String>) {
+        let Some(map) = schema.as_object() else {
+            if let Some(items) = schema.as_array() {
+                for item in items {
+                    walk(root, item, at, missing);
+                }
+            }
+            return;
+        };
+        if let Some(Value::Object(properties)) = map.get("properties") {
+            for (key, field) in properties {
+                let types = field.get("type").cloned().unwrap_or(Value::Null);
+                let item_types = field.pointer("/items/type").cloned().unwrap_or(Value::Null);
+                let is_number = |t: &Value| match t {
+                    Value::String(s) => s == "number",
+                    Value::Array(a) => a.iter().any(|t| t == "number"),
+                    _ => false,
+                };
+                let description = field
+                    .get("description")
+                    .and_then(Value::as_str)
+                    .unwrap_or("");
+                if (is_number(&types) || is_number(&item_types))
+                    && key != "atol"
+                    && usm_cli::schema::unit(description).is_none()
+                {
+                    missing.push(format!("{at}.{key}: {description}"));
+                }
+            }
+        }
+        for (key, value) in map {
+            walk(root, value, &format!("{at}/{key}"), missing);
+        }
+    }
+    let schema = schema();
+    let mut missing = Vec::new();
+    walk(&schema, &schema, "", &mut missing);
+    assert!(missing.is_empty(), "numbers without a unit: {missing:#?}");
+}

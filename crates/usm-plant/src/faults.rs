@@ -77,7 +77,7 @@ pub struct StuckOutput {
     )
 )]
 pub struct Spikes {
-    /// Probability of a spike at each sample, in `[0, 1]`.
+    /// Probability of a spike at each sample (dimensionless), in `[0, 1]`.
     pub rate: f64,
     /// Size of a spike (mm), finite and `> 0`.
     pub amplitude: f64,
@@ -98,9 +98,9 @@ pub struct Spikes {
     )
 )]
 pub struct Dropouts {
-    /// Probability that a sample's measurement is NaN, in `[0, 1]`; default 0.
+    /// Probability that a sample's measurement is NaN (dimensionless), in `[0, 1]`; default 0.
     pub nan_rate: f64,
-    /// Probability that a sample has no measurement, in `[0, 1]`; default 0.
+    /// Probability that a sample has no measurement (dimensionless), in `[0, 1]`; default 0.
     pub missing_rate: f64,
 }
 

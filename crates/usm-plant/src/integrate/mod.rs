@@ -69,7 +69,7 @@ pub struct SimConfig {
     /// RK4 only: substeps per controller sample, `>= 1`; default 10.
     #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub substeps: Option<u32>,
-    /// Dormand-Prince only: relative tolerance, `> 0`; default 1e-8.
+    /// Dormand-Prince only: relative tolerance (dimensionless), `> 0`; default 1e-8.
     #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub rtol: Option<f64>,
     /// Dormand-Prince only: absolute tolerance (mm, mm/s, and the friction state's unit),
