@@ -536,8 +536,11 @@ pub fn unset_words(description: &str) -> String {
         }
     }
     // "default 1e-10", "default `Ts / 1000`": the value it then takes
-    if let Some(i) = lower.find("default ") {
-        let rest = &text[i..];
+    if let Some(i) = lower.find("default ").or_else(|| lower.find("default:")) {
+        // "default: 1 % of the move's length" reads as "default 1 % of ..."
+        let value = text[i + "default".len()..].trim_start_matches([':', ' ']);
+        let rest = format!("default {value}");
+        let rest = rest.as_str();
         let end = rest.find(['.', ';']).filter(|e| {
             // a decimal point is not the clause's end
             !rest[e + 1..].starts_with(|c: char| c.is_ascii_digit())
