@@ -539,11 +539,11 @@ fn describe_lists_and_named_settings() {
 /// which applies to every state in its own unit.
 #[test]
 fn every_number_has_a_unit() {
-    fn walk(root: &Value, schema: &Value, at: &str, missing: &mut Vec<String>) {
+    fn walk(schema: &Value, at: &str, missing: &mut Vec<String>) {
         let Some(map) = schema.as_object() else {
             if let Some(items) = schema.as_array() {
                 for item in items {
-                    walk(root, item, at, missing);
+                    walk(item, at, missing);
                 }
             }
             return;
@@ -570,11 +570,10 @@ fn every_number_has_a_unit() {
             }
         }
         for (key, value) in map {
-            walk(root, value, &format!("{at}/{key}"), missing);
+            walk(value, &format!("{at}/{key}"), missing);
         }
     }
-    let schema = schema();
     let mut missing = Vec::new();
-    walk(&schema, &schema, "", &mut missing);
+    walk(&schema(), "", &mut missing);
     assert!(missing.is_empty(), "numbers without a unit: {missing:#?}");
 }
