@@ -33,6 +33,11 @@ use crate::velocity::{
 /// the loop); a scenario runner may fill them from a preset such as
 /// [`PidConfig::pole_placement`] on the paper's model.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[cfg_attr(
+    feature = "schema",
+    schemars(bound = "T: Real + schemars::JsonSchema + serde::Serialize")
+)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(
     feature = "serde",
@@ -47,6 +52,10 @@ use crate::velocity::{
 pub struct PidConfig<T> {
     /// Sample time `Ts` (s), > 0. Default 1e-4.
     #[cfg_attr(feature = "serde", serde(default = "crate::serde_defaults::ts"))]
+    #[cfg_attr(
+        feature = "schema",
+        schemars(default = "crate::serde_defaults::ts::<T>")
+    )]
     pub ts: T,
     /// Proportional gain `kp` (V/mm), >= 0.
     pub kp: T,
@@ -69,7 +78,8 @@ pub struct PidConfig<T> {
     /// filtered by its estimator already. Default none (the measured velocity as it is).
     #[cfg_attr(feature = "serde", serde(default))]
     pub derivative_cutoff_hz: Option<T>,
-    /// Bound on the integral's contribution `|I| <= integral_limit` (V), > 0. Default none.
+    /// Bound on the integral's contribution `|I| <= integral_limit` (V), > 0. Default none (no
+    /// bound).
     #[cfg_attr(feature = "serde", serde(default))]
     pub integral_limit: Option<T>,
     /// Nominal model for the feed-forward `u_ff`. Default none (no feed-forward).

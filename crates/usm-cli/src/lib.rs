@@ -7,5 +7,6 @@ pub mod preset;
 pub mod report;
 pub mod runner;
 pub mod scenario;
+pub mod schema;
 pub mod trace;
 pub mod warnings;

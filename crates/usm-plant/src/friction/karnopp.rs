@@ -21,6 +21,7 @@ use crate::error::{ConfigError, positive};
 ///
 /// [`Default`] (for code, not for files) is the paper's curve.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),

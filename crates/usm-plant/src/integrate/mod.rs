@@ -25,6 +25,7 @@ pub struct IntegratorStats {
 
 /// Which integrator, `sim.integrator`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
@@ -56,6 +57,7 @@ pub enum IntegratorKind {
 /// h_min = 1e-7
 /// ```
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
@@ -67,7 +69,7 @@ pub struct SimConfig {
     /// RK4 only: substeps per controller sample, `>= 1`; default 10.
     #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub substeps: Option<u32>,
-    /// Dormand-Prince only: relative tolerance, `> 0`; default 1e-8.
+    /// Dormand-Prince only: relative tolerance (dimensionless), `> 0`; default 1e-8.
     #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub rtol: Option<f64>,
     /// Dormand-Prince only: absolute tolerance (mm, mm/s, and the friction state's unit),
@@ -78,7 +80,8 @@ pub struct SimConfig {
     #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub h_min: Option<f64>,
     /// RK4 only: the speed (mm/s) up to which the substep is checked against the friction's
-    /// stiffness (docs/design.md §6), `> 0`; default 10.
+    /// stiffness (docs/design.md §6), `> 0`; default twice the reference's peak speed, at
+    /// least 10.
     #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub max_speed: Option<f64>,
 }
