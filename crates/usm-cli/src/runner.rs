@@ -260,6 +260,23 @@ fn build<const N: usize>(
             ));
         }
     }
+    // Dormand-Prince takes up to Ts / h_min steps a sample (every one at h_min when the
+    // tolerances cannot be met): the same bound on the work.
+    if scenario.sim.integrator == usm_plant::IntegratorKind::Dopri
+        && let Some(h_min) = scenario.sim.h_min.filter(|h| *h > 0.0)
+    {
+        let work = samples as f64 * (ts / h_min);
+        if work > 1e10 {
+            return Err(source.error_at(
+                "sim.h_min",
+                format!(
+                    "found {h_min} s, which with {samples} samples of {ts} s allows up to \
+                     {work:e} Dormand-Prince steps: expected at most 1e10 in all (a larger \
+                     h_min, or a shorter duration)"
+                ),
+            ));
+        }
+    }
 
     let streams = RandomStreams::new(scenario.seed);
     let sim = Simulator::new(
