@@ -174,7 +174,7 @@ const VALID: &[(&str, &str)] = &[
     ("no friction", "[plant.friction]\nmodel = \"none\"\n"),
     (
         "karnopp with its band",
-        "[plant.friction]\nmodel = \"karnopp\"\nalpha0 = 2.0\nv_stick = 0.002\n",
+        "[plant.friction]\nmodel = \"karnopp\"\nalpha0 = 2.0\nalpha1 = 2.2\nalpha2 = 1.0\nv_stick = 0.002\n",
     ),
     (
         "lugre, defaults, with the adaptive integrator its stiffness needs",
@@ -194,7 +194,15 @@ const VALID: &[(&str, &str)] = &[
     ),
     (
         "a measured velocity",
-        "[controller.pid]\nkp = 1.0\nvelocity = \"measured\"\n",
+        "[controller.pid]\nkp = 1.0\nki = 1.0\nkd = 0.0\nderivative_setpoint_weight = 1.0\nvelocity = \"measured\"\n",
+    ),
+    (
+        "a PID preset with a gain of its own",
+        "[controller.pid]\npreset = \"paper\"\nkp = 100.0\n",
+    ),
+    (
+        "an ISMC-NN preset beside the gains it would fill",
+        "[controller.ismc-nn]\npreset = \"paper\"\n",
     ),
 ];
 
@@ -234,7 +242,16 @@ const INVALID: &[(&str, &str)] = &[
     ),
     (
         "unknown velocity source",
-        "[controller.pid]\nkp = 1.0\nvelocity = \"guessed\"\n",
+        "[controller.pid]\nkp = 1.0\nki = 1.0\nkd = 0.0\nderivative_setpoint_weight = 1.0\nvelocity = \"guessed\"\n",
+    ),
+    (
+        "a PID without its required gains",
+        "[controller.pid]\nkp = 1.0\n",
+    ),
+    ("an unknown preset", "[controller.pid]\npreset = \"fast\"\n"),
+    (
+        "Karnopp without its friction levels",
+        "[plant.friction]\nmodel = \"karnopp\"\nv_stick = 0.002\n",
     ),
     ("unknown top-level key", "durations = 2.0\n"),
     ("unknown compression", "[trace]\ncompression = \"gzip\"\n"),
@@ -351,16 +368,17 @@ fn describe_lists_the_sections() {
     );
 }
 
-/// A variant: every field of Karnopp's settings with type, unit and default (the values of
-/// eq. (2) as the paper gives them, the stick band's as KarnoppParams documents them).
+/// A variant: every field of Karnopp's settings with type, unit and default: the levels of
+/// eq. (2) are required (a stage's own, no silent default), the rates are the paper's, the
+/// stick band's as KarnoppParams documents them.
 #[test]
 fn describe_a_friction_model() {
     let (code, out, stderr) = describe(&["plant.friction.karnopp"]);
     assert_eq!(code, Some(0), "{stderr}");
     let expected = [
-        ("alpha0", "mm/s^2", "1.0"),
-        ("alpha1", "mm/s^2", "1.1"),
-        ("alpha2", "mm/s^2", "0.5"),
+        ("alpha0", "mm/s^2", "required"),
+        ("alpha1", "mm/s^2", "required"),
+        ("alpha2", "mm/s^2", "required"),
         ("beta1", "s/mm", "20.0"),
         ("beta2", "s/mm", "1.5"),
         ("v_stick", "mm/s", "0.001"),
@@ -412,20 +430,45 @@ fn describe_a_reference_and_a_controller() {
     ] {
         assert_eq!(
             row(&out, key)[..4],
-            [key, "number", unit, "required"],
+            [key, "number", unit, "required unless preset"],
             "{out}"
         );
     }
+    assert_eq!(
+        row(&out, "preset")[..4],
+        ["preset", "\"paper\"", "-", "unset"]
+    );
     assert_eq!(row(&out, "ts")[2..4], ["s", "0.0001"]);
     assert_eq!(row(&out, "km_max")[3], "unset");
     assert_eq!(row(&out, "lambda")[1], "list of 1 to 8 numbers");
-    // a single key
+    let (code, out, _) = describe(&["controller.pid"]);
+    assert_eq!(code, Some(0));
+    for (key, unit) in [
+        ("kp", "V/mm"),
+        ("ki", "V/(mm s)"),
+        ("kd", "V s/mm"),
+        ("derivative_setpoint_weight", "dimensionless"),
+    ] {
+        assert_eq!(
+            row(&out, key)[..4],
+            [key, "number", unit, "required unless preset"],
+            "{out}"
+        );
+    }
+    assert_eq!(
+        row(&out, "preset")[..4],
+        ["preset", "\"paper\"", "-", "unset"]
+    );
+    // a single key says whether the table it is in requires it
     let (code, out, _) = describe(&["controller.pid.kd"]);
     assert_eq!(code, Some(0));
     assert!(
-        out.contains("unit: V s/mm") && out.contains("default: 0.0"),
+        out.contains("unit: V s/mm") && out.contains("default: required unless preset"),
         "{out}"
     );
+    let (code, out, _) = describe(&["duration"]);
+    assert_eq!(code, Some(0));
+    assert!(out.contains("default: required"), "{out}");
 }
 
 /// An unknown path: exit 2, naming the part that is unknown and what exists at that level.
@@ -456,7 +499,9 @@ fn describe_an_unknown_path() {
 /// comment; what it prints reads back as the same scenario.
 #[test]
 fn check_prints_units_and_unset_settings() {
-    let contents = scenario_with("[controller.pid]\nkp = 2.0\n");
+    let contents = scenario_with(
+        "[controller.pid]\nkp = 2.0\nki = 1.0\nkd = 0.0\nderivative_setpoint_weight = 1.0\n",
+    );
     let (code, out, stderr) = check(&contents, false);
     assert_eq!(code, Some(0), "{stderr}");
     for line in [
@@ -470,6 +515,8 @@ fn check_prints_units_and_unset_settings() {
     ] {
         assert!(out.lines().any(|l| l == line), "`{line}` in\n{out}");
     }
+    // a preset is resolved while the file is read: the printed scenario never holds the key
+    assert!(!out.contains("preset"), "{out}");
     // the comments are TOML comments: the output reads back, and prints the same again
     let (code, again, stderr) = check(&out, false);
     assert_eq!(code, Some(0), "{stderr}");
@@ -576,4 +623,119 @@ fn every_number_has_a_unit() {
     let mut missing = Vec::new();
     walk(&schema(), "", &mut missing);
     assert!(missing.is_empty(), "numbers without a unit: {missing:#?}");
+}
+
+// ---- presets: the schema and the readers agree ----
+
+/// A scenario whose only controller section is `section` (`kind` names its controller).
+fn preset_scenario(kind: &str, section: &str) -> String {
+    let table = if kind == "pid" { "pid" } else { "ismc-nn" };
+    format!("duration = 0.01\n[controller]\nkind = \"{kind}\"\n[controller.{table}]\n{section}")
+}
+
+/// A section with only `preset = "paper"` meets the schema and `check` reads it; one with
+/// neither a preset nor a gain is refused by both, and the gains the reader names as missing
+/// are those the schema requires unless a preset is given.
+#[test]
+fn the_schema_and_the_readers_agree_on_presets() {
+    let validator = validator();
+    let schema = schema();
+    for (kind, table, gains, paper_key, paper_value) in [
+        (
+            "ismc-nn",
+            "ismc-nn",
+            &["k1", "k2", "xi1", "xi2", "l", "gamma"][..],
+            "k2",
+            2000.0,
+        ),
+        (
+            "pid",
+            "pid",
+            &["kp", "ki", "kd", "derivative_setpoint_weight"][..],
+            // ki = p^3 / b0 of the pole placement at p = 500 rad/s on eq. (26)
+            "ki",
+            500.0_f64.powi(3) / 4940.0,
+        ),
+    ] {
+        // the preset alone
+        let contents = preset_scenario(kind, "preset = \"paper\"\n");
+        let (code, json, stderr) = check(&contents, true);
+        assert_eq!(
+            code,
+            Some(0),
+            "{kind}: check reads a preset alone: {stderr}"
+        );
+        let resolved: Value = serde_json::from_str(&json).expect("JSON");
+        let value = resolved["controller"][table][paper_key]
+            .as_f64()
+            .expect("the preset's gain");
+        assert!(
+            (value - paper_value).abs() <= 1e-9 * paper_value,
+            "{kind}: {paper_key} = {value}, expected {paper_value}"
+        );
+        let errors: Vec<String> = validator
+            .iter_errors(&toml_value(&contents))
+            .map(|e| format!("{}: {e}", e.instance_path()))
+            .collect();
+        assert!(
+            errors.is_empty(),
+            "{kind}: the schema accepts a preset alone: {errors:?}"
+        );
+
+        // neither a preset nor a gain: both refuse, and name the same keys
+        let contents = preset_scenario(kind, "ts = 0.0001\n");
+        let (code, _, stderr) = check(&contents, false);
+        assert_eq!(code, Some(2), "{kind}: check refuses it: {stderr}");
+        for gain in gains {
+            assert!(
+                stderr.contains(&format!("`{gain}`")),
+                "{kind}: names `{gain}`: {stderr}"
+            );
+        }
+        assert!(stderr.contains("preset = \"paper\""), "{kind}: {stderr}");
+        assert!(
+            !validator.is_valid(&toml_value(&contents)),
+            "{kind}: the schema refuses a section with neither a preset nor a gain"
+        );
+        let section = &schema["definitions"]["ControllerSection"]["properties"][table];
+        let alternatives: Vec<Vec<&str>> = section["anyOf"]
+            .as_array()
+            .expect("required unless preset")
+            .iter()
+            .map(|a| {
+                a["required"]
+                    .as_array()
+                    .expect("a list of keys")
+                    .iter()
+                    .filter_map(Value::as_str)
+                    .collect()
+            })
+            .collect();
+        assert_eq!(alternatives, [vec!["preset"], gains.to_vec()], "{kind}");
+        assert_eq!(
+            section["properties"]["preset"]["enum"],
+            serde_json::json!(["paper"]),
+            "{kind}"
+        );
+
+        // one gain short of the list, without a preset: both refuse
+        let all_but_last: String = gains[..gains.len() - 1]
+            .iter()
+            .map(|g| {
+                if *g == "l" {
+                    "l = [100.0, 200.0, 200.0]\n".to_owned()
+                } else {
+                    format!("{g} = 1.0\n")
+                }
+            })
+            .collect();
+        let contents = preset_scenario(kind, &all_but_last);
+        let (code, _, stderr) = check(&contents, false);
+        assert_eq!(code, Some(2), "{kind}: {stderr}");
+        assert!(
+            stderr.contains(&format!("`{}`", gains[gains.len() - 1])),
+            "{stderr}"
+        );
+        assert!(!validator.is_valid(&toml_value(&contents)), "{kind}");
+    }
 }

@@ -254,3 +254,58 @@ fn unknown_key<E: de::Error>(key: &str, e: E) -> E {
     };
     E::custom(format_args!("at `{key}`: {message}{preset}"))
 }
+
+/// The JSON Schema of `[controller.ismc-nn]` as [`ismc_nn`] reads it: the settings of
+/// [`IsmcNnConfig`], plus `preset`, with [`ISMC_NN_REQUIRED`] required only when no preset is
+/// named.
+pub fn ismc_nn_schema<const N: usize>(
+    generator: &mut schemars::SchemaGenerator,
+) -> schemars::Schema {
+    let schema = <IsmcNnConfig<f64, N> as schemars::JsonSchema>::json_schema(generator);
+    with_preset(
+        schema,
+        ISMC_NN_REQUIRED,
+        "the paper's gains of section IV-B (ts = 1e-4 s, k1 = 10, k2 = 2000 1/s, \
+         xi1 = 800 1/s, xi2 = 700 1/s, l = [100, 200, 200], gamma = 0.1)",
+    )
+}
+
+/// The JSON Schema of `[controller.pid]` as [`pid`] reads it: the settings of [`PidConfig`],
+/// plus `preset`, with [`PID_REQUIRED`] required only when no preset is named.
+pub fn pid_schema(generator: &mut schemars::SchemaGenerator) -> schemars::Schema {
+    let schema = <PidConfig<f64> as schemars::JsonSchema>::json_schema(generator);
+    with_preset(
+        schema,
+        PID_REQUIRED,
+        "the pole-placement PID of configs/paper-pid.toml (three poles at -500 rad/s on the \
+         plant of eq. (26), derivative on the error, ts = 1e-4 s)",
+    )
+}
+
+/// A section's schema with the `preset` key added (one of [`PRESET_NAMES`]) and `required`
+/// replaced by "`preset`, or every one of `required`" (`anyOf`, which draft-07 validators and
+/// editors read).
+fn with_preset(mut schema: schemars::Schema, required: &[&str], paper: &str) -> schemars::Schema {
+    let object = schema.ensure_object();
+    let preset = serde_json::json!({
+        "type": "string",
+        "enum": PRESET_NAMES,
+        "description": format!(
+            "A preset of the section's settings: \"paper\" gives {paper}. Every key the section \
+             gives itself wins over the preset's; with a preset, no gain is required. Default \
+             none (every required gain given in the section)."
+        ),
+    });
+    if let Some(serde_json::Value::Object(properties)) = object.get_mut("properties") {
+        properties.insert(PRESET_KEY.to_owned(), preset);
+    }
+    object.remove("required");
+    object.insert(
+        "anyOf".to_owned(),
+        serde_json::json!([
+            { "required": [PRESET_KEY] },
+            { "required": required },
+        ]),
+    );
+    schema
+}

@@ -80,9 +80,10 @@ pub struct ControllerSection<const N: usize> {
     /// The controller `run` uses.
     pub kind: ControllerKind,
     /// Settings of ISMC-NN, and of ISMC (which zeroes `l`, `lambda` and `w0`). The sample time
-    /// `ts` (s) is the loop's. `k1, k2, xi1, xi2, l, gamma` are required, or
-    /// `preset = "paper"` (text; default none) fills the paper's gains of section IV-B
+    /// `ts` is the loop's. `k1, k2, xi1, xi2, l, gamma` are required, or
+    /// `preset = "paper"` fills the paper's gains of section IV-B
     /// (see [`crate::preset::paper_ismc_nn`]); a key the section gives wins over the preset's.
+    #[schemars(schema_with = "crate::preset::ismc_nn_schema::<N>")]
     #[serde(
         rename = "ismc-nn",
         default,
@@ -91,9 +92,9 @@ pub struct ControllerSection<const N: usize> {
     )]
     pub ismc_nn: Option<IsmcNnConfig<f64, N>>,
     /// Settings of the PID baseline. `kp, ki, kd, derivative_setpoint_weight` are required, or
-    /// `preset = "paper"` (text; default none) fills the pole-placement PID of
-    /// `configs/paper-pid.toml` (see [`crate::preset::paper_pid`]); a key the section gives
-    /// wins over the preset's.
+    /// `preset = "paper"` fills the pole-placement PID of `configs/paper-pid.toml` (see
+    /// [`crate::preset::paper_pid`]); a key the section gives wins over the preset's.
+    #[schemars(schema_with = "crate::preset::pid_schema")]
     #[serde(
         default,
         skip_serializing_if = "Option::is_none",

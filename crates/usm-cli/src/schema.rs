@@ -88,6 +88,41 @@ impl<'a> Node<'a> {
             .unwrap_or_default()
     }
 
+    /// The keys required unless another is given, from an `anyOf` of `required` lists
+    /// (`[{"required": ["preset"]}, {"required": ["kp", ...]}]`): each such key and the key
+    /// that stands in for it (`preset`).
+    fn required_unless(&self) -> Vec<(&'a str, &'a str)> {
+        let Some(any) = self.element().schema.get("anyOf").and_then(Value::as_array) else {
+            return Vec::new();
+        };
+        let lists: Vec<Vec<&'a str>> = any
+            .iter()
+            .filter_map(|s| s.get("required")?.as_array())
+            .map(|r| r.iter().filter_map(Value::as_str).collect())
+            .collect();
+        let Some(instead) = lists.iter().find(|l| l.len() == 1).map(|l| l[0]) else {
+            return Vec::new();
+        };
+        lists
+            .iter()
+            .filter(|l| l.as_slice() != [instead])
+            .flatten()
+            .map(|k| (*k, instead))
+            .collect()
+    }
+
+    /// Whether `key` is required here: `Some("")` always, `Some(other)` unless `other` is
+    /// given, `None` if not required.
+    fn requirement(&self, key: &str) -> Option<&'a str> {
+        if self.required().contains(&key) {
+            return Some("");
+        }
+        self.required_unless()
+            .into_iter()
+            .find(|(k, _)| *k == key)
+            .map(|(_, instead)| instead)
+    }
+
     /// A tagged section's variants: the tag's key and each (name, variant).
     fn variants(&self) -> Option<(&'a str, Vec<(&'a str, &'a Value)>)> {
         let one_of = self.element().schema.get("oneOf")?.as_array()?;
@@ -189,12 +224,9 @@ fn resolve<'a>(root: &'a Value, mut schema: &'a Value) -> &'a Value {
         {
             schema = only;
         } else if let Some(any) = schema.get("anyOf").and_then(Value::as_array)
-            && let Some(non_null) = any
-                .iter()
-                .filter(|s| s.get("type").and_then(Value::as_str) != Some("null"))
-                .collect::<Vec<_>>()
-                .first()
             && any.len() == 2
+            && any.iter().any(is_null)
+            && let Some(non_null) = any.iter().find(|s| !is_null(s))
         {
             schema = non_null;
         } else {
@@ -202,6 +234,11 @@ fn resolve<'a>(root: &'a Value, mut schema: &'a Value) -> &'a Value {
         }
     }
     schema
+}
+
+/// Whether a schema node is the `null` type alone (the other half of an optional value).
+fn is_null(schema: &Value) -> bool {
+    schema.get("type").and_then(Value::as_str) == Some("null")
 }
 
 /// The description of a schema node, as written (several lines).
@@ -307,6 +344,10 @@ fn type_words(root: &Value, schema: &Value) -> String {
     if let Some(c) = schema.get("const") {
         return c.to_string();
     }
+    if let Some(names) = schema.get("enum").and_then(Value::as_array) {
+        let names: Vec<String> = names.iter().map(Value::to_string).collect();
+        return names.join(" | ");
+    }
     if let Some((tag, variants)) = Node::new(root, schema).variants() {
         let names: Vec<String> = variants.iter().map(|(n, _)| format!("\"{n}\"")).collect();
         return format!("table by {tag} = {}", names.join(" | "));
@@ -377,8 +418,9 @@ fn type_words(root: &Value, schema: &Value) -> String {
 }
 
 /// A field's default in words: its value, `unset` (an optional value whose default is none),
-/// `required`, or `-` (a section that may be left out).
-fn default_words(schema: &Value, required: bool) -> String {
+/// `required`, `required unless preset` (`required` names the key that stands in for it), or
+/// `-` (a section that may be left out).
+fn default_words(schema: &Value, required: Option<&str>) -> String {
     match schema.get("default") {
         Some(Value::Null) => "unset".to_owned(),
         Some(Value::Object(_)) => "(see its fields)".to_owned(),
@@ -388,11 +430,21 @@ fn default_words(schema: &Value, required: bool) -> String {
             format!("{} for each node", a[0])
         }
         Some(v) => v.to_string(),
-        None if required => "required".to_owned(),
+        None if required == Some("") => "required".to_owned(),
+        None if required.is_some() => {
+            format!("required unless {}", required.unwrap_or_default())
+        }
         // an optional setting whose default depends on others (`h_min`: `Ts / 1000`): what
         // its description says it takes
         None => match unset_words(description(schema)).strip_prefix("unset: default ") {
             Some(default) => default.to_owned(),
+            // "Default none (...)": a setting that may be left unset
+            None if description(schema)
+                .to_ascii_lowercase()
+                .contains("default none") =>
+            {
+                "unset".to_owned()
+            }
             None => "-".to_owned(),
         },
     }
@@ -406,9 +458,14 @@ pub fn describe(path: &str) -> Result<String, String> {
     let mut node = Node::new(&schema, &schema);
     let mut walked: Vec<&str> = Vec::new();
     let segments: Vec<&str> = path.split('.').filter(|s| !s.is_empty()).collect();
+    // whether the node is required by the table it is in (see `Node::requirement`)
+    let mut requirement = None;
     for segment in &segments {
         match node.child(segment) {
-            Some(child) => node = child,
+            Some(child) => {
+                requirement = node.requirement(segment);
+                node = child;
+            }
             None => {
                 let here = if walked.is_empty() {
                     "the top level".to_owned()
@@ -455,16 +512,14 @@ pub fn describe(path: &str) -> Result<String, String> {
     }
     let Some(properties) = node.properties() else {
         // a single value
-        let required = false;
         out.push_str(&format!(
             "\ntype: {}\nunit: {}\ndefault: {}\n",
             type_words(&schema, node.raw),
             unit(node.description()).unwrap_or_else(|| "-".to_owned()),
-            default_words(node.raw, required)
+            default_words(node.raw, requirement)
         ));
         return Ok(out);
     };
-    let required = node.required();
     if node.schema.get("items").is_some() {
         out.push_str("\na list ([[...]] in TOML); each entry:\n");
     }
@@ -476,7 +531,7 @@ pub fn describe(path: &str) -> Result<String, String> {
                 key.clone(),
                 type_words(&schema, field),
                 unit(d).unwrap_or_else(|| "-".to_owned()),
-                default_words(field, required.contains(&key.as_str())),
+                default_words(field, node.requirement(key)),
                 meaning(d),
             ]
         })
@@ -571,7 +626,9 @@ pub fn annotate_toml(text: &str, value: &Value) -> String {
         };
         for (key, field) in properties {
             let present = here.and_then(|h| h.get(key)).is_some_and(|v| !v.is_null());
-            if !present {
+            // a preset is resolved while the file is read: the scenario printed holds its
+            // values, never the key
+            if !present && key != crate::preset::PRESET_KEY {
                 out.push_str(&format!(
                     "# {key} = ({})\n",
                     unset_words(description(field))
