@@ -567,3 +567,34 @@ fn a_closed_stdout_ends_analyze_quietly() {
         assert!(out.stderr.is_empty(), "{args:?}: {}", text(&out.stderr));
     }
 }
+
+/// configs/realistic.toml's ISMC-NN loop (k1 = 10, k2 = 2000, xi1 = 1000, xi2 = 700, the
+/// position differentiated at 800 Hz, Ts = 1e-4 s) against an independent derivation: the
+/// 5-state sampled loop `[x_k, x'_k, v_(k-1), x_(k-1), z_(k-1)]` with the plant (26) held by
+/// ZOH, `v_k = p v_(k-1) + (1 - p)/Ts (x_k - x_(k-1))`, `p = e^(-2 pi 800 Ts)`, the trapezoidal
+/// `z_k`, and eq. (22) with km = 0, its eigenvalues taken by numpy: s = -208.4, -445.8 and
+/// -1991.0 -/+ 1861.1i rad/s (zeta 0.731), plus one at z = 0, which has no s-equivalent. These
+/// are the figures the config's comments state.
+#[test]
+fn realistic_ismc_nn_poles_against_an_independent_derivation() {
+    let a = analyze("realistic.toml", &[]);
+    let mut s = s_poles(&a);
+    s.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.total_cmp(&b.1)));
+    let expected = [
+        C(-208.4, 0.0),
+        C(-445.8, 0.0),
+        C(-1991.0, -1861.1),
+        C(-1991.0, 1861.1),
+    ];
+    assert_eq!(s.len(), expected.len(), "{a}");
+    for (s, e) in s.iter().zip(&expected) {
+        assert!(C(s.0 - e.0, s.1 - e.1).abs() < 0.1, "{s:?} vs {e:?}");
+    }
+    let zeta = a["poles"]
+        .as_array()
+        .expect("poles")
+        .iter()
+        .map(|p| p["zeta"].as_f64().expect("zeta"))
+        .fold(f64::INFINITY, f64::min);
+    assert!((zeta - 0.731).abs() < 1e-3, "{zeta}");
+}
