@@ -555,3 +555,29 @@ fn every_shipped_config_runs_cleanly_within_its_bound() {
         );
     }
 }
+
+/// With a preset and no `l`, the network has the preset's 3 nodes: a `w0` of another length is
+/// refused by saying where the 3 comes from, not by citing an `l` the file does not have; with
+/// `l` of 5 rates the same `w0` is taken.
+#[test]
+fn a_node_count_set_by_the_preset_is_named_as_such() {
+    let file = "duration = 0.05\n[controller]\nkind = \"ismc-nn\"\n\
+                [controller.ismc-nn]\npreset = \"paper\"\nw0 = [0.0, 0.0, 0.0, 0.0, 0.0]\n";
+    let out = on_file("check", "nodes.toml", file, &[]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = text(&out.stderr);
+    assert!(err.contains("`controller.ismc-nn.w0`"), "{err}");
+    assert!(err.contains("expected a list of 3 numbers"), "{err}");
+    assert!(!err.contains("`controller.ismc-nn.l` has 3"), "{err}");
+    assert!(
+        err.contains("without `controller.ismc-nn.l`") && err.contains("preset"),
+        "{err}"
+    );
+    let out = on_file(
+        "check",
+        "nodes.toml",
+        file,
+        &["--set", "controller.ismc-nn.l=[1.0, 1.0, 1.0, 1.0, 1.0]"],
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+}

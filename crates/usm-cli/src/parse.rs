@@ -198,6 +198,8 @@ pub struct Source {
     format: Format,
     /// Whether `text` was regenerated after `--set` overrides (its positions are not the file's).
     regenerated: bool,
+    /// Whether `controller.ismc-nn.l` is given, and so fixes the network's node count.
+    nodes_given: bool,
 }
 
 impl Source {
@@ -235,14 +237,16 @@ pub fn parse<V: WithScenario>(
             ..ScenarioError::message("the file is not UTF-8 text")
         }
     })?;
-    let (text, nodes, regenerated, positional) = match format {
+    let (text, l, regenerated, positional) = match format {
         Format::Toml => prepare_toml(text, overrides)?,
         Format::Json => prepare_json(text, overrides)?,
     };
+    let nodes = node_count(l);
     let source = Source {
         text,
         format,
         regenerated,
+        nodes_given: l.is_some(),
     };
     if let Some(path) = positional {
         let mut err = source.error_at(&path, LISTED_SETTINGS);
@@ -272,10 +276,12 @@ fn node_count(l: Option<usize>) -> usize {
     l.unwrap_or(3)
 }
 
+/// The text to parse, the length of `controller.ismc-nn.l` if given, whether `text` was
+/// regenerated, and the first listed setting's path.
 fn prepare_toml(
     text: &str,
     overrides: &[Override],
-) -> Result<(String, usize, bool, Option<String>), ScenarioError> {
+) -> Result<(String, Option<usize>, bool, Option<String>), ScenarioError> {
     let mut table: toml::Table = toml::from_str(text).map_err(|e| toml_error(text, &e, None))?;
     let regenerated = !overrides.is_empty();
     for o in overrides {
@@ -293,7 +299,7 @@ fn prepare_toml(
     } else {
         text.to_owned()
     };
-    Ok((text, node_count(l), regenerated, positional))
+    Ok((text, l, regenerated, positional))
 }
 
 fn set_toml(
@@ -320,10 +326,11 @@ fn set_toml(
     Ok(())
 }
 
+/// As [`prepare_toml`], for a JSON document.
 fn prepare_json(
     text: &str,
     overrides: &[Override],
-) -> Result<(String, usize, bool, Option<String>), ScenarioError> {
+) -> Result<(String, Option<usize>, bool, Option<String>), ScenarioError> {
     let mut doc: serde_json::Value =
         serde_json::from_str(text).map_err(|e| json_error(&e, None))?;
     let regenerated = !overrides.is_empty();
@@ -372,7 +379,7 @@ fn prepare_json(
     } else {
         text.to_owned()
     };
-    Ok((text, node_count(l), regenerated, positional))
+    Ok((text, l, regenerated, positional))
 }
 
 /// The keys whose value is a list of numbers: the per-node vectors of `[controller.ismc-nn]`.
@@ -468,9 +475,14 @@ fn deserialize<const N: usize>(source: &Source) -> Result<Scenario<N>, ScenarioE
                 &per_node,
                 &format!("a list of 1 to {MAX_NODES} numbers, one per node"),
             );
-        } else if e.message.contains("one per node") {
+        } else if e.message.contains("one per node") && source.nodes_given {
             e.message
                 .push_str(&format!(" (`controller.ismc-nn.l` has {N})"));
+        } else if e.message.contains("one per node") {
+            e.message.push_str(&format!(
+                " (without `controller.ismc-nn.l`, as with preset = \"paper\", the network has \
+                 {N} nodes; give `l` with one rate per node for another count)"
+            ));
         }
         if source.regenerated {
             e.line = None;
