@@ -701,3 +701,66 @@ fn ctrl_c_during_compare_leaves_no_trace_and_no_folder() {
         .collect();
     assert_eq!(left, ["move.toml"], "left behind");
 }
+
+/// On a terminal (a pseudo-terminal from util-linux's `script`), the bar's estimate of the time
+/// left is that of the rate the run keeps, not of the jump from 0 to where the run already is
+/// when the bar appears after a second: its first estimate is at least a quarter of the time
+/// the run then actually still takes (a rate estimated from that jump said "0s left" with
+/// seconds to go). Skipped where `script` is not installed.
+#[test]
+fn the_bars_first_estimate_of_the_time_left_is_of_the_order_of_the_time_left() {
+    let Ok(probe) = Command::new("script").arg("--version").output() else {
+        eprintln!("skipped: no `script` to give the run a terminal");
+        return;
+    };
+    if !probe.status.success() {
+        eprintln!("skipped: `script` is not util-linux's");
+        return;
+    }
+    let dir = tempfile::tempdir().expect("temp dir");
+    let config = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/realistic.toml");
+    let log = dir.path().join("pty.log");
+    // long enough to run several seconds after the bar appears, even in a release build
+    let duration = if cfg!(debug_assertions) { 40 } else { 400 };
+    let command = format!(
+        "{BIN} run {} --no-trace --set duration={duration}",
+        config.display()
+    );
+    let started = std::time::Instant::now();
+    let out = Command::new("script")
+        .args(["-qec", &command])
+        .arg(&log)
+        .output()
+        .expect("script runs");
+    let total = started.elapsed().as_secs_f64();
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let screen = std::fs::read_to_string(&log).expect("the terminal's log");
+    // the bar's redraws, each ending "<percent>% of <n> samples, <eta> left"
+    let first = screen
+        .split(['\r', '\n'])
+        .find_map(|line| {
+            let (head, _) = line.split_once(" left")?;
+            let (progress, eta) = head.rsplit_once(", ")?;
+            let percent: f64 = progress
+                .split('%')
+                .next()?
+                .rsplit(' ')
+                .next()?
+                .parse()
+                .ok()?;
+            let eta: f64 = eta.strip_suffix('s')?.parse().ok()?;
+            (percent > 0.0).then_some((percent, eta))
+        })
+        .unwrap_or_else(|| panic!("no bar with a time left drawn: {screen:?}"));
+    let (percent, eta) = first;
+    // the time still to go when it was drawn, from the run's own pace
+    let left = total * (1.0 - percent / 100.0);
+    assert!(
+        left > 2.0,
+        "the run is too fast to judge the estimate ({total} s)"
+    );
+    assert!(
+        eta >= 0.25 * left,
+        "at {percent} % the bar said {eta} s left; about {left:.1} s were"
+    );
+}

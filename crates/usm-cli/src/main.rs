@@ -772,13 +772,13 @@ impl runner::Progress for Bar {
         if !self.on {
             return;
         }
-        if self.bar.is_none() {
-            if self.started.elapsed() < Self::SHOW_AFTER {
-                return;
-            }
+        // The bar exists, hidden, from the first update, so that its estimate of the time left
+        // follows the run from its start: made only when it appears, it would take the jump from
+        // 0 to `done` as the rate and say "0s left" for seconds.
+        let bar = self.bar.get_or_insert_with(|| {
             let bar = indicatif::ProgressBar::with_draw_target(
                 Some(total),
-                indicatif::ProgressDrawTarget::stderr(),
+                indicatif::ProgressDrawTarget::hidden(),
             );
             let style = indicatif::ProgressStyle::with_template(
                 "{prefix} {wide_bar} {percent:>3}% of {human_len} samples, {eta} left",
@@ -786,11 +786,12 @@ impl runner::Progress for Bar {
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
             bar.set_style(style);
             bar.set_prefix(self.label.clone());
-            self.bar = Some(bar);
+            bar
+        });
+        if bar.is_hidden() && self.started.elapsed() >= Self::SHOW_AFTER {
+            bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
         }
-        if let Some(bar) = &self.bar {
-            bar.set_position(done);
-        }
+        bar.set_position(done);
     }
 }
 
