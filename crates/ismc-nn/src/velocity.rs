@@ -3,7 +3,7 @@
 use crate::error::{ConfigError, Problem, check};
 use crate::real::{Real, c, to_f64};
 
-/// How the controller obtains the velocity `x'` (mm/s) that eq. (10) and (22) use.
+/// How the controller obtains the velocity `x'` that eq. (10) and (22) use, in mm/s.
 ///
 /// In a scenario file: `velocity = "measured"`, or
 /// `velocity = { estimated = { cutoff_hz = 300.0 } }`.
@@ -18,7 +18,8 @@ pub enum VelocitySource<T> {
     /// The measurement carries the velocity (the paper scenario: exact).
     #[default]
     Measured,
-    /// Estimated from position by the filtered differentiator [`Differentiator`].
+    /// Estimated from position by a filtered differentiator: the backward difference of
+    /// position through a first-order low-pass.
     Estimated {
         /// Cutoff frequency `f_c` of the differentiator's low-pass (Hz), in (0, 1/(2 Ts)).
         cutoff_hz: T,

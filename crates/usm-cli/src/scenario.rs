@@ -211,7 +211,9 @@ impl Default for MetricsConfig {
     }
 }
 
-/// A whole scenario file with network node count `N`.
+/// A whole scenario file.
+///
+/// `N` is the network's node count, the length of `controller.ismc-nn.l`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario<const N: usize> {
