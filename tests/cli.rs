@@ -1,35 +1,10 @@
 //! `usm-cli` end to end: the binary on the shipped scenarios, its traces read back with the
 //! `mcap` crate, and a corpus of malformed scenarios.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
-const BIN: &str = env!("CARGO_BIN_EXE_usm-cli");
-
-fn configs() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs")
-}
-
-fn usm(args: &[&str], dir: &Path) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("the binary runs")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
-
-/// The names of the files in `dir` (none: a failed run left nothing behind).
-fn files_in(dir: &Path) -> Vec<std::ffi::OsString> {
-    std::fs::read_dir(dir)
-        .expect("dir")
-        .filter_map(|e| e.ok())
-        .map(|e| e.file_name())
-        .collect()
-}
+mod support;
+use support::{BIN, configs, files_in, text, usm};
 
 /// Every field docs/design.md §5 names for `usm.Step`.
 const STEP_FIELDS: [&str; 18] = [

@@ -3,25 +3,14 @@
 //! closed loop's own poles with the gains scaled, the JSON's shape, unstable loops and bad
 //! input.
 
-use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-const BIN: &str = env!("CARGO_BIN_EXE_usm-cli");
+mod support;
+use support::{BIN, configs, json_stdout, text};
 
-fn configs() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs")
-}
-
+/// `usm-cli ARGS...` run in `configs/`.
 fn usm(args: &[&str]) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .current_dir(configs())
-        .output()
-        .expect("the binary runs")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
+    support::usm(args, &configs())
 }
 
 /// `usm-cli analyze FILE --json ARGS...`, which must succeed.
@@ -30,7 +19,7 @@ fn analyze(file: &str, args: &[&str]) -> serde_json::Value {
     all.extend_from_slice(args);
     let out = usm(&all);
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
-    serde_json::from_slice(&out.stdout).expect("JSON on stdout")
+    json_stdout(&out)
 }
 
 /// A complex number.

@@ -3,35 +3,11 @@
 //! controller that runs; a diverging closed loop is an error, not a result, whose message says
 //! what to try; a trace beyond its size limit is refused before the run simulates.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 
-const BIN: &str = env!("CARGO_BIN_EXE_usm-cli");
-
-fn configs() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs")
-}
-
-fn usm(args: &[&str], dir: &Path) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("the binary runs")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
-
-/// The names of the files in `dir`, hidden ones included.
-fn files_in(dir: &Path) -> Vec<std::ffi::OsString> {
-    std::fs::read_dir(dir)
-        .expect("dir")
-        .filter_map(|e| e.ok())
-        .map(|e| e.file_name())
-        .collect()
-}
+mod support;
+use support::{BIN, configs, files_in, json_stdout, text, usm};
 
 /// The trace's `scenario` metadata (JSON text) and its `/usm/metrics` message.
 fn scenario_and_metrics(mcap_path: &Path) -> (String, serde_json::Value) {
@@ -54,10 +30,6 @@ fn scenario_and_metrics(mcap_path: &Path) -> (String, serde_json::Value) {
         }
     }
     (json, metrics.expect("a metrics message"))
-}
-
-fn json_of(out: &Output) -> serde_json::Value {
-    serde_json::from_slice(&out.stdout).expect("JSON on stdout")
 }
 
 /// `run configs/paper.toml --controller ismc`: the trace's scenario says `kind = "ismc"`, its
@@ -85,7 +57,7 @@ fn the_override_is_what_the_trace_says_ran() {
         dir.path(),
     );
     assert!(out.status.success(), "{}", text(&out.stderr));
-    let report = json_of(&out);
+    let report = json_stdout(&out);
     assert_eq!(report["controller"], "ismc");
     assert_eq!(report["metrics"]["controller"], "ismc");
     assert!(
@@ -102,7 +74,7 @@ fn the_override_is_what_the_trace_says_ran() {
     std::fs::write(dir.path().join("again.json"), &scenario).expect("write");
     let again = usm(&["run", "again.json", "--no-trace", "--json"], dir.path());
     assert!(again.status.success(), "{}", text(&again.stderr));
-    let again = json_of(&again);
+    let again = json_stdout(&again);
     assert_eq!(again["controller"], "ismc");
     assert_eq!(again["metrics"], report["metrics"]);
 
@@ -112,7 +84,7 @@ fn the_override_is_what_the_trace_says_ran() {
         dir.path(),
     );
     assert!(nn.status.success(), "{}", text(&nn.stderr));
-    let nn = json_of(&nn);
+    let nn = json_stdout(&nn);
     assert_eq!(nn["metrics"]["controller"], "ismc-nn");
     assert_ne!(nn["metrics"]["e_rms"], report["metrics"]["e_rms"]);
 }
@@ -186,7 +158,7 @@ fn compare_and_check_resolve_each_controller_on_its_own() {
     let check = usm(&["check", "rates.toml", "--json"], dir.path());
     assert!(check.status.success(), "{}", text(&check.stderr));
     // check prints the file's own controller resolved: ISMC-NN's h_min.
-    let printed = json_of(&check);
+    let printed = json_stdout(&check);
     let h_min = printed["sim"]["h_min"].as_f64().expect("h_min");
     assert!((h_min - 1e-5).abs() < 1e-17, "h_min = {h_min:e}");
 
@@ -195,7 +167,7 @@ fn compare_and_check_resolve_each_controller_on_its_own() {
         dir.path(),
     );
     assert!(compare.status.success(), "{}", text(&compare.stderr));
-    let compare = json_of(&compare);
+    let compare = json_stdout(&compare);
     let run = usm(
         &[
             "run",
@@ -208,7 +180,7 @@ fn compare_and_check_resolve_each_controller_on_its_own() {
         dir.path(),
     );
     assert!(run.status.success(), "{}", text(&run.stderr));
-    let run = json_of(&run);
+    let run = json_stdout(&run);
     assert_eq!(compare["results"][0]["controller"], "pid");
     assert_eq!(compare["results"][0]["metrics"], run["metrics"]);
     assert_eq!(run["metrics"]["samples"], 4001, "0.02 s / 5 us + 1");
@@ -281,7 +253,7 @@ fn compare_reports_a_diverged_controller_and_the_others() {
     let out = usm(&args, dir.path());
     let err = text(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
-    let report = json_of(&out);
+    let report = json_stdout(&out);
     let results = report["results"].as_array().expect("results");
     let by_name = |name: &str| {
         results
@@ -665,7 +637,7 @@ fn metrics_that_overflow_are_an_error_not_a_null() {
 
     let out = run("1e100");
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
-    let metrics = &json_of(&out)["metrics"];
+    let metrics = &json_stdout(&out)["metrics"];
     for key in ["e_rms", "e_max", "iae", "u_rms", "u_max", "u_tv"] {
         assert!(
             metrics[key].as_f64().is_some_and(f64::is_finite),

@@ -5,29 +5,18 @@
 use std::io::Read;
 use std::os::unix::fs::{FileTypeExt, PermissionsExt};
 use std::path::Path;
-use std::process::{Child, Command, ExitStatus, Output, Stdio};
+use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
-const BIN: &str = env!("CARGO_BIN_EXE_usm-cli");
+mod support;
+use support::{BIN, configs, text, usm};
 
 fn paper() -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../configs/paper.toml")
+    configs()
+        .join("paper.toml")
         .to_str()
         .expect("utf-8")
         .to_owned()
-}
-
-fn usm(args: &[&str], dir: &Path) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("the binary runs")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
 }
 
 /// The names of the entries in `dir`, sorted.

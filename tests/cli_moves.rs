@@ -5,7 +5,8 @@
 use std::path::Path;
 use std::process::{Command, Output};
 
-const BIN: &str = env!("CARGO_BIN_EXE_usm-cli");
+mod support;
+use support::{BIN, json_stdout, text, usm};
 
 /// A jerk-limited move 0 -> 1 mm from t = 0.05 s (v_max 10 mm/s, a_max 400 mm/s^2, j_max
 /// 2e4 mm/s^3) on the paper's plant, for ISMC-NN (the paper's gains) and the paper's PID.
@@ -59,21 +60,9 @@ derivative_setpoint_weight = 1.0
 /// The move's length by the S-curve's closed form (s).
 const MOVE_TIME: f64 = 0.145;
 
-fn usm(args: &[&str], dir: &Path) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("the binary runs")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
-
 fn json(output: &Output) -> serde_json::Value {
     assert!(output.status.success(), "{}", text(&output.stderr));
-    serde_json::from_slice(&output.stdout).expect("JSON on stdout")
+    json_stdout(output)
 }
 
 fn number(v: &serde_json::Value) -> f64 {

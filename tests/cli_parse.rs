@@ -3,21 +3,10 @@
 //! `--set` on JSON scenarios, and CSV references relative to the scenario's folder.
 
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Command;
 
-const BIN: &str = env!("CARGO_BIN_EXE_usm-cli");
-
-fn usm(args: &[&str], dir: &Path) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("the binary runs")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
+mod support;
+use support::{text, usm};
 
 /// A minimal valid scenario (0.01 s, ISMC-NN with three nodes).
 const BASE: &str = r#"duration = 0.01

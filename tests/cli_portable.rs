@@ -4,11 +4,8 @@
 use std::path::Path;
 use std::process::Command;
 
-const BIN: &str = env!("CARGO_BIN_EXE_usm-cli");
-
-fn configs() -> &'static Path {
-    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs"))
-}
+mod support;
+use support::{BIN, configs};
 
 /// Runs `configs/realistic.toml` (seeded noise and disturbance) copied into `scenario_dir`,
 /// from the working directory `cwd`, with the environment `env`; returns the MCAP and CSV bytes.

@@ -3,26 +3,10 @@
 //! named at once, Karnopp's levels required, the warnings on settings that are legal but almost
 //! surely a mistake, and every shipped config running cleanly within a stated error bound.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
-const BIN: &str = env!("CARGO_BIN_EXE_usm-cli");
-
-fn usm(args: &[&str], dir: &Path) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("the binary runs")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
-
-fn configs() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs")
-}
+mod support;
+use support::{configs, text, usm};
 
 /// `command` on `contents` written as `name` in a fresh folder, with `extra` arguments.
 fn on_file(command: &str, name: &str, contents: &str, extra: &[&str]) -> Output {

@@ -4,24 +4,12 @@
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-const BIN: &str = env!("CARGO_BIN_EXE_usm-cli");
+mod support;
+use support::{configs, text, usm};
 
 fn faults_toml() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/faults.toml")
-}
-
-fn usm(args: &[&str], dir: &Path) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("the binary runs")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
+    configs().join("faults.toml")
 }
 
 // The settings of configs/faults.toml, restated: the test checks the program against them.

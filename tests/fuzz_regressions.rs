@@ -1,19 +1,10 @@
 //! What fuzzing found (`fuzz/`, see the README's "Fuzzing"), each as the smallest input that
 //! showed it, run through the binary as a user would.
 
-use std::path::Path;
-use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
-const BIN: &str = env!("CARGO_BIN_EXE_usm-cli");
-
-fn usm(args: &[&str], dir: &Path) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("the binary runs")
-}
+mod support;
+use support::usm;
 
 /// A scenario of 11 samples (1 ms at Ts = 1e-4 s) whose `[sim]` section is `extra`.
 fn dopri_scenario(extra: &str) -> String {

@@ -5,26 +5,16 @@
 
 use std::collections::HashMap;
 use std::f64::consts::TAU;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
+use std::process::Output;
 
-const BIN: &str = env!("CARGO_BIN_EXE_usm-cli");
+mod support;
+use support::{configs, text};
 
-fn configs() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs")
-}
-
+/// `usm-cli ARGS...` run in `dir`, which must succeed.
 fn usm(args: &[&str], dir: &Path) -> Output {
-    let out = Command::new(BIN)
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("the binary runs");
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = support::usm(args, dir);
+    assert!(out.status.success(), "{args:?}: {}", text(&out.stderr));
     out
 }
 

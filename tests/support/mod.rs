@@ -1,0 +1,52 @@
+//! What the end-to-end tests of `usm-cli` share: the binary, the shipped configs, running the
+//! one on the other and reading what it printed.
+//!
+//! Each test file is a crate of its own that includes this module (`mod support;`) and uses
+//! only part of it.
+
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The `usm-cli` binary Cargo built for the tests.
+pub const BIN: &str = env!("CARGO_BIN_EXE_usm-cli");
+
+/// The workspace's root folder.
+pub fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// The shipped scenarios' folder, `configs/`.
+pub fn configs() -> PathBuf {
+    root().join("configs")
+}
+
+/// `usm-cli ARGS...` run in `dir`, to its end.
+pub fn usm(args: &[&str], dir: &Path) -> Output {
+    Command::new(BIN)
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("the binary runs")
+}
+
+/// Bytes the binary printed, as text (invalid UTF-8 replaced).
+pub fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+/// The names of the files in `dir`, hidden ones included (none: a failed run left nothing
+/// behind).
+pub fn files_in(dir: &Path) -> Vec<std::ffi::OsString> {
+    std::fs::read_dir(dir)
+        .expect("dir")
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name())
+        .collect()
+}
+
+/// The JSON the binary printed on stdout.
+pub fn json_stdout(out: &Output) -> serde_json::Value {
+    serde_json::from_slice(&out.stdout).expect("JSON on stdout")
+}
