@@ -6,7 +6,7 @@ use std::path::Path;
 use std::process::Command;
 
 mod support;
-use support::{text, usm};
+use support::{MINIMAL_SCENARIO, text, usm};
 
 /// A minimal valid scenario (0.01 s, ISMC-NN with three nodes).
 const BASE: &str = r#"duration = 0.01
@@ -113,17 +113,7 @@ fn names_listed(err: &str) -> Vec<String> {
 }
 
 /// A minimal scenario without friction, disturbance or reference, to which a test adds one.
-const CORE: &str = r#"duration = 0.01
-[controller]
-kind = "ismc-nn"
-[controller.ismc-nn]
-k1 = 10.0
-k2 = 2000.0
-xi1 = 800.0
-xi2 = 700.0
-l = [100.0, 200.0, 200.0]
-gamma = 0.1
-"#;
+const CORE: &str = MINIMAL_SCENARIO;
 
 /// For each tagged section, every variant (as the file's own error lists them, so that a new
 /// variant is walked too) given one key it does not have is refused with exit 2, and the

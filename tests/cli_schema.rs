@@ -10,7 +10,7 @@ use std::path::PathBuf;
 use serde_json::Value;
 
 mod support;
-use support::{root, text, usm};
+use support::{MINIMAL_SCENARIO, root, text, usm};
 
 fn schema() -> Value {
     let out = usm(&["schema"], &root());
@@ -39,17 +39,7 @@ fn toml_value(contents: &str) -> Value {
 }
 
 /// A minimal valid scenario (0.01 s, ISMC-NN with three nodes).
-const BASE: &str = r#"duration = 0.01
-[controller]
-kind = "ismc-nn"
-[controller.ismc-nn]
-k1 = 10.0
-k2 = 2000.0
-xi1 = 800.0
-xi2 = 700.0
-l = [100.0, 200.0, 200.0]
-gamma = 0.1
-"#;
+const BASE: &str = MINIMAL_SCENARIO;
 
 /// `check` on `contents` in a fresh folder: (exit status, stdout, stderr).
 fn check(contents: &str, json: bool) -> (Option<i32>, String, String) {

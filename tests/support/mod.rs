@@ -9,6 +9,20 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+/// A minimal valid scenario: 0.01 s of ISMC-NN with three nodes and the paper's gains, on the
+/// default plant without friction, disturbance or reference settings.
+pub const MINIMAL_SCENARIO: &str = r#"duration = 0.01
+[controller]
+kind = "ismc-nn"
+[controller.ismc-nn]
+k1 = 10.0
+k2 = 2000.0
+xi1 = 800.0
+xi2 = 700.0
+l = [100.0, 200.0, 200.0]
+gamma = 0.1
+"#;
+
 /// The `usm-cli` binary Cargo built for the tests.
 pub const BIN: &str = env!("CARGO_BIN_EXE_usm-cli");
 
