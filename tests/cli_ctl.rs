@@ -7,29 +7,13 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 mod support;
-use support::{BIN, configs, files_in, json_stdout, text, usm};
+use support::{BIN, configs, files_in, json_stdout, mcap_messages, mcap_scenario, text, usm};
 
 /// The trace's `scenario` metadata (JSON text) and its `/usm/metrics` message.
 fn scenario_and_metrics(mcap_path: &Path) -> (String, serde_json::Value) {
     let bytes = std::fs::read(mcap_path).expect("the trace was written");
-    let summary = mcap::Summary::read(&bytes)
-        .expect("summary")
-        .expect("a summary section");
-    let index = summary
-        .metadata_indexes
-        .iter()
-        .find(|m| m.name == "scenario")
-        .expect("scenario metadata");
-    let meta = mcap::read::metadata(&bytes, index).expect("metadata");
-    let json = meta.metadata["json"].clone();
-    let mut metrics = None;
-    for message in mcap::MessageStream::new(&bytes).expect("stream") {
-        let message = message.expect("message");
-        if message.channel.topic == "/usm/metrics" {
-            metrics = Some(serde_json::from_slice(&message.data).expect("JSON metrics"));
-        }
-    }
-    (json, metrics.expect("a metrics message"))
+    let metrics = mcap_messages(&bytes, "/usm/metrics").pop();
+    (mcap_scenario(&bytes), metrics.expect("a metrics message"))
 }
 
 /// `run configs/paper.toml --controller ismc`: the trace's scenario says `kind = "ismc"`, its

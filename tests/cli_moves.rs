@@ -6,7 +6,7 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 mod support;
-use support::{BIN, json_stdout, text, usm};
+use support::{BIN, json_stdout, mcap_messages, mcap_scenario, text, usm};
 
 /// A jerk-limited move 0 -> 1 mm from t = 0.05 s (v_max 10 mm/s, a_max 400 mm/s^2, j_max
 /// 2e4 mm/s^3) on the paper's plant, for ISMC-NN (the paper's gains) and the paper's PID.
@@ -297,17 +297,7 @@ fn a_bad_band_is_refused_naming_the_key() {
 /// The messages of an MCAP trace on `topic`, as JSON, and its scenario metadata.
 fn mcap_contents(path: &Path, topic: &str) -> (Vec<serde_json::Value>, String) {
     let bytes = std::fs::read(path).expect("the MCAP trace");
-    let messages = mcap::MessageStream::new(&bytes)
-        .expect("an MCAP file")
-        .map(|m| m.expect("a message"))
-        .filter(|m| m.channel.topic == topic)
-        .map(|m| serde_json::from_slice(&m.data).expect("JSON"))
-        .collect();
-    let summary = mcap::Summary::read(&bytes)
-        .expect("a summary")
-        .expect("has one");
-    let meta = mcap::read::metadata(&bytes, &summary.metadata_indexes[0]).expect("metadata");
-    (messages, meta.metadata["json"].clone())
+    (mcap_messages(&bytes, topic), mcap_scenario(&bytes))
 }
 
 /// `compare -o DIR --csv DIR` with DIR new (its parent exists): the folder is created, and

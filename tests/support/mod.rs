@@ -60,6 +60,30 @@ pub fn files_in(dir: &Path) -> Vec<std::ffi::OsString> {
         .collect()
 }
 
+/// The `json` entry of the MCAP trace's `scenario` metadata: the scenario that ran, as JSON text.
+pub fn mcap_scenario(bytes: &[u8]) -> String {
+    let summary = mcap::Summary::read(bytes)
+        .expect("a readable summary")
+        .expect("a summary section");
+    let index = summary
+        .metadata_indexes
+        .iter()
+        .find(|m| m.name == "scenario")
+        .expect("scenario metadata");
+    let meta = mcap::read::metadata(bytes, index).expect("metadata");
+    meta.metadata["json"].clone()
+}
+
+/// The MCAP trace's messages on `topic`, in log order, each parsed as JSON.
+pub fn mcap_messages(bytes: &[u8], topic: &str) -> Vec<serde_json::Value> {
+    mcap::MessageStream::new(bytes)
+        .expect("an MCAP file")
+        .map(|m| m.expect("a message"))
+        .filter(|m| m.channel.topic == topic)
+        .map(|m| serde_json::from_slice(&m.data).expect("JSON"))
+        .collect()
+}
+
 /// The JSON the binary printed on stdout.
 pub fn json_stdout(out: &Output) -> serde_json::Value {
     serde_json::from_slice(&out.stdout).expect("JSON on stdout")
