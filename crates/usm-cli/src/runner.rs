@@ -421,7 +421,14 @@ fn build<const N: usize>(
     let mut resolved = scenario.clone();
     resolved.controller.kind = kind;
     let name = resolved.name.clone();
-    resolved.resolve(&name, base_dir);
+    // The reference, built at most once: for a default of `resolve` and for the run.
+    let built = std::cell::OnceCell::new();
+    resolved.resolve_with(&name, || {
+        built
+            .get_or_init(|| scenario.reference.build_with_base(base_dir))
+            .as_ref()
+            .ok()
+    });
     let scenario = &resolved;
     if !(scenario.duration.is_finite() && scenario.duration > 0.0) {
         return Err(source.error_at(
@@ -553,9 +560,9 @@ fn build<const N: usize>(
         &streams,
     )
     .map_err(|e| plant_error(source, e))?;
-    let reference = scenario
-        .reference
-        .build_with_base(base_dir)
+    let reference = built
+        .into_inner()
+        .unwrap_or_else(|| scenario.reference.build_with_base(base_dir))
         .map_err(|e| plant_error(source, e.within("reference")))?;
     // Sensor::new and Actuator::new name their section themselves.
     let sensor = Sensor::new(&scenario.sensor, &streams).map_err(|e| plant_error(source, e))?;

@@ -12,7 +12,7 @@ use std::path::Path;
 use crate::trace::{Compression, DEFAULT_CHUNK_SIZE, McapOptions};
 use usm_plant::{
     ActuatorParams, DisturbanceConfig, IntegratorKind, PlantParams, Reference, ReferenceConfig,
-    SensorParams, SimConfig,
+    SensorParams, SimConfig, Trajectory,
 };
 
 /// The most network nodes a scenario may ask for.
@@ -266,6 +266,23 @@ impl<const N: usize> Scenario<N> {
     ///   is checked against the friction's stiffness) is twice the reference's peak speed, at
     ///   least 10 mm/s. `base_dir` is where a CSV reference's relative path starts.
     pub fn resolve(&mut self, stem: &str, base_dir: &Path) {
+        let config = self.reference.clone();
+        let built = std::cell::OnceCell::new();
+        self.resolve_with(stem, || {
+            built
+                .get_or_init(|| config.build_with_base(base_dir).ok())
+                .as_ref()
+        });
+    }
+
+    /// [`Scenario::resolve`] with the reference built by `reference` (`None` when it is
+    /// invalid), called only when a default needs it: so that a caller that builds the
+    /// reference anyway reads a CSV reference once.
+    pub fn resolve_with<'a>(
+        &mut self,
+        stem: &str,
+        reference: impl FnOnce() -> Option<&'a Trajectory>,
+    ) {
         if self.name.is_empty() {
             self.name = stem.to_owned();
         }
@@ -292,7 +309,7 @@ impl<const N: usize> Scenario<N> {
         };
         if self.sim.integrator == IntegratorKind::Rk4
             && self.sim.max_speed.is_none()
-            && let Some(peak) = self.reference_peak_speed(base_dir, ts)
+            && let Some(peak) = self.reference_peak_speed(reference, ts)
         {
             self.sim.max_speed = Some(usm_plant::integrate::DEFAULT_MAX_SPEED.max(2.0 * peak));
         }
@@ -310,11 +327,15 @@ impl<const N: usize> Scenario<N> {
 
     /// The largest reference speed `|x_d'|` (mm/s) over the run, sampled at up to 100 000 points
     /// (every sample when there are fewer); none when the reference or duration is invalid.
-    fn reference_peak_speed(&self, base_dir: &Path, ts: f64) -> Option<f64> {
+    fn reference_peak_speed<'a>(
+        &self,
+        reference: impl FnOnce() -> Option<&'a Trajectory>,
+        ts: f64,
+    ) -> Option<f64> {
         if !(self.duration.is_finite() && self.duration > 0.0) {
             return None;
         }
-        let reference = self.reference.build_with_base(base_dir).ok()?;
+        let reference = reference()?;
         let points = (self.duration / ts).clamp(1.0, 1e5) as u64;
         let peak = (0..=points)
             .map(|i| {
