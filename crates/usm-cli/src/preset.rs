@@ -255,7 +255,7 @@ fn unknown_key<E: de::Error>(key: &str, e: E) -> E {
     E::custom(format_args!("at `{key}`: {message}{preset}"))
 }
 
-/// The JSON Schema of `[controller.ismc-nn]` as [`ismc_nn`] reads it: the settings of
+/// The JSON Schema of `[controller.ismc-nn]` as [`ismc_nn()`] reads it: the settings of
 /// [`IsmcNnConfig`], plus `preset`, with [`ISMC_NN_REQUIRED`] required only when no preset is
 /// named.
 pub fn ismc_nn_schema<const N: usize>(
