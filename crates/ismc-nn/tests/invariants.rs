@@ -67,8 +67,18 @@ prop_compose! {
     }
 }
 
+/// `cases` cases from a fixed seed, so that every run of the suite tries the same inputs and a
+/// failure is reproduced by running the test again; `PROPTEST_RNG_SEED=N` tries other inputs.
+fn seeded(cases: u32) -> ProptestConfig {
+    let mut config = ProptestConfig::with_cases(cases);
+    if std::env::var_os("PROPTEST_RNG_SEED").is_none() {
+        config.rng_seed = proptest::test_runner::RngSeed::Fixed(0x5eed_2026);
+    }
+    config
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(256))]
+    #![proptest_config(seeded(256))]
 
     /// Eq. (21) with the projection: km_(k+1) = proj_[0, km_max](...), whatever theta, over
     /// runs long enough for km to reach the bound.

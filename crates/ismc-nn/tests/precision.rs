@@ -36,8 +36,18 @@ fn bound(x: f64, v: f64, r: &Reference<f64>, z: f64, w: &[f64; 3], km: f64) -> (
     (gamma * y_abs, gamma * theta_abs)
 }
 
+/// `cases` cases from a fixed seed, so that every run of the suite tries the same inputs and a
+/// failure is reproduced by running the test again; `PROPTEST_RNG_SEED=N` tries other inputs.
+fn seeded(cases: u32) -> ProptestConfig {
+    let mut config = ProptestConfig::with_cases(cases);
+    if std::env::var_os("PROPTEST_RNG_SEED").is_none() {
+        config.rng_seed = proptest::test_runner::RngSeed::Fixed(0x5eed_2026);
+    }
+    config
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(2000))]
+    #![proptest_config(seeded(2000))]
 
     #[test]
     fn f32_and_f64_agree_within_the_forward_error_bound(

@@ -65,8 +65,18 @@ fn inside(u: f64, lo: Option<f64>, hi: Option<f64>) -> bool {
     u.is_finite() && lo.is_none_or(|lo| u >= lo) && hi.is_none_or(|hi| u <= hi)
 }
 
+/// `cases` cases from a fixed seed, so that every run of the suite tries the same inputs and a
+/// failure is reproduced by running the test again; `PROPTEST_RNG_SEED=N` tries other inputs.
+fn seeded(cases: u32) -> ProptestConfig {
+    let mut config = ProptestConfig::with_cases(cases);
+    if std::env::var_os("PROPTEST_RNG_SEED").is_none() {
+        config.rng_seed = proptest::test_runner::RngSeed::Fixed(0x5eed_2026);
+    }
+    config
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(500))]
+    #![proptest_config(seeded(500))]
 
     #[test]
     fn ismc_nn_output_is_finite_and_limited(

@@ -91,8 +91,18 @@ fn speed_bound(plant: &PlantParams, u_max: f64, d_max: f64, t_end: f64) -> f64 {
     }
 }
 
+/// `cases` cases from a fixed seed, so that every run of the suite tries the same inputs and a
+/// failure is reproduced by running the test again; `PROPTEST_RNG_SEED=N` tries other inputs.
+fn seeded(cases: u32) -> ProptestConfig {
+    let mut config = ProptestConfig::with_cases(cases);
+    if std::env::var_os("PROPTEST_RNG_SEED").is_none() {
+        config.rng_seed = proptest::test_runner::RngSeed::Fixed(0x5eed_2026);
+    }
+    config
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(256))]
+    #![proptest_config(seeded(256))]
 
     #[test]
     fn the_plant_stays_finite_and_inside_its_speed_bound(
@@ -108,6 +118,9 @@ proptest! {
         let plant = PlantParams { a1, a0, b0, x0, v0, friction };
         let disturbance = DisturbanceConfig::Constant(ConstantDisturbance { value: d });
         let bound = speed_bound(&plant, 10.0, d.abs(), inputs.len() as f64 * ts);
+        // A stiff LuGre bristle (large sigma1 / alpha0) over a long input sequence gives a bound
+        // beyond f64 (e^(cT) overflows): no speed bound to check, nor a finite max_speed to give.
+        prop_assume!(bound.is_finite(), "no finite speed bound");
         let max_speed = bound.max(1.0);
         let sim_config = if dopri {
             let model = plant.friction.build().expect("valid");
