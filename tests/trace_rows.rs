@@ -178,3 +178,42 @@ fn a_seeded_random_scenario_gives_byte_identical_traces() {
     assert_eq!(a["x_ref"], c["x_ref"]);
     assert_ne!(a["x_meas"], c["x_meas"]);
 }
+
+/// The MCAP trace read back ([`usm_cli::trace::read::read_trace`]) holds the same samples as the
+/// CSV written beside it, with the scenario and metrics of the run.
+#[test]
+fn an_mcap_trace_reads_back_as_its_csv() {
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    std::fs::write(dir.path().join("s.toml"), support::MINIMAL_SCENARIO).expect("written");
+    usm(
+        &["run", "s.toml", "-o", "t.mcap", "--csv", "t.csv"],
+        dir.path(),
+    );
+    let trace = usm_cli::trace::read::read_trace(&dir.path().join("t.mcap")).expect("a trace");
+    let csv = columns(&std::fs::read_to_string(dir.path().join("t.csv")).expect("the CSV"));
+    assert_eq!(trace.steps.len(), csv["t"].len());
+    assert_eq!(trace.controller(), Some("ismc-nn"));
+    assert_eq!(trace.scenario["duration"].as_f64(), Some(0.01));
+    assert!(
+        trace
+            .metrics
+            .as_ref()
+            .is_some_and(|m| m.get("e_rms").is_some())
+    );
+    for (k, step) in trace.steps.iter().enumerate() {
+        // Both are the shortest decimal of the same f64.
+        assert_eq!(step.t, csv["t"][k]);
+        assert_eq!(step.x, csv["x"][k]);
+        assert_eq!(step.v, csv["v"][k]);
+        assert_eq!(step.u, csv["u"][k]);
+        assert_eq!(step.f_nn, Some(csv["f_nn"][k]).filter(|f| !f.is_nan()));
+        assert_eq!(step.w.as_ref().map(Vec::len), Some(3));
+        assert_eq!(step.w.as_ref().map(|w| w[1]), Some(csv["w1"][k]));
+    }
+    // Not an MCAP file: named so, no panic.
+    let err = usm_cli::trace::read::read_trace(&dir.path().join("t.csv")).expect_err("refused");
+    assert!(
+        err.to_string().contains("not a readable MCAP file"),
+        "{err}"
+    );
+}

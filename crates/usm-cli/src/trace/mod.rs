@@ -17,6 +17,7 @@
 mod csv_file;
 mod mcap_file;
 mod pending;
+pub mod read;
 mod writer;
 
 pub use csv_file::{CsvTrace, STDOUT};

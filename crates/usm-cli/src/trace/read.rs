@@ -1,0 +1,223 @@
+//! Reading a trace back: the MCAP file that `run` writes ([`super::McapTrace`]), for plots and
+//! fits over what a run visited.
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use super::{METRICS_TOPIC, SCENARIO_KEY, SCENARIO_METADATA, STEP_TOPIC};
+
+/// The largest trace file read back (bytes): the file is read whole. A longer run can be
+/// traced decimated (`trace.every`) to stay below it.
+pub const MAX_TRACE_FILE_BYTES: u64 = 1 << 30;
+
+/// One sample of a trace as read back: the fields of [`super::StepRecord`] that plots and fits
+/// use. A value the controller does not have, or did not compute at that sample, is `None`.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+#[serde(default)]
+pub struct TraceStep {
+    /// Simulated time `t_k` (s).
+    pub t: f64,
+    /// Reference position `x_d` (mm).
+    pub x_ref: f64,
+    /// Reference velocity `x_d'` (mm/s).
+    pub v_ref: f64,
+    /// True position `x` (mm).
+    pub x: f64,
+    /// True velocity `x'` (mm/s).
+    pub v: f64,
+    /// Measured position (mm), `None` when no measurement arrived.
+    pub x_meas: Option<f64>,
+    /// Tracking error `e = x - x_d` of eq. (7) (mm).
+    pub e: f64,
+    /// The control applied to the plant (V).
+    pub u: f64,
+    /// The controller's command, before the actuator (V).
+    pub u_cmd: f64,
+    /// True friction `F` as it enters eq. (1) (mm/s^2).
+    pub friction: f64,
+    /// Disturbance `d` (mm/s^2).
+    pub disturbance: f64,
+    /// Sliding variable `sigma1` of eq. (8) (mm).
+    pub sigma1: Option<f64>,
+    /// Backstepping error `theta` (mm/s).
+    pub theta: Option<f64>,
+    /// Robust gain `km` (mm/s^2).
+    pub km: Option<f64>,
+    /// Network weights `W` (mm/s^2).
+    pub w: Option<Vec<f64>>,
+    /// Network output `F_NN = W.Phi` of eq. (19) (mm/s^2).
+    pub f_nn: Option<f64>,
+}
+
+/// A trace read back.
+#[derive(Clone, Debug)]
+pub struct TraceFile {
+    /// The resolved scenario the run stored (the `scenario` metadata record), as JSON.
+    pub scenario: serde_json::Value,
+    /// The samples, in the order written.
+    pub steps: Vec<TraceStep>,
+    /// The metrics message (`/usm/metrics`), if the trace has one.
+    pub metrics: Option<serde_json::Value>,
+}
+
+impl TraceFile {
+    /// The controller kind that ran (the scenario's `controller.kind`), e.g. `"ismc-nn"`.
+    pub fn controller(&self) -> Option<&str> {
+        self.scenario.get("controller")?.get("kind")?.as_str()
+    }
+}
+
+/// Why a trace could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum ReadTraceError {
+    /// The file could not be opened or read.
+    #[error("cannot read the trace {}: {source}", path.display())]
+    Io {
+        /// The trace file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// Not a regular file (a folder, a FIFO, a device).
+    #[error("the trace {} is not a regular file", path.display())]
+    NotAFile {
+        /// The path given.
+        path: PathBuf,
+    },
+    /// Larger than [`MAX_TRACE_FILE_BYTES`].
+    #[error(
+        "the trace {} is {size} bytes, more than the {limit} bytes read back; write a \
+         decimated trace (`trace.every`) for plots and fits",
+        path.display()
+    )]
+    TooLarge {
+        /// The trace file.
+        path: PathBuf,
+        /// Its size (bytes).
+        size: u64,
+        /// The limit (bytes).
+        limit: u64,
+    },
+    /// Not an MCAP file, or a damaged one.
+    #[error("the trace {} is not a readable MCAP file: {message}", path.display())]
+    NotMcap {
+        /// The trace file.
+        path: PathBuf,
+        /// What the MCAP reader said.
+        message: String,
+    },
+    /// An MCAP file, but not one written by `usm-cli run`.
+    #[error("{} is not a usm-cli trace: {message}", path.display())]
+    NotATrace {
+        /// The trace file.
+        path: PathBuf,
+        /// What is missing or wrong.
+        message: String,
+    },
+}
+
+/// Reads the MCAP trace at `path`: its scenario, every `/usm/step` sample and its metrics.
+pub fn read_trace(path: &Path) -> Result<TraceFile, ReadTraceError> {
+    let io = |source| ReadTraceError::Io {
+        path: path.to_owned(),
+        source,
+    };
+    let meta = std::fs::metadata(path).map_err(io)?;
+    if !meta.is_file() {
+        return Err(ReadTraceError::NotAFile {
+            path: path.to_owned(),
+        });
+    }
+    if meta.len() > MAX_TRACE_FILE_BYTES {
+        return Err(ReadTraceError::TooLarge {
+            path: path.to_owned(),
+            size: meta.len(),
+            limit: MAX_TRACE_FILE_BYTES,
+        });
+    }
+    let bytes = std::fs::read(path).map_err(io)?;
+    parse_trace(&bytes).map_err(|e| e.at(path))
+}
+
+/// Why bytes are not a trace, before the file is named.
+#[derive(Debug)]
+enum BytesError {
+    NotMcap(String),
+    NotATrace(String),
+}
+
+impl BytesError {
+    fn at(self, path: &Path) -> ReadTraceError {
+        let path = path.to_owned();
+        match self {
+            Self::NotMcap(message) => ReadTraceError::NotMcap { path, message },
+            Self::NotATrace(message) => ReadTraceError::NotATrace { path, message },
+        }
+    }
+}
+
+/// Reads a trace from the bytes of an MCAP file.
+fn parse_trace(bytes: &[u8]) -> Result<TraceFile, BytesError> {
+    let mcap_err = |e: mcap::McapError| BytesError::NotMcap(e.to_string());
+    // The scenario is a metadata record outside the chunks, where a linear scan finds it.
+    let mut scenario = None;
+    for record in mcap::read::LinearReader::new(bytes).map_err(mcap_err)? {
+        if let mcap::records::Record::Metadata(m) = record.map_err(mcap_err)?
+            && m.name == SCENARIO_METADATA
+        {
+            scenario = m.metadata.get(SCENARIO_KEY).cloned();
+        }
+    }
+    let scenario = scenario.ok_or_else(|| {
+        BytesError::NotATrace(format!(
+            "it has no `{SCENARIO_METADATA}` metadata record (the scenario that ran)"
+        ))
+    })?;
+    let scenario: serde_json::Value = serde_json::from_str(&scenario)
+        .map_err(|e| BytesError::NotATrace(format!("its scenario is not JSON: {e}")))?;
+    let mut steps = Vec::new();
+    let mut metrics = None;
+    for message in mcap::MessageStream::new(bytes).map_err(mcap_err)? {
+        let message = message.map_err(mcap_err)?;
+        if message.channel.topic == STEP_TOPIC {
+            let step: TraceStep = serde_json::from_slice(&message.data).map_err(|e| {
+                BytesError::NotATrace(format!("sample {} of {STEP_TOPIC}: {e}", steps.len()))
+            })?;
+            steps.push(step);
+        } else if message.channel.topic == METRICS_TOPIC {
+            metrics =
+                Some(serde_json::from_slice(&message.data).map_err(|e| {
+                    BytesError::NotATrace(format!("its {METRICS_TOPIC} message: {e}"))
+                })?);
+        }
+    }
+    if steps.is_empty() {
+        return Err(BytesError::NotATrace(format!(
+            "it has no {STEP_TOPIC} samples"
+        )));
+    }
+    Ok(TraceFile {
+        scenario,
+        steps,
+        metrics,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn text_that_is_not_mcap_is_named_so() {
+        let err = parse_trace(b"not an mcap file at all").expect_err("refused");
+        assert!(matches!(err, BytesError::NotMcap(_)), "{err:?}");
+    }
+
+    #[test]
+    fn a_folder_is_not_a_trace() {
+        let dir = tempfile::tempdir().expect("a temporary folder");
+        let err = read_trace(dir.path()).expect_err("refused");
+        assert!(matches!(err, ReadTraceError::NotAFile { .. }), "{err}");
+    }
+}
