@@ -128,6 +128,41 @@ enum Command {
         #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
         set: Vec<Override>,
     },
+    /// Least-squares weights of the jump-basis network, eq. (3)-(5), for a friction model
+    /// (Fig. 4), beside the paper's W = [2, -2.68, 2.05].
+    #[command(
+        after_help = "The friction: eq. (2) with the paper's parameters and sign, or the [plant.friction] of\nSCENARIO (or of the trace). Over v = sin(2 pi t) mm/s, t in [0, 1] s, a range, or the\nvelocities of a run. --vs auto searches v_s from 1e-3 to 1e2 times the largest speed.\n\nExamples:\n  usm-cli fit\n  usm-cli fit --nodes 4 --vs auto --json\n  usm-cli fit configs/karnopp.toml --range -2,2\n  usm-cli fit --from paper.mcap"
+    )]
+    Fit {
+        /// A scenario whose [plant.friction] is fitted (.toml or .json); its network's node
+        /// count and v_s are the defaults. None: eq. (2) with the paper's parameters.
+        scenario: Option<PathBuf>,
+        /// Nodes of the network, 1 to 8; default the scenario's or trace's network's, else 3.
+        #[arg(long, value_parser = usm_cli::fit::parse_nodes)]
+        nodes: Option<usize>,
+        /// Velocity scale v_s of eq. (3) (mm/s), or `auto` for the best; default the
+        /// scenario's or trace's network's, else 1.
+        #[arg(long, value_name = "S|auto", allow_hyphen_values = true)]
+        vs: Option<usm_cli::fit::VsChoice>,
+        /// Fit over velocities uniform in [VMIN, VMAX] (mm/s) instead of v = sin(2 pi t).
+        #[arg(
+            long,
+            value_name = "VMIN,VMAX",
+            allow_hyphen_values = true,
+            conflicts_with = "from"
+        )]
+        range: Option<usm_cli::fit::VelocityRange>,
+        /// Fit over the velocities a run visited (its MCAP trace), and compare with the
+        /// weights W it learned.
+        #[arg(long, value_name = "TRACE.mcap")]
+        from: Option<PathBuf>,
+        /// Print the fit as JSON on stdout, for scripts.
+        #[arg(long)]
+        json: bool,
+        /// Override a field of SCENARIO (repeatable).
+        #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
+        set: Vec<Override>,
+    },
     /// Print the JSON Schema of a scenario file (what configs/scenario.schema.json holds).
     #[command(
         after_help = "Example:\n  usm-cli schema > configs/scenario.schema.json\n\nA scenario file whose first line is `#:schema ./scenario.schema.json` is completed and\nchecked as it is typed by editors that read Taplo's directive (VS Code's Even Better TOML)."
@@ -276,6 +311,33 @@ fn execute(command: Command, stop: &AtomicBool) -> Result<(), Failure> {
         | Command::Compare { scenario, set, .. }
         | Command::Check { scenario, set, .. }
         | Command::Analyze { scenario, set, .. } => (scenario.clone(), set.clone()),
+        Command::Fit {
+            scenario,
+            nodes,
+            vs,
+            range,
+            from,
+            json,
+            set,
+        } => {
+            let args = usm_cli::fit::FitArgs {
+                scenario: scenario.clone(),
+                set: set.clone(),
+                nodes: *nodes,
+                vs: *vs,
+                range: *range,
+                from: from.clone(),
+            };
+            let outcome = usm_cli::fit::run(&args).map_err(|e| Failure {
+                code: e.code,
+                message: e.message,
+            })?;
+            return if *json {
+                emit(&format!("{:#}\n", usm_cli::fit::json(&outcome)), false)
+            } else {
+                emit(&usm_cli::fit::text(&outcome), false)
+            };
+        }
         Command::Schema => return emit(&usm_cli::schema::scenario_schema_text(), false),
         Command::Describe { path } => {
             let text =
@@ -545,7 +607,7 @@ impl WithScenario for Task<'_> {
                     }),
                 }
             }
-            Command::Schema | Command::Describe { .. } => Ok(()),
+            Command::Schema | Command::Describe { .. } | Command::Fit { .. } => Ok(()),
             Command::Analyze {
                 controller, json, ..
             } => {
