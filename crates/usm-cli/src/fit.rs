@@ -75,7 +75,7 @@ pub enum Domain {
 
 /// The rows of the least-squares problem: quadrature nodes with their weights, and the points
 /// of the curve (nodes and panel ends, in order) on which the maximum error is taken.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct Quadrature {
     /// Velocity at each quadrature node (mm/s).
     pub v: Vec<f64>,

@@ -6,6 +6,8 @@ use std::ops::Range;
 
 use crate::scenario::{MAX_NODES, Scenario};
 
+mod keypath;
+
 /// The largest scenario file read (bytes): 1 MiB, more than eighty times the longest scenario
 /// in `configs/` (12 KB). Reading stops there whatever the file is (a regular file, a pipe, a device), and
 /// a longer file is an error that gives this limit.
@@ -143,10 +145,12 @@ impl fmt::Display for ScenarioError {
 impl std::error::Error for ScenarioError {}
 
 /// One `--set key.path=value` override. The value is read as a TOML value (`12`, `1e-4`,
-/// `"sine"`, `[1, 2, 3]`, `true`); anything that is not one is taken as a string.
+/// `"sine"`, `[1, 2, 3]`, `true`); anything that is not one is taken as a string. A part of
+/// the path may name an element of a list by its index from 0: `disturbance.terms[1].std`,
+/// `controller.ismc-nn.l[0]` (the element must exist: the list's length is not changed).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Override {
-    /// The key path, split at dots.
+    /// The key path, split at dots; each part a key with its indexes, if any (`terms[1]`).
     pub path: Vec<String>,
     /// The value.
     pub value: toml::Value,
@@ -162,6 +166,9 @@ impl std::str::FromStr for Override {
         let path: Vec<String> = key.trim().split('.').map(|p| p.trim().to_owned()).collect();
         if path.iter().any(String::is_empty) {
             return Err(format!("`{key}`: a key path is names separated by dots"));
+        }
+        for part in &path {
+            keypath::segment(part).map_err(|e| format!("`{}`: {e}", key.trim()))?;
         }
         let raw = raw.trim();
         let parsed = toml::from_str::<toml::Table>(&format!("v = {raw}"))
@@ -180,6 +187,13 @@ impl std::str::FromStr for Override {
         }
         let value = parsed.unwrap_or_else(|| toml::Value::String(raw.to_owned()));
         Ok(Self { path, value })
+    }
+}
+
+impl Override {
+    /// The key path as written, e.g. `disturbance.terms[1].std`.
+    pub fn key(&self) -> String {
+        self.path.join(".")
     }
 }
 
@@ -307,23 +321,12 @@ fn set_toml(
     path: &[String],
     value: toml::Value,
 ) -> Result<(), ScenarioError> {
-    let (last, parents) = path
-        .split_last()
-        .ok_or_else(|| ScenarioError::message("empty key path"))?;
-    let mut here = table;
-    for (i, key) in parents.iter().enumerate() {
-        let entry = here
-            .entry(key.clone())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        here = entry.as_table_mut().ok_or_else(|| {
-            ScenarioError::at_path(
-                path[..=i].join("."),
-                "--set: this key holds a value, not a table, so it has no sub-keys",
-            )
-        })?;
+    let mut root = toml::Value::Table(std::mem::take(table));
+    let result = keypath::set(&mut root, path, value);
+    if let toml::Value::Table(t) = root {
+        *table = t;
     }
-    here.insert(last.clone(), value);
-    Ok(())
+    result
 }
 
 /// As [`prepare_toml`], for a JSON document.
@@ -347,27 +350,7 @@ fn prepare_json(
         }
         let value =
             serde_json::to_value(&o.value).map_err(|e| ScenarioError::message(e.to_string()))?;
-        let (last, parents) = o
-            .path
-            .split_last()
-            .ok_or_else(|| ScenarioError::message("empty key path"))?;
-        let mut here = &mut doc;
-        for (i, key) in parents.iter().enumerate() {
-            let object = here.as_object_mut().ok_or_else(|| {
-                ScenarioError::at_path(o.path[..i].join("."), "--set: not an object")
-            })?;
-            here = object
-                .entry(key.clone())
-                .or_insert_with(|| serde_json::Value::Object(Default::default()));
-        }
-        here.as_object_mut()
-            .ok_or_else(|| {
-                ScenarioError::at_path(
-                    parents.join("."),
-                    "--set: not an object, so it has no sub-keys",
-                )
-            })?
-            .insert(last.clone(), value);
+        keypath::set(&mut doc, &o.path, value)?;
     }
     let positional = listed_settings_json(&doc, "");
     let l = doc
