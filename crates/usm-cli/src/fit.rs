@@ -228,9 +228,14 @@ fn samples(t: &[f64], v: &[f64]) -> Result<Quadrature, FitError> {
         ));
     }
     let total = t[n - 1] - t[0];
-    if !(total > 0.0) || t.windows(2).any(|p| !(p[1] >= p[0])) {
+    if t[..n].iter().chain(&v[..n]).any(|x| !x.is_finite())
+        || total <= 0.0
+        || t[..n].windows(2).any(|p| p[1] < p[0])
+    {
         return Err(FitError::usage(
-            "the trace's sample times do not increase: expected the samples of one run".to_owned(),
+            "the trace's sample times do not increase, or a time or velocity is not finite: \
+             expected the samples of one run"
+                .to_owned(),
         ));
     }
     let mut w = vec![0.0; n];
@@ -380,7 +385,7 @@ pub fn fit_weights(
         .ok_or_else(|| FitError::failed("the SVD of the least-squares system did not converge"))?;
     let sigma_max = svd.singular_values.max();
     let eps = f64::EPSILON * rows.max(nodes) as f64 * sigma_max;
-    let x = svd.solve(&b, eps).map_err(|e| FitError::failed(e))?;
+    let x = svd.solve(&b, eps).map_err(FitError::failed)?;
     Ok(x.iter().copied().collect())
 }
 
@@ -1065,32 +1070,30 @@ mod tests {
 
     /// Adaptive Simpson to an absolute tolerance, independent of the fit's Gauss-Legendre rule.
     fn simpson(f: &dyn Fn(f64) -> f64, a: f64, b: f64, tol: f64) -> f64 {
+        /// Simpson's estimate `whole` on [a, b] (with f at a, the middle and b), refined.
         fn step(
             f: &dyn Fn(f64) -> f64,
-            a: f64,
-            b: f64,
-            fa: f64,
+            (a, fa): (f64, f64),
             fm: f64,
-            fb: f64,
+            (b, fb): (f64, f64),
             whole: f64,
             tol: f64,
             depth: u32,
         ) -> f64 {
             let m = 0.5 * (a + b);
-            let (lm, rm) = (0.5 * (a + m), 0.5 * (m + b));
-            let (flm, frm) = (f(lm), f(rm));
+            let (flm, frm) = (f(0.5 * (a + m)), f(0.5 * (m + b)));
             let left = (m - a) / 6.0 * (fa + 4.0 * flm + fm);
             let right = (b - m) / 6.0 * (fm + 4.0 * frm + fb);
             let delta = left + right - whole;
             if depth == 0 || delta.abs() <= 15.0 * tol {
                 return left + right + delta / 15.0;
             }
-            step(f, a, m, fa, flm, fm, left, tol / 2.0, depth - 1)
-                + step(f, m, b, fm, frm, fb, right, tol / 2.0, depth - 1)
+            step(f, (a, fa), flm, (m, fm), left, tol / 2.0, depth - 1)
+                + step(f, (m, fm), frm, (b, fb), right, tol / 2.0, depth - 1)
         }
         let (fa, fm, fb) = (f(a), f(0.5 * (a + b)), f(b));
         let whole = (b - a) / 6.0 * (fa + 4.0 * fm + fb);
-        step(f, a, b, fa, fm, fb, whole, tol, 50)
+        step(f, (a, fa), fm, (b, fb), whole, tol, 50)
     }
 
     #[test]
