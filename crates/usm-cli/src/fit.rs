@@ -923,6 +923,19 @@ fn num(x: f64) -> String {
     format!("{x:.4}")
 }
 
+/// A number to 4 significant digits (exponent form outside 1e-4 to 1e7).
+fn sig(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let magnitude = x.abs().log10().floor();
+    if (-4.0..7.0).contains(&magnitude) {
+        format!("{x:.*}", (3.0 - magnitude).max(0.0) as usize)
+    } else {
+        format!("{x:.3e}")
+    }
+}
+
 /// The fit's report as text: the networks side by side.
 pub fn text(o: &FitOutcome) -> String {
     let mut s = format!(
@@ -932,9 +945,9 @@ pub fn text(o: &FitOutcome) -> String {
     if let Some(search) = &o.vs_search {
         s.push_str(&format!(
             "v_s searched in [{}, {}] mm/s: best {} mm/s{}\n",
-            search.from,
-            search.to,
-            num(search.vs),
+            sig(search.from),
+            sig(search.to),
+            sig(search.vs),
             if search.at_edge {
                 " (at an end of the range: a better one may lie beyond)"
             } else {
