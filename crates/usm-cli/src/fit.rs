@@ -1303,6 +1303,38 @@ mod tests {
         assert_eq!(Quadrature::new(&bad, 1).expect_err("refused").code, 2);
     }
 
+    /// The curves for a plot: each point's friction is eq. (2) at its velocity, each network's
+    /// value its weights through eq. (3)-(4), and the velocity that of the signal at its time.
+    #[test]
+    fn the_report_holds_the_curves_point_by_point() {
+        let o = run(&FitArgs::default()).expect("fit");
+        let r = &o.report;
+        let times = r.times.as_ref().expect("a signal has times");
+        let n = r.velocities.len();
+        assert!(n > 1000);
+        assert!(times.len() == n && r.friction.len() == n && r.network.len() == n);
+        let paper = r.paper_network.as_ref().expect("the paper's network");
+        assert!(r.learned_network.is_none());
+        for k in 0..n {
+            let v = r.velocities[k];
+            assert!((v - (TAU * times[k]).sin()).abs() < 1e-15);
+            assert!((r.friction[k] - stribeck(v)).abs() < 1e-14);
+            assert!((r.network[k] - net(&o.fit.weights, 1.0, v)).abs() < 1e-12);
+            assert!((paper[k] - net(&PAPER_WEIGHTS, 1.0, v)).abs() < 1e-12);
+        }
+        let args = FitArgs {
+            range: Some(VelocityRange {
+                vmin: -1.0,
+                vmax: 2.0,
+            }),
+            ..FitArgs::default()
+        };
+        let o = run(&args).expect("fit");
+        assert!(o.report.times.is_none());
+        assert_eq!(o.report.velocities.first(), Some(&-1.0));
+        assert_eq!(o.report.velocities.last(), Some(&2.0));
+    }
+
     #[test]
     fn bad_settings_are_refused() {
         let q = Quadrature::new(&Domain::Sine, 1).expect("rule");
