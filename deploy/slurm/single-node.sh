@@ -40,12 +40,18 @@ fail() {
     exit 1
 }
 
-# Whether the daemon whose PID file is $1 runs.
-running() { [[ -s $1 ]] && kill -0 "$(cat "$1")" 2>/dev/null; }
+# Whether the daemon whose PID file is $1 runs, under the name $2 (a PID file left by a daemon
+# that died may name another process since).
+running() {
+    local pid
+    [[ -s $1 ]] || return 1
+    pid=$(cat "$1")
+    [[ $pid =~ ^[0-9]+$ && $(cat "/proc/$pid/comm" 2>/dev/null) == "$2" ]]
+}
 
 # Stops the daemon whose PID file is $1 (named $2), waiting up to 10 s for it to exit.
 stop_daemon() {
-    if ! running "$1"; then
+    if ! running "$1" "$2"; then
         say "$2 is not running"
         return 0
     fi
@@ -178,7 +184,7 @@ done
 mkdir -p /run/munge
 chown munge:munge /run/munge
 chmod 0755 /run/munge
-if running "$munge_pid"; then
+if running "$munge_pid" munged; then
     say "munged is running"
 else
     say "starting munged"
@@ -188,7 +194,7 @@ munge -n | unmunge >/dev/null || {
     diagnose
     fail "munged does not answer: a credential made by munge -n does not decode"
 }
-if running "$ctld_pid"; then
+if running "$ctld_pid" slurmctld; then
     say "slurmctld is running"
 else
     say "starting slurmctld"
@@ -197,7 +203,7 @@ else
         fail "slurmctld did not start"
     }
 fi
-if running "$slurmd_pid"; then
+if running "$slurmd_pid" slurmd; then
     say "slurmd is running"
 else
     say "starting slurmd"
@@ -206,7 +212,7 @@ else
         fail "slurmd did not start"
     }
 fi
-if ((conf_changed)) && running "$ctld_pid"; then
+if ((conf_changed)) && running "$ctld_pid" slurmctld; then
     # Daemons already up read the changed slurm.conf again.
     scontrol reconfigure || true
 fi
