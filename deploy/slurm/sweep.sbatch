@@ -50,11 +50,17 @@ shift 2
 if [[ -z ${SLURM_ARRAY_TASK_ID:-} || -z ${SLURM_ARRAY_TASK_COUNT:-} ]]; then
     die "not a task of a job array (SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT are unset): submit with sbatch --array=0-(N-1) for N shards" 2
 fi
-for var in SLURM_ARRAY_TASK_ID SLURM_ARRAY_TASK_COUNT SLURM_ARRAY_TASK_MIN; do
+for var in SLURM_ARRAY_TASK_ID SLURM_ARRAY_TASK_COUNT SLURM_ARRAY_TASK_MIN SLURM_ARRAY_TASK_MAX; do
     [[ ${!var:-0} =~ ^[0-9]+$ ]] || die "$var is '${!var}', not a whole number" 2
 done
 shard=$((SLURM_ARRAY_TASK_ID - ${SLURM_ARRAY_TASK_MIN:-0}))
 count=$SLURM_ARRAY_TASK_COUNT
+# Shards are numbered by the index's distance from the first: a gap (--array=0-15:2, 0,3,7)
+# would leave shards unwritten and others out of range, so every task of such an array fails.
+if [[ -n ${SLURM_ARRAY_TASK_MAX:-} ]] &&
+    ((SLURM_ARRAY_TASK_MAX - ${SLURM_ARRAY_TASK_MIN:-0} + 1 != count)); then
+    die "the array's $count tasks are not consecutive (indices ${SLURM_ARRAY_TASK_MIN:-0} to $SLURM_ARRAY_TASK_MAX): submit with --array=0-$((count - 1))" 2
+fi
 if ((shard < 0 || shard >= count)); then
     die "array task $SLURM_ARRAY_TASK_ID is shard $shard, outside 0..$((count - 1)) of the $count tasks: the array's indices must be consecutive (--array=0-$((count - 1)))" 2
 fi
