@@ -142,20 +142,27 @@ fn query(program: &str, args: &[&str], limit: Duration) -> Result<String, String
     }
 }
 
+/// Whether `program` is an executable file in a folder of the `PATH`.
+fn on_path(program: &str) -> bool {
+    std::env::split_paths(&std::env::var_os("PATH").unwrap_or_default())
+        .any(|dir| dir.join(program).is_file())
+}
+
 /// Why no job can run here, if none can.
 fn slurm_unavailable() -> Option<String> {
-    if let Err(e) = query("sbatch", &["--version"], QUERY_TIMEOUT) {
+    const SETUP: &str = "as root, deploy/slurm/single-node.sh installs, configures and starts \
+                         a one-machine cluster";
+    if let Some(missing) = ["sbatch", "sinfo"].into_iter().find(|p| !on_path(p)) {
         return Some(format!(
-            "{e}: Slurm is not installed (Debian: slurm-wlm; as root, \
-             deploy/slurm/single-node.sh installs and starts a one-machine cluster)"
+            "{missing} is not on the PATH: Slurm is not installed (Debian: slurm-wlm; {SETUP})"
         ));
     }
     let states = match query("sinfo", &["-h", "-o", "%T"], QUERY_TIMEOUT) {
         Ok(states) => states,
         Err(e) => {
             return Some(format!(
-                "the Slurm cluster does not answer: {e} (as root, deploy/slurm/single-node.sh \
-                 starts a one-machine cluster)"
+                "no Slurm cluster answers (not configured, or its controller is down): {e} \
+                 ({SETUP})"
             ));
         }
     };
