@@ -4,6 +4,7 @@ pub mod analysis;
 pub mod fit;
 pub mod metrics;
 pub mod parse;
+pub mod plot;
 pub mod preset;
 pub mod report;
 pub mod runner;

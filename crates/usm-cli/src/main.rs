@@ -31,6 +31,8 @@ use usm_cli::runner::{self, RunError, RunOutcome, TraceTargets};
 use usm_cli::scenario::{ControllerKind, Scenario};
 use usm_cli::trace::{STDOUT, TraceError};
 
+mod plot_cmd;
+
 #[derive(Parser)]
 #[command(
     name = "usm-cli",
@@ -62,6 +64,10 @@ enum Command {
         /// Write no MCAP file (--csv still writes its file).
         #[arg(long, conflicts_with = "output")]
         no_trace: bool,
+        /// Also draw the run's figures (as `usm-cli plot` does) into this folder, as SVG:
+        /// DIR/<scenario>-tracking.svg, -error, -control, -friction, -weights, -km.
+        #[arg(long, value_name = "DIR")]
+        plot: Option<PathBuf>,
         /// Print the metrics as JSON on stdout, for scripts.
         #[arg(long)]
         json: bool,
@@ -92,6 +98,10 @@ enum Command {
         /// as DIR/<scenario>-<controller>.csv; all or nothing with the MCAP traces.
         #[arg(long, value_name = "DIR")]
         csv: Option<PathBuf>,
+        /// Also draw the controllers' errors, positions and controls overlaid into this
+        /// folder, as SVG: DIR/<scenario>-compare-error.svg, -compare-tracking, -compare-control.
+        #[arg(long, value_name = "DIR")]
+        plot: Option<PathBuf>,
         /// Print the metrics as JSON on stdout, for scripts.
         #[arg(long)]
         json: bool,
@@ -116,6 +126,27 @@ enum Command {
         /// Override a scenario field (repeatable).
         #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
         set: Vec<Override>,
+    },
+    /// Draw the figures of an MCAP trace: tracking, error, control, friction against the
+    /// network's estimate, weights W and gain km (those its controller has).
+    #[command(
+        after_help = "Files: DIR/<trace-stem>-<figure>.svg (or .png), <figure> one of tracking, error,\ncontrol, friction, weights, km; written all together or none.\n\nExamples:\n  usm-cli plot paper.mcap -o figures\n  usm-cli plot paper.mcap --figures error,weights --format png --size 1200x600"
+    )]
+    Plot {
+        /// The MCAP trace written by `usm-cli run`.
+        trace: PathBuf,
+        /// The folder for the figures (an existing one, or a new one in an existing folder).
+        #[arg(short, long, value_name = "DIR", default_value = ".")]
+        output: PathBuf,
+        /// The image format.
+        #[arg(long, value_enum, default_value_t = usm_cli::plot::ImageFormat::Svg)]
+        format: usm_cli::plot::ImageFormat,
+        /// Only these figures (comma-separated); default: every one the controller has.
+        #[arg(long, value_enum, value_delimiter = ',')]
+        figures: Vec<usm_cli::plot::Figure>,
+        /// The size of each figure in pixels, WIDTHxHEIGHT.
+        #[arg(long, value_name = "WxH", default_value = "900x500", value_parser = plot_cmd::parse_size)]
+        size: (u32, u32),
     },
     /// Validate a scenario and print it fully resolved, every default filled in.
     Check {
@@ -339,6 +370,13 @@ fn execute(command: Command, stop: &AtomicBool) -> Result<(), Failure> {
             };
         }
         Command::Schema => return emit(&usm_cli::schema::scenario_schema_text(), false),
+        Command::Plot {
+            trace,
+            output,
+            format,
+            figures,
+            size,
+        } => return plot_cmd::plot(trace, output, *format, figures, *size),
         Command::Describe { path } => {
             let text =
                 usm_cli::schema::describe(path.as_deref().unwrap_or("")).map_err(Failure::usage)?;
@@ -422,6 +460,7 @@ impl WithScenario for Task<'_> {
                 no_trace,
                 json,
                 controller,
+                plot,
                 ..
             } => {
                 let kind = controller.unwrap_or(scenario.controller.kind);
@@ -479,6 +518,17 @@ impl WithScenario for Task<'_> {
                         m.display()
                     )));
                 }
+                let mut plot = plot
+                    .map(|dir| plot_cmd::PlotDir::new(&dir, "run --plot", Default::default()))
+                    .transpose()?;
+                let mut mcap = mcap;
+                if let Some(plot) = &mut plot {
+                    let mut inputs = vec![("the scenario file", file.as_path())];
+                    inputs.extend(mcap.as_deref().map(|m| ("the trace", m)));
+                    inputs.extend(csv.as_deref().map(|c| ("the CSV trace", c)));
+                    plot.check(&plot.trace_paths(&self.stem), &inputs)?;
+                    plot.trace_target(&mut mcap, &format!("{}.mcap", self.stem))?;
+                }
                 let targets = TraceTargets { mcap, csv };
                 // warnings only on a scenario that can run
                 runner::check_run(&scenario, source, kind, &self.base_dir, &targets)
@@ -498,9 +548,12 @@ impl WithScenario for Task<'_> {
                 );
                 // The bar is gone before anything else is printed.
                 drop(bar);
-                let outcome = staged
+                let mut outcome = staged
                     .and_then(runner::Staged::commit)
                     .map_err(|e| Failure::run(e, file))?;
+                if let Some(plot) = &plot {
+                    plot.after_run(&mut outcome, &self.stem)?;
+                }
                 warn_faults(&outcome);
                 warn_unused_band(scenario.metrics.band, &[&outcome]);
                 emit(&run_report(&scenario.name, &outcome, json), csv_on_stdout)
@@ -510,6 +563,7 @@ impl WithScenario for Task<'_> {
                 json,
                 output,
                 csv,
+                plot,
                 ..
             } => {
                 let kinds = if controllers.is_empty() {
@@ -518,9 +572,23 @@ impl WithScenario for Task<'_> {
                     controllers
                 };
                 let folders = TraceFolders::new(output, csv, &scenario.name)?;
-                let targets: Vec<TraceTargets> =
+                let mut targets: Vec<TraceTargets> =
                     kinds.iter().map(|&kind| folders.targets(kind)).collect();
                 folders.check_paths(&targets, file)?;
+                let mut plot = plot
+                    .map(|dir| plot_cmd::PlotDir::new(&dir, "compare --plot", Default::default()))
+                    .transpose()?;
+                if let Some(plot) = &mut plot {
+                    let mut inputs = vec![("the scenario file", file.as_path())];
+                    for t in &targets {
+                        inputs.extend(t.mcap.as_deref().map(|m| ("a trace", m)));
+                        inputs.extend(t.csv.as_deref().map(|c| ("a CSV trace", c)));
+                    }
+                    plot.check(&plot.comparison_paths(&self.stem), &inputs)?;
+                    for (kind, t) in kinds.iter().zip(&mut targets) {
+                        plot.trace_target(&mut t.mcap, &format!("{}.mcap", kind.name()))?;
+                    }
+                }
                 // Check every controller before running any.
                 for (&kind, targets) in kinds.iter().zip(&targets) {
                     runner::check_run(&scenario, source, kind, &self.base_dir, targets)
@@ -575,10 +643,14 @@ impl WithScenario for Task<'_> {
                 let ran: Vec<&RunOutcome> = staged.iter().map(|run| &run.outcome).collect();
                 warn_unused_band(scenario.metrics.band, &ran);
                 let outcomes = if diverged.is_empty() {
-                    runner::commit_all(staged).map_err(|e| {
+                    let mut outcomes = runner::commit_all(staged).map_err(|e| {
                         created.remove_if_empty();
                         Failure::run(e, file)
-                    })?
+                    })?;
+                    if let Some(plot) = &plot {
+                        plot.after_compare(&mut outcomes, &self.stem)?;
+                    }
+                    outcomes
                 } else {
                     // No partial set: the traces of the runs that ended are dropped (removed).
                     let outcomes = staged.into_iter().map(|run| run.outcome).collect();
@@ -607,7 +679,10 @@ impl WithScenario for Task<'_> {
                     }),
                 }
             }
-            Command::Schema | Command::Describe { .. } | Command::Fit { .. } => Ok(()),
+            Command::Schema
+            | Command::Describe { .. }
+            | Command::Fit { .. }
+            | Command::Plot { .. } => Ok(()),
             Command::Analyze {
                 controller, json, ..
             } => {

@@ -1,0 +1,315 @@
+//! The figures of a trace (Figs. 5-7 of the paper) and of a comparison of controllers.
+//!
+//! A trace's figures are written as `DIR/<stem>-<figure>.<ext>`, `<figure>` one of
+//! [`Figure::name`]: `tracking`, `error`, `control`, `friction`, `weights`, `km`; a comparison's
+//! as `DIR/<stem>-compare-error.<ext>`, `-compare-tracking` and `-compare-control`.
+
+use std::path::{Path, PathBuf};
+
+use super::{Chart, ImageFormat, PlotError, Series, files, render_chart};
+use crate::trace::read::{TraceFile, TraceStep};
+
+/// A figure of a trace.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Figure {
+    /// Position x and reference x_d (mm) against t (s) (Fig. 5 of the paper).
+    Tracking,
+    /// Tracking error e = x - x_d of eq. (7) (mm) against t (s).
+    Error,
+    /// Control u (V) against t (s), and the command before the actuator where it differs.
+    Control,
+    /// True friction F and the network's estimate F_NN = W.Phi of eq. (19) (mm/s^2) against
+    /// t (s) (Fig. 6); ISMC-NN only.
+    Friction,
+    /// Network weights W (mm/s^2), one line per weight, against t (s) (Fig. 7); ISMC-NN only.
+    Weights,
+    /// Robust gain km (mm/s^2) against t (s); ISMC-NN and ISMC.
+    Km,
+}
+
+impl Figure {
+    /// Every figure, in the order they are written.
+    pub const ALL: [Self; 6] = [
+        Self::Tracking,
+        Self::Error,
+        Self::Control,
+        Self::Friction,
+        Self::Weights,
+        Self::Km,
+    ];
+
+    /// The figure's name, the last part of its file name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Tracking => "tracking",
+            Self::Error => "error",
+            Self::Control => "control",
+            Self::Friction => "friction",
+            Self::Weights => "weights",
+            Self::Km => "km",
+        }
+    }
+}
+
+/// The axis label of time.
+const TIME: &str = "t (s)";
+
+fn series(label: &str, steps: &[TraceStep], y: impl Fn(&TraceStep) -> Option<f64>) -> Series {
+    Series {
+        label: label.to_owned(),
+        points: steps
+            .iter()
+            .map(|s| (s.t, y(s).unwrap_or(f64::NAN)))
+            .collect(),
+    }
+}
+
+/// The scenario's name and the controller, for titles.
+fn names(trace: &TraceFile) -> (String, String) {
+    let name = trace
+        .scenario
+        .get("name")
+        .and_then(|n| n.as_str())
+        .filter(|n| !n.is_empty())
+        .unwrap_or("trace")
+        .to_owned();
+    let controller = trace
+        .controller()
+        .unwrap_or("unknown controller")
+        .to_owned();
+    (name, controller)
+}
+
+/// The chart of `figure` for `trace`, or why the trace's controller has none.
+pub fn trace_chart(trace: &TraceFile, figure: Figure) -> Result<Chart, String> {
+    let (name, controller) = names(trace);
+    let steps = &trace.steps;
+    let chart = |what: &str, y_label: &str, series: Vec<Series>| Chart {
+        title: format!("{name}, {controller}: {what}"),
+        x_label: TIME.to_owned(),
+        y_label: y_label.to_owned(),
+        series,
+    };
+    Ok(match figure {
+        Figure::Tracking => chart(
+            "tracking",
+            "position (mm)",
+            vec![
+                series("x_d (reference)", steps, |s| Some(s.x_ref)),
+                series("x (position)", steps, |s| Some(s.x)),
+            ],
+        ),
+        Figure::Error => chart(
+            "tracking error",
+            "e = x - x_d (mm)",
+            vec![series("e", steps, |s| Some(s.e))],
+        ),
+        Figure::Control => {
+            let mut lines = vec![series("u (applied)", steps, |s| Some(s.u))];
+            if steps.iter().any(|s| s.u_cmd.to_bits() != s.u.to_bits()) {
+                lines.push(series("u_cmd (commanded)", steps, |s| Some(s.u_cmd)));
+            }
+            chart("control", "u (V)", lines)
+        }
+        Figure::Friction => {
+            if steps.iter().all(|s| s.f_nn.is_none()) {
+                return Err(format!("{controller} has no network estimate F_NN"));
+            }
+            chart(
+                "friction and its estimate",
+                "friction (mm/s^2)",
+                vec![
+                    series("F (true friction)", steps, |s| Some(s.friction)),
+                    series("F_NN = W.Phi (network)", steps, |s| s.f_nn),
+                ],
+            )
+        }
+        Figure::Weights => {
+            let n = steps
+                .iter()
+                .filter_map(|s| s.w.as_ref().map(Vec::len))
+                .max()
+                .unwrap_or(0);
+            if n == 0 {
+                return Err(format!("{controller} has no network weights W"));
+            }
+            let lines = (0..n)
+                .map(|i| {
+                    series(&format!("W_{}", i + 1), steps, |s| {
+                        s.w.as_ref().and_then(|w| w.get(i).copied())
+                    })
+                })
+                .collect();
+            chart("network weights", "W (mm/s^2)", lines)
+        }
+        Figure::Km => {
+            if steps.iter().all(|s| s.km.is_none()) {
+                return Err(format!("{controller} has no robust gain km"));
+            }
+            chart(
+                "robust gain",
+                "km (mm/s^2)",
+                vec![series("km", steps, |s| s.km)],
+            )
+        }
+    })
+}
+
+/// What [`write_trace_figures`] did.
+#[derive(Clone, Debug, Default)]
+pub struct TracePlots {
+    /// The files written, in the order of [`Figure::ALL`].
+    pub written: Vec<PathBuf>,
+    /// The figures left out and why (the controller does not have them).
+    pub left_out: Vec<(Figure, String)>,
+}
+
+impl TracePlots {
+    /// One line per file written, then one for the figures left out, if any.
+    pub fn report(&self) -> String {
+        let mut text = String::new();
+        for path in &self.written {
+            text.push_str(&format!("plot: {}\n", path.display()));
+        }
+        if !self.left_out.is_empty() {
+            let why: Vec<String> = self
+                .left_out
+                .iter()
+                .map(|(f, reason)| format!("{} ({reason})", f.name()))
+                .collect();
+            text.push_str(&format!("left out: {}\n", why.join(", ")));
+        }
+        text
+    }
+}
+
+/// The files [`write_trace_figures`] may write for `stem` in `dir` (every figure).
+pub fn trace_figure_paths(dir: &Path, stem: &str, format: ImageFormat) -> Vec<PathBuf> {
+    Figure::ALL
+        .into_iter()
+        .map(|f| figure_path(dir, stem, f.name(), format))
+        .collect()
+}
+
+/// The names of a comparison's figures, after `<stem>-`.
+const COMPARISON: [&str; 3] = ["compare-error", "compare-tracking", "compare-control"];
+
+/// The files [`write_comparison`] writes for `stem` in `dir`.
+pub fn comparison_paths(dir: &Path, stem: &str, format: ImageFormat) -> Vec<PathBuf> {
+    COMPARISON
+        .into_iter()
+        .map(|name| figure_path(dir, stem, name, format))
+        .collect()
+}
+
+/// Where the figure `name` of `stem` goes in `dir`.
+fn figure_path(dir: &Path, stem: &str, name: &str, format: ImageFormat) -> PathBuf {
+    dir.join(format!("{stem}-{name}.{}", format.extension()))
+}
+
+/// Draws `figures` of `trace` (none given: every one its controller has) in `format` at `size`
+/// (pixels) and writes them into `dir` as `<stem>-<figure>.<ext>`, all together or none. A
+/// figure asked for by name that the controller does not have is an error
+/// ([`PlotError::Unavailable`]); one left out of "every one" is listed in
+/// [`TracePlots::left_out`]. No figure may be one of `inputs` (what each is and its path).
+pub fn write_trace_figures(
+    trace: &TraceFile,
+    dir: &Path,
+    stem: &str,
+    format: ImageFormat,
+    size: (u32, u32),
+    figures: &[Figure],
+    inputs: &[(&str, &Path)],
+) -> Result<TracePlots, PlotError> {
+    let explicit = !figures.is_empty();
+    let wanted: Vec<Figure> = Figure::ALL
+        .into_iter()
+        .filter(|f| !explicit || figures.contains(f))
+        .collect();
+    let mut plots = TracePlots::default();
+    let mut charts = Vec::new();
+    for figure in wanted {
+        match trace_chart(trace, figure) {
+            Ok(chart) => charts.push((figure_path(dir, stem, figure.name(), format), chart)),
+            Err(reason) if explicit => {
+                return Err(PlotError::Unavailable {
+                    figure: figure.name().to_owned(),
+                    reason: format!(
+                        "{reason} (the trace's figures are {})",
+                        available(trace).join(", ")
+                    ),
+                });
+            }
+            Err(reason) => plots.left_out.push((figure, reason)),
+        }
+    }
+    plots.written = write_charts(charts, format, size, inputs)?;
+    Ok(plots)
+}
+
+/// The names of the figures `trace` has.
+fn available(trace: &TraceFile) -> Vec<&'static str> {
+    Figure::ALL
+        .into_iter()
+        .filter(|&f| trace_chart(trace, f).is_ok())
+        .map(Figure::name)
+        .collect()
+}
+
+/// Renders every chart, then writes them all together.
+fn write_charts(
+    charts: Vec<(PathBuf, Chart)>,
+    format: ImageFormat,
+    size: (u32, u32),
+    inputs: &[(&str, &Path)],
+) -> Result<Vec<PathBuf>, PlotError> {
+    let paths: Vec<PathBuf> = charts.iter().map(|(p, _)| p.clone()).collect();
+    files::check_inputs(&paths, inputs)?;
+    let mut rendered = Vec::with_capacity(charts.len());
+    for (path, chart) in charts {
+        rendered.push((path, render_chart(&chart, format, size)?));
+    }
+    files::write_all(rendered)
+}
+
+/// The figures of a comparison of controllers, one trace each (in the order given): their
+/// errors e (mm) overlaid, their positions x with the reference x_d (mm), and their controls
+/// u (V), against t (s); written into `dir` as `<stem>-compare-error.<ext>`,
+/// `<stem>-compare-tracking.<ext>` and `<stem>-compare-control.<ext>`, all together or none.
+pub fn write_comparison(
+    traces: &[TraceFile],
+    dir: &Path,
+    stem: &str,
+    format: ImageFormat,
+    size: (u32, u32),
+    inputs: &[(&str, &Path)],
+) -> Result<Vec<PathBuf>, PlotError> {
+    let Some(first) = traces.first() else {
+        return Err(PlotError::Empty {
+            title: format!("{stem}: comparison"),
+            reason: "no controller's run to compare".to_owned(),
+        });
+    };
+    let (name, _) = names(first);
+    let per = |y: fn(&TraceStep) -> f64| -> Vec<Series> {
+        traces
+            .iter()
+            .map(|t| series(&names(t).1, &t.steps, |s| Some(y(s))))
+            .collect()
+    };
+    let chart = |what: &str, y_label: &str, series: Vec<Series>| Chart {
+        title: format!("{name}: {what}"),
+        x_label: TIME.to_owned(),
+        y_label: y_label.to_owned(),
+        series,
+    };
+    let mut tracking = vec![series("x_d (reference)", &first.steps, |s| Some(s.x_ref))];
+    tracking.extend(per(|s| s.x));
+    let charts = comparison_paths(dir, stem, format).into_iter().zip([
+        chart("tracking error", "e = x - x_d (mm)", per(|s| s.e)),
+        chart("tracking", "position (mm)", tracking),
+        chart("control", "u (V)", per(|s| s.u)),
+    ]);
+    let charts = charts.collect();
+    write_charts(charts, format, size, inputs)
+}

@@ -1,0 +1,246 @@
+//! `usm-cli plot TRACE.mcap`, and the figures of `run --plot DIR` and `compare --plot DIR`
+//! (see `usm_cli::plot`).
+
+use std::path::{Path, PathBuf};
+
+use usm_cli::plot::{self, Figure, ImageFormat, PlotError};
+use usm_cli::runner::RunOutcome;
+use usm_cli::trace::read::{ReadTraceError, TraceFile, read_trace};
+
+use super::{Failure, emit, note};
+
+/// Parses `WIDTHxHEIGHT` (pixels), for `--size`.
+pub(crate) fn parse_size(text: &str) -> Result<(u32, u32), String> {
+    let bad = || {
+        format!(
+            "expected WIDTHxHEIGHT in pixels, each from {} to {}, such as 900x500",
+            plot::SIZE_LIMITS.0,
+            plot::SIZE_LIMITS.1
+        )
+    };
+    let (w, h) = text.split_once(['x', 'X']).ok_or_else(bad)?;
+    let (w, h) = (
+        w.trim().parse().map_err(|_| bad())?,
+        h.trim().parse().map_err(|_| bad())?,
+    );
+    plot::check_size((w, h)).map_err(|_| bad())?;
+    Ok((w, h))
+}
+
+fn plot_failure(err: PlotError) -> Failure {
+    Failure {
+        code: if err.is_usage() { 2 } else { 1 },
+        message: err.to_string(),
+    }
+}
+
+fn read_failure(err: ReadTraceError) -> Failure {
+    Failure {
+        // A file that cannot be read is an I/O failure; one that is no trace, bad input.
+        code: if matches!(err, ReadTraceError::Io { .. }) {
+            1
+        } else {
+            2
+        },
+        message: err.to_string(),
+    }
+}
+
+/// A folder for figures, checked before anything runs: an existing folder, or a new name in
+/// an existing one (created when the figures are written, and removed again if none is).
+pub(crate) struct PlotDir {
+    dir: PathBuf,
+    format: ImageFormat,
+    /// Where traces go that a run writes only to plot them.
+    temp: Option<tempfile::TempDir>,
+}
+
+impl PlotDir {
+    /// Checks `dir`, given to `flag` (e.g. "run --plot").
+    pub(crate) fn new(dir: &Path, flag: &str, format: ImageFormat) -> Result<Self, Failure> {
+        match std::fs::metadata(dir) {
+            Ok(meta) if meta.is_dir() => {}
+            Ok(_) => {
+                return Err(Failure {
+                    code: 1,
+                    message: format!(
+                        "{flag} {}: it is not a folder; the figures are written into a folder \
+                         (an existing one, or a new one in an existing folder)",
+                        dir.display()
+                    ),
+                });
+            }
+            Err(_) => {
+                let parent = match dir.parent() {
+                    Some(p) if !p.as_os_str().is_empty() => p,
+                    _ => Path::new("."),
+                };
+                if !parent.is_dir() {
+                    return Err(Failure {
+                        code: 1,
+                        message: format!(
+                            "{flag} {}: neither it nor the folder {} it would be created in \
+                             exists; create that first, or give an existing folder",
+                            dir.display(),
+                            parent.display()
+                        ),
+                    });
+                }
+            }
+        }
+        Ok(Self {
+            dir: dir.to_owned(),
+            format,
+            temp: None,
+        })
+    }
+
+    /// Refuses figures that would overwrite one of `inputs`, before anything runs.
+    pub(crate) fn check(
+        &self,
+        figures: &[PathBuf],
+        inputs: &[(&str, &Path)],
+    ) -> Result<(), Failure> {
+        plot::files::check_inputs(figures, inputs).map_err(plot_failure)
+    }
+
+    /// The figure files of a trace with the file stem `stem`.
+    pub(crate) fn trace_paths(&self, stem: &str) -> Vec<PathBuf> {
+        plot::trace_figure_paths(&self.dir, stem, self.format)
+    }
+
+    /// The figure files of a comparison named `stem`.
+    pub(crate) fn comparison_paths(&self, stem: &str) -> Vec<PathBuf> {
+        plot::comparison_paths(&self.dir, stem, self.format)
+    }
+
+    /// An MCAP trace for a run that writes none (`mcap` is `None`): a file `name` in a
+    /// temporary folder, read back for the figures and removed at the end.
+    pub(crate) fn trace_target(
+        &mut self,
+        mcap: &mut Option<PathBuf>,
+        name: &str,
+    ) -> Result<(), Failure> {
+        if mcap.is_some() {
+            return Ok(());
+        }
+        if self.temp.is_none() {
+            self.temp = Some(tempfile::tempdir().map_err(|e| Failure {
+                code: 1,
+                message: format!("cannot create a temporary folder for the plotted trace: {e}"),
+            })?);
+        }
+        if let Some(temp) = &self.temp {
+            *mcap = Some(temp.path().join(name));
+        }
+        Ok(())
+    }
+
+    /// Reads the trace of a finished run back, and forgets it in `outcome` if it was only
+    /// written to be plotted.
+    fn read(&self, outcome: &mut RunOutcome) -> Result<TraceFile, Failure> {
+        let Some(path) = outcome.mcap.clone() else {
+            return Err(Failure {
+                code: 1,
+                message: format!("{}: the run wrote no trace to plot", outcome.kind),
+            });
+        };
+        if let Some(temp) = &self.temp
+            && path.starts_with(temp.path())
+        {
+            outcome.mcap = None;
+        }
+        read_trace(&path).map_err(read_failure)
+    }
+
+    /// Creates the folder if it is new.
+    fn create(&self) -> Result<bool, Failure> {
+        if self.dir.is_dir() {
+            return Ok(false);
+        }
+        std::fs::create_dir(&self.dir).map_err(|e| Failure {
+            code: 1,
+            message: format!("cannot create the folder {}: {e}", self.dir.display()),
+        })?;
+        note(&format!(
+            "note: created the folder {} for the figures",
+            self.dir.display()
+        ));
+        Ok(true)
+    }
+
+    /// Writes with `write` into the folder, created if new and removed again if `write` fails.
+    fn write<T>(&self, write: impl FnOnce() -> Result<T, PlotError>) -> Result<T, Failure> {
+        let created = self.create()?;
+        write().map_err(|e| {
+            if created {
+                let _ = std::fs::remove_dir(&self.dir);
+            }
+            plot_failure(e)
+        })
+    }
+
+    /// The figures of a run (`run --plot`), their files named on stderr.
+    pub(crate) fn after_run(&self, outcome: &mut RunOutcome, stem: &str) -> Result<(), Failure> {
+        let trace = self.read(outcome)?;
+        let plots = self.write(|| {
+            plot::write_trace_figures(
+                &trace,
+                &self.dir,
+                stem,
+                self.format,
+                plot::DEFAULT_SIZE,
+                &[],
+                &[],
+            )
+        })?;
+        note(plots.report().trim_end());
+        Ok(())
+    }
+
+    /// The figures of a comparison (`compare --plot`), their files named on stderr.
+    pub(crate) fn after_compare(
+        &self,
+        outcomes: &mut [RunOutcome],
+        stem: &str,
+    ) -> Result<(), Failure> {
+        let traces = outcomes
+            .iter_mut()
+            .map(|o| self.read(o))
+            .collect::<Result<Vec<_>, _>>()?;
+        let written = self.write(|| {
+            plot::write_comparison(
+                &traces,
+                &self.dir,
+                stem,
+                self.format,
+                plot::DEFAULT_SIZE,
+                &[],
+            )
+        })?;
+        for path in written {
+            note(&format!("plot: {}", path.display()));
+        }
+        Ok(())
+    }
+}
+
+/// `usm-cli plot`: the figures of the trace at `trace`, written into `dir`.
+pub(crate) fn plot(
+    trace: &Path,
+    dir: &Path,
+    format: ImageFormat,
+    figures: &[Figure],
+    size: (u32, u32),
+) -> Result<(), Failure> {
+    let target = PlotDir::new(dir, "plot -o", format)?;
+    let file = read_trace(trace).map_err(read_failure)?;
+    let stem = trace
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "trace".to_owned());
+    target.check(&target.trace_paths(&stem), &[("the trace", trace)])?;
+    let plots = target
+        .write(|| plot::write_trace_figures(&file, dir, &stem, format, size, figures, &[]))?;
+    emit(&plots.report(), false)
+}
