@@ -1,0 +1,543 @@
+//! Figures: `usm-cli plot TRACE.mcap`, `run --plot DIR`, `compare --plot DIR`, the plotting
+//! library's charts and distributions, and the README's committed figures.
+
+mod support;
+
+use std::path::{Path, PathBuf};
+
+use support::{MINIMAL_SCENARIO, files_in, json_stdout, root, text, usm};
+use usm_cli::plot::{self, Chart, ImageFormat, Series};
+
+/// The colours data lines are drawn in (the first ones of the plot module's palette); axes
+/// and ticks are black, grid lines grey.
+const SERIES_COLOURS: [&str; 3] = ["#0072B2", "#D55E00", "#009E73"];
+
+/// A PID scenario as small as [`MINIMAL_SCENARIO`].
+const PID_SCENARIO: &str = r#"duration = 0.01
+[controller]
+kind = "pid"
+[controller.pid]
+preset = "paper"
+"#;
+
+/// What a test reads from an SVG: its texts and, per data colour, its polylines.
+struct Svg {
+    width: f64,
+    height: f64,
+    texts: Vec<String>,
+    /// `(stroke colour, points)` of each polyline drawn 2 px wide (data lines and their
+    /// legend marks).
+    lines: Vec<(String, Vec<(f64, f64)>)>,
+}
+
+impl Svg {
+    /// Parses `bytes` as XML (a malformed SVG fails the test here).
+    fn parse(bytes: &[u8]) -> Self {
+        let source = std::str::from_utf8(bytes).expect("UTF-8");
+        let doc = roxmltree::Document::parse(source).expect("well-formed XML");
+        let root = doc.root_element();
+        assert_eq!(root.tag_name().name(), "svg");
+        let number = |n: &roxmltree::Node, a: &str| -> f64 {
+            n.attribute(a).expect(a).parse().expect("a number")
+        };
+        let texts = doc
+            .descendants()
+            .filter(|n| n.has_tag_name("text"))
+            .map(|n| n.text().unwrap_or("").trim().to_owned())
+            .collect();
+        let lines = doc
+            .descendants()
+            .filter(|n| n.has_tag_name("polyline") && n.attribute("stroke-width") == Some("2"))
+            .map(|n| {
+                let points = n
+                    .attribute("points")
+                    .expect("points")
+                    .split_whitespace()
+                    .map(|p| {
+                        let (x, y) = p.split_once(',').expect("x,y");
+                        (x.parse().expect("x"), y.parse().expect("y"))
+                    })
+                    .collect();
+                (n.attribute("stroke").expect("stroke").to_owned(), points)
+            })
+            .collect();
+        Self {
+            width: number(&root, "width"),
+            height: number(&root, "height"),
+            texts,
+            lines,
+        }
+    }
+
+    fn has_text(&self, text: &str) -> bool {
+        self.texts.iter().any(|t| t == text)
+    }
+
+    /// The number of series: the distinct colours of the data lines.
+    fn series(&self) -> usize {
+        let mut colours: Vec<&str> = self.lines.iter().map(|l| l.0.as_str()).collect();
+        colours.sort_unstable();
+        colours.dedup();
+        colours.len()
+    }
+}
+
+/// A folder holding `scenario` as `s.toml`, run there with `args` after `run s.toml`.
+fn run_in(scenario: &str, args: &[&str]) -> (tempfile::TempDir, std::process::Output) {
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::write(dir.path().join("s.toml"), scenario).expect("write");
+    let mut all = vec!["run", "s.toml"];
+    all.extend_from_slice(args);
+    let out = usm(&all, dir.path());
+    (dir, out)
+}
+
+fn sorted_names(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = files_in(dir)
+        .into_iter()
+        .map(|n| n.to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+#[test]
+fn plot_draws_every_figure_of_an_ismc_nn_trace_with_its_series_and_labelled_axes() {
+    let (dir, out) = run_in(MINIMAL_SCENARIO, &["-o", "s.mcap"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let out = usm(&["plot", "s.mcap", "-o", "figs"], dir.path());
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let figs = dir.path().join("figs");
+    let expected = [
+        // (figure, y label, legend texts: none for a single series)
+        (
+            "tracking",
+            "position (mm)",
+            vec!["x_d (reference)", "x (position)"],
+        ),
+        ("error", "e = x - x_d (mm)", vec![]),
+        ("control", "u (V)", vec![]),
+        (
+            "friction",
+            "friction (mm/s^2)",
+            vec!["F (true friction)", "F_NN = W.Phi (network)"],
+        ),
+        ("weights", "W (mm/s^2)", vec!["W_1", "W_2", "W_3"]),
+        ("km", "km (mm/s^2)", vec![]),
+    ];
+    let names: Vec<String> = expected
+        .iter()
+        .map(|(f, _, _)| format!("s-{f}.svg"))
+        .collect();
+    let mut sorted = names.clone();
+    sorted.sort();
+    assert_eq!(sorted_names(&figs), sorted);
+    let stdout = text(&out.stdout);
+    for (name, (figure, y_label, legend)) in names.iter().zip(&expected) {
+        assert!(stdout.contains(&format!("figs/{name}")), "{stdout}");
+        let svg = Svg::parse(&std::fs::read(figs.join(name)).expect("read"));
+        assert_eq!((svg.width, svg.height), (900.0, 500.0));
+        assert!(svg.has_text("t (s)"), "{figure}: {:?}", svg.texts);
+        assert!(svg.has_text(y_label), "{figure}: {:?}", svg.texts);
+        assert!(
+            svg.texts.iter().any(|t| t.starts_with("s, ismc-nn: ")),
+            "{figure}: a title naming the scenario and controller: {:?}",
+            svg.texts
+        );
+        let series = legend.len().max(1);
+        assert_eq!(svg.series(), series, "{figure}");
+        for label in legend {
+            assert!(svg.has_text(label), "{figure}: legend {label}");
+        }
+        // A legend mark per series besides its line, where there is a legend.
+        let marks = if legend.is_empty() { 0 } else { series };
+        assert_eq!(svg.lines.len(), series + marks, "{figure}");
+        assert!(
+            SERIES_COLOURS[..series]
+                .iter()
+                .all(|c| svg.lines.iter().any(|l| l.0 == *c))
+        );
+    }
+}
+
+#[test]
+fn a_pid_trace_has_no_network_figures_and_says_which_it_left_out() {
+    let (dir, out) = run_in(PID_SCENARIO, &["-o", "p.mcap"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let out = usm(&["plot", "p.mcap"], dir.path());
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let stdout = text(&out.stdout);
+    assert!(
+        stdout.contains("left out: friction (pid has no network estimate F_NN), weights (pid has no network weights W), km (pid has no robust gain km)"),
+        "{stdout}"
+    );
+    let svgs: Vec<String> = sorted_names(dir.path())
+        .into_iter()
+        .filter(|n| n.ends_with(".svg"))
+        .collect();
+    assert_eq!(svgs, ["p-control.svg", "p-error.svg", "p-tracking.svg"]);
+
+    // Asked for by name, W is an error, and nothing is written.
+    let out = usm(
+        &["plot", "p.mcap", "--figures", "error,weights", "-o", "only"],
+        dir.path(),
+    );
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = text(&out.stderr);
+    assert!(
+        stderr.contains("`weights` cannot be drawn")
+            && stderr.contains("pid has no network weights W"),
+        "{stderr}"
+    );
+    assert!(
+        !dir.path().join("only").exists(),
+        "the new folder is removed again"
+    );
+}
+
+#[test]
+fn figures_are_deterministic_and_png_has_its_signature_and_size() {
+    let (dir, out) = run_in(MINIMAL_SCENARIO, &["-o", "s.mcap"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    for sub in ["a", "b"] {
+        let out = usm(
+            &["plot", "s.mcap", "-o", sub, "--figures", "tracking"],
+            dir.path(),
+        );
+        assert!(out.status.success(), "{}", text(&out.stderr));
+        let out = usm(
+            &[
+                "plot",
+                "s.mcap",
+                "-o",
+                sub,
+                "--format",
+                "png",
+                "--size",
+                "640x360",
+                "--figures",
+                "error",
+            ],
+            dir.path(),
+        );
+        assert!(out.status.success(), "{}", text(&out.stderr));
+    }
+    for name in ["s-tracking.svg", "s-error.png"] {
+        let a = std::fs::read(dir.path().join("a").join(name)).expect("a");
+        let b = std::fs::read(dir.path().join("b").join(name)).expect("b");
+        assert!(a == b, "{name}: the same trace gives the same bytes");
+    }
+    let png = std::fs::read(dir.path().join("a/s-error.png")).expect("png");
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    // The IHDR chunk comes first: its width and height, big-endian, at bytes 16..24.
+    assert_eq!(&png[12..16], b"IHDR");
+    let be = |b: &[u8]| u32::from_be_bytes([b[0], b[1], b[2], b[3]]);
+    assert_eq!((be(&png[16..20]), be(&png[20..24])), (640, 360));
+}
+
+#[test]
+fn bad_inputs_are_refused_with_their_reason_and_nothing_is_written() {
+    let (dir, out) = run_in(MINIMAL_SCENARIO, &["-o", "s.mcap"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let d = dir.path();
+    let before = sorted_names(d);
+
+    // A file that is not a trace: bad input.
+    let out = usm(&["plot", "s.toml"], d);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        text(&out.stderr).contains("s.toml is not a readable MCAP file"),
+        "{}",
+        text(&out.stderr)
+    );
+    // A trace that is not there: it cannot be read.
+    let out = usm(&["plot", "missing.mcap"], d);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(text(&out.stderr).contains("cannot read the trace missing.mcap"));
+    // A folder whose parent does not exist.
+    let out = usm(&["plot", "s.mcap", "-o", "no/such/dir"], d);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        text(&out.stderr)
+            .contains("neither it nor the folder no/such it would be created in exists"),
+        "{}",
+        text(&out.stderr)
+    );
+    // A file given as the folder.
+    let out = usm(&["plot", "s.mcap", "-o", "s.toml"], d);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(text(&out.stderr).contains("it is not a folder"));
+    // An unknown format, and a size out of bounds.
+    let out = usm(&["plot", "s.mcap", "--format", "jpg"], d);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(text(&out.stderr).contains("possible values: svg, png"));
+    let out = usm(&["plot", "s.mcap", "--size", "100x5000"], d);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        text(&out.stderr).contains("each from 200 to 8000"),
+        "{}",
+        text(&out.stderr)
+    );
+    assert_eq!(sorted_names(d), before, "nothing was written");
+
+    // A figure that would replace the trace itself (through a link) is refused.
+    std::os::unix::fs::symlink("s.mcap", d.join("s-error.svg")).expect("symlink");
+    let trace = std::fs::read(d.join("s.mcap")).expect("trace");
+    let out = usm(&["plot", "s.mcap"], d);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        text(&out.stderr).contains("would overwrite the trace s.mcap"),
+        "{}",
+        text(&out.stderr)
+    );
+    assert_eq!(std::fs::read(d.join("s.mcap")).expect("trace"), trace);
+
+    // A folder where a figure goes: the set is refused whole, no figure and no temporary file.
+    std::fs::remove_file(d.join("s-error.svg")).expect("rm");
+    std::fs::create_dir(d.join("s-km.svg")).expect("mkdir");
+    let out = usm(&["plot", "s.mcap"], d);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        text(&out.stderr).contains("s-km.svg"),
+        "{}",
+        text(&out.stderr)
+    );
+    let mut expected = before.clone();
+    expected.push("s-km.svg".to_owned());
+    expected.sort();
+    assert_eq!(sorted_names(d), expected);
+}
+
+#[test]
+fn run_plot_draws_the_run_without_a_trace_and_leaves_no_trace_behind() {
+    let (dir, out) = run_in(
+        MINIMAL_SCENARIO,
+        &["--no-trace", "--plot", "figs", "--json"],
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let report = json_stdout(&out);
+    assert!(report["trace"].is_null(), "{report}");
+    assert_eq!(sorted_names(dir.path()), ["figs", "s.toml"]);
+    let figs = sorted_names(&dir.path().join("figs"));
+    assert_eq!(
+        figs,
+        [
+            "s-control.svg",
+            "s-error.svg",
+            "s-friction.svg",
+            "s-km.svg",
+            "s-tracking.svg",
+            "s-weights.svg"
+        ]
+    );
+    assert!(text(&out.stderr).contains("plot: figs/s-weights.svg"));
+
+    // With a trace, the figures are those `plot` draws from it, byte for byte.
+    let out = usm(
+        &["run", "s.toml", "-o", "s.mcap", "--plot", "again"],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let out = usm(&["plot", "s.mcap", "-o", "fromtrace"], dir.path());
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    for name in &figs {
+        let a = std::fs::read(dir.path().join("again").join(name)).expect("a");
+        let b = std::fs::read(dir.path().join("fromtrace").join(name)).expect("b");
+        assert!(a == b, "{name}");
+    }
+
+    // A folder that cannot be made is refused before the run.
+    let out = usm(
+        &["run", "s.toml", "--no-trace", "--plot", "no/such"],
+        dir.path(),
+    );
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        text(&out.stderr).contains("run --plot no/such"),
+        "{}",
+        text(&out.stderr)
+    );
+    assert!(out.stdout.is_empty(), "nothing ran");
+}
+
+#[test]
+fn compare_plot_overlays_the_controllers() {
+    let (dir, _) = run_in(MINIMAL_SCENARIO, &["--no-trace"]);
+    let out = usm(
+        &[
+            "compare",
+            "s.toml",
+            "--controllers",
+            "ismc-nn,ismc",
+            "--plot",
+            ".",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert_eq!(
+        sorted_names(dir.path()),
+        [
+            "s-compare-control.svg",
+            "s-compare-error.svg",
+            "s-compare-tracking.svg",
+            "s.toml"
+        ]
+    );
+    let svg = Svg::parse(&std::fs::read(dir.path().join("s-compare-error.svg")).expect("read"));
+    assert_eq!(svg.series(), 2);
+    assert!(
+        svg.has_text("ismc-nn") && svg.has_text("ismc"),
+        "{:?}",
+        svg.texts
+    );
+    assert!(svg.has_text("e = x - x_d (mm)") && svg.has_text("t (s)"));
+    let svg = Svg::parse(&std::fs::read(dir.path().join("s-compare-tracking.svg")).expect("read"));
+    assert_eq!(svg.series(), 3, "the reference and each controller's x");
+}
+
+/// Pixel y of a horizontal 2 px line of `colour` spanning `x0..x1` (the box plot's median and
+/// whisker caps), in the order drawn.
+fn horizontal_lines(svg: &Svg, colour: &str) -> Vec<(f64, f64, f64)> {
+    svg.lines
+        .iter()
+        .filter(|(c, p)| c == colour && p.len() == 2 && p[0].1 == p[1].1)
+        .map(|(_, p)| (p[0].1, p[0].0, p[1].0))
+        .collect()
+}
+
+#[test]
+fn a_distribution_places_its_quartiles_and_takes_a_log_axis_over_decades() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    // 1..=5: median 3 halfway between the whiskers' ends 1 and 5.
+    let groups = vec![
+        ("ismc-nn".to_owned(), vec![1.0, 2.0, 3.0, 4.0, 5.0]),
+        ("pid".to_owned(), vec![2.0, 2.0, 4.0, f64::NAN]),
+    ];
+    let path = dir.path().join("d.svg");
+    let written = plot::write_distribution(&path, "e_ss per controller", "e_ss (mm)", &groups)
+        .expect("written");
+    assert_eq!(written, path);
+    let svg = Svg::parse(&std::fs::read(&path).expect("read"));
+    assert!(svg.has_text("e_ss (mm)") && svg.has_text("e_ss per controller"));
+    assert!(svg.has_text("ismc-nn (n = 5)"), "{:?}", svg.texts);
+    assert!(svg.has_text("pid (n = 3, 1 not finite)"), "{:?}", svg.texts);
+    // The median line (drawn 3 px wide) is not among the 2 px lines: the whisker caps are,
+    // at 1 and 5; the box's quartiles 2 and 4 are its rectangle.
+    let caps = horizontal_lines(&svg, SERIES_COLOURS[0]);
+    assert_eq!(caps.len(), 2, "{caps:?}");
+    let (y5, y1) = (caps[0].0, caps[1].0);
+    assert!(y1 > y5, "a larger value is higher up");
+    let source = std::fs::read_to_string(&path).expect("read");
+    let doc = roxmltree::Document::parse(&source).expect("xml");
+    let median = doc
+        .descendants()
+        .find(|n| n.has_tag_name("polyline") && n.attribute("stroke-width") == Some("3"))
+        .expect("a median line");
+    let y3: f64 = median
+        .attribute("points")
+        .and_then(|p| p.split_whitespace().next())
+        .and_then(|p| p.split_once(','))
+        .and_then(|(_, y)| y.parse().ok())
+        .expect("y");
+    assert!(
+        (y3 - (y1 + y5) / 2.0).abs() <= 1.0,
+        "median {y3} between {y1} and {y5}"
+    );
+
+    // Values over five decades: a log axis with a tick per decade.
+    let spread = vec![("sweep".to_owned(), vec![1e-6, 1e-5, 1e-3, 0.1])];
+    let path = dir.path().join("log.svg");
+    plot::write_distribution(&path, "spread", "e_ss (mm)", &spread).expect("written");
+    let svg = Svg::parse(&std::fs::read(&path).expect("read"));
+    assert!(svg.has_text("e_ss (mm), log scale"), "{:?}", svg.texts);
+    for tick in ["1e-6", "1e-4", "1e-1"] {
+        assert!(svg.has_text(tick), "{tick}: {:?}", svg.texts);
+    }
+}
+
+#[test]
+fn write_chart_takes_its_format_from_the_extension_and_refuses_others() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let chart = Chart {
+        title: "a line".to_owned(),
+        x_label: "v (mm/s)".to_owned(),
+        y_label: "F (mm/s^2)".to_owned(),
+        series: vec![Series {
+            label: "F".to_owned(),
+            points: vec![(0.0, 0.0), (1.0, 2.0)],
+        }],
+    };
+    let svg_path = dir.path().join("c.svg");
+    assert_eq!(plot::write_chart(&svg_path, &chart).expect("svg"), svg_path);
+    let svg = Svg::parse(&std::fs::read(&svg_path).expect("read"));
+    // The line rises to the right: x grows, y (downwards in SVG) shrinks.
+    let line = &svg.lines[0].1;
+    assert!(line[0].0 < line[1].0 && line[0].1 > line[1].1, "{line:?}");
+    let png_path = dir.path().join("c.png");
+    plot::write_chart(&png_path, &chart).expect("png");
+    let png = std::fs::read(&png_path).expect("read");
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+
+    let err = plot::write_chart(&dir.path().join("c.jpg"), &chart).expect_err("refused");
+    assert!(
+        err.to_string()
+            .contains("expected a file name ending in .svg or .png"),
+        "{err}"
+    );
+    let err = plot::write_chart(&dir.path().join("no/c.svg"), &chart).expect_err("refused");
+    assert!(err.to_string().contains("does not exist"), "{err}");
+    let empty = Chart {
+        series: vec![Series {
+            label: "nothing".to_owned(),
+            points: vec![(0.0, f64::NAN)],
+        }],
+        ..chart
+    };
+    let err = plot::render_chart(&empty, ImageFormat::Svg, plot::DEFAULT_SIZE).expect_err("empty");
+    assert!(err.to_string().contains("nothing to draw"), "{err}");
+    assert_eq!(sorted_names(dir.path()), ["c.png", "c.svg"]);
+}
+
+/// The README's figures of the paper scenario, redrawn as the README says, equal the committed
+/// ones byte for byte, each within 300 kB though drawn from 50 001 samples.
+#[test]
+fn the_committed_figures_are_those_the_documented_command_draws() {
+    let committed = root().join("docs/figures");
+    let readme = std::fs::read_to_string(root().join("README.md")).expect("README");
+    let command = "cargo run -p usm-cli -- run configs/paper.toml --no-trace --plot docs/figures";
+    assert!(readme.contains(command), "the README documents the command");
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out_dir: PathBuf = dir.path().join("figures");
+    let out = usm(
+        &[
+            "run",
+            "configs/paper.toml",
+            "--no-trace",
+            "--plot",
+            out_dir.to_str().expect("UTF-8 path"),
+        ],
+        &root(),
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let names = sorted_names(&out_dir);
+    assert_eq!(names.len(), 6, "{names:?}");
+    assert_eq!(
+        sorted_names(&committed),
+        names,
+        "docs/figures holds exactly these"
+    );
+    for name in &names {
+        let fresh = std::fs::read(out_dir.join(name)).expect("fresh");
+        let old = std::fs::read(committed.join(name)).expect("committed");
+        assert!(
+            fresh == old,
+            "docs/figures/{name} is stale: regenerate it with `{command}`"
+        );
+        assert!(fresh.len() < 300_000, "{name}: {} bytes", fresh.len());
+        assert!(
+            readme.contains(&format!("](docs/figures/{name})")),
+            "README embeds {name}"
+        );
+    }
+}
