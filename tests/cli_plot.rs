@@ -394,6 +394,47 @@ fn compare_plot_overlays_the_controllers() {
     assert!(svg.has_text("e = x - x_d (mm)") && svg.has_text("t (s)"));
     let svg = Svg::parse(&std::fs::read(dir.path().join("s-compare-tracking.svg")).expect("read"));
     assert_eq!(svg.series(), 3, "the reference and each controller's x");
+
+    // With t_settle inside the run, the error from then on too: samples k = 51..=100 of the
+    // 101 (t = k 1e-4 s >= 0.00505 s), against all 101 in the whole error.
+    let out = usm(
+        &[
+            "compare",
+            "s.toml",
+            "--controllers",
+            "ismc-nn,ismc",
+            "--plot",
+            "settled",
+            "--set",
+            "metrics.t_settle=0.00505",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let settled = dir.path().join("settled");
+    assert_eq!(
+        sorted_names(&settled).len(),
+        4,
+        "{:?}",
+        sorted_names(&settled)
+    );
+    let whole = Svg::parse(&std::fs::read(settled.join("s-compare-error.svg")).expect("read"));
+    let late =
+        Svg::parse(&std::fs::read(settled.join("s-compare-error-settled.svg")).expect("read"));
+    assert!(
+        late.has_text("s: tracking error from t = 0.00505 s (the e_ss window)"),
+        "{:?}",
+        late.texts
+    );
+    let data = |svg: &Svg| -> Vec<usize> {
+        svg.lines
+            .iter()
+            .filter(|l| l.1.len() > 2)
+            .map(|l| l.1.len())
+            .collect()
+    };
+    assert_eq!(data(&whole), [101, 101]);
+    assert_eq!(data(&late), [50, 50]);
 }
 
 /// Pixel y of a horizontal 2 px line of `colour` spanning `x0..x1` (the box plot's median and

@@ -108,6 +108,28 @@ fn padded_range(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
     Some((lo - pad, hi + pad))
 }
 
+/// Tick labels for an axis from `lo` to `hi`: fixed-point with as many decimals as a tenth of
+/// the span needs, or scientific notation where the values are below 1e-3 or from 1e5 (where
+/// fixed-point would print 0.0 for every tick of a micrometre error, or too many digits).
+fn tick_format(lo: f64, hi: f64) -> impl Fn(&f64) -> String {
+    let step = (hi - lo) / 10.0;
+    let mag = lo.abs().max(hi.abs());
+    let sci = !(1e-3..1e5).contains(&mag);
+    let step_exp = step.log10().floor();
+    move |v: &f64| {
+        if v.abs() < step * 1e-6 {
+            return "0".to_owned();
+        }
+        if sci {
+            let digits = (mag.log10().floor() - step_exp).clamp(0.0, 10.0) as usize;
+            format!("{v:.digits$e}")
+        } else {
+            let digits = (-step_exp).clamp(0.0, 10.0) as usize;
+            format!("{v:.digits$}")
+        }
+    }
+}
+
 /// The line chart's bytes.
 pub(super) fn chart(
     chart: &Chart,
@@ -130,6 +152,7 @@ pub(super) fn chart(
     let mut y_range =
         padded_range(finite().map(|p| p.1)).ok_or_else(|| empty("no series has a finite point"))?;
     let legend = chart.series.len() > 1;
+    let x_format = tick_format(x_range.0, x_range.1);
     if legend {
         // Headroom above the data for the legend (some 20 px a line), so that it hides none.
         let legend_px = 20.0 * chart.series.len() as f64 + 20.0;
@@ -137,6 +160,7 @@ pub(super) fn chart(
         let frac = (legend_px / plot_px).min(0.5);
         y_range.1 += (y_range.1 - y_range.0) * frac / (1.0 - frac);
     }
+    let y_format = tick_format(y_range.0, y_range.1);
     // The data's own x range (not padded) sets the columns of the decimation.
     let data_x = finite().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
         (lo.min(p.0), hi.max(p.0))
@@ -169,6 +193,8 @@ pub(super) fn chart(
                 cc.configure_mesh()
                     .x_desc(chart.x_label.as_str())
                     .y_desc(chart.y_label.as_str())
+                    .x_label_formatter(&x_format)
+                    .y_label_formatter(&y_format)
                     .label_style((FAMILY, 14))
                     .axis_desc_style((FAMILY, 16))
                     .light_line_style(RGBColor(238, 238, 238))
@@ -275,18 +301,14 @@ pub(super) fn distribution(
             String::new()
         }
     };
+    let linear = tick_format(y0, y1);
     let y_format = |v: &f64| {
         if log && (v - v.round()).abs() < 1e-9 {
             format!("1e{}", v.round() as i32)
         } else if log {
             format!("{:.1e}", 10f64.powf(*v))
         } else {
-            plotters::data::float::FloatPrettyPrinter {
-                allow_scientific: true,
-                min_decimal: 1,
-                max_decimal: 5,
-            }
-            .print(*v)
+            linear(v)
         }
     };
     let y_desc = if log {
@@ -310,6 +332,8 @@ pub(super) fn distribution(
                     .disable_x_mesh()
                     .x_labels(n)
                     .y_labels(y_labels)
+                    // Linear subdivisions of a decade would mislead.
+                    .max_light_lines(if log { 0 } else { 4 })
                     .x_label_formatter(&name_at)
                     .y_label_formatter(&y_format)
                     .y_desc(y_desc.as_str())
@@ -348,4 +372,33 @@ pub(super) fn distribution(
         };
     }
     render(title, format, size, paint!(), paint!())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Labels by hand: a tenth of the span sets the decimals; below 1e-3, scientific.
+    #[test]
+    fn tick_labels_keep_the_digits_that_tell_ticks_apart() {
+        let f = tick_format(0.0, 5.0);
+        assert_eq!(
+            (f(&2.5), f(&0.0), f(&-1.0)),
+            ("2.5".into(), "0".into(), "-1.0".into())
+        );
+        let f = tick_format(-0.0034, 0.0045);
+        assert_eq!(f(&-0.0025), "-0.0025");
+        let f = tick_format(-7e-5, 1.1e-4);
+        assert_eq!((f(&6e-5), f(&-2e-5)), ("6.0e-5".into(), "-2.0e-5".into()));
+        let f = tick_format(0.0, 2e5);
+        assert_eq!(f(&150_000.0), "1.5e5");
+    }
+
+    #[test]
+    fn a_single_value_gets_a_range_around_it() {
+        assert_eq!(padded_range([2.0, 2.0].into_iter()), Some((1.8, 2.2)));
+        assert_eq!(padded_range([0.0].into_iter()), Some((-1e-12, 1e-12)));
+        assert_eq!(padded_range([f64::NAN].into_iter()), None);
+        assert_eq!(padded_range([0.0, 10.0].into_iter()), Some((-0.5, 10.5)));
+    }
 }

@@ -2,7 +2,8 @@
 //!
 //! A trace's figures are written as `DIR/<stem>-<figure>.<ext>`, `<figure>` one of
 //! [`Figure::name`]: `tracking`, `error`, `control`, `friction`, `weights`, `km`; a comparison's
-//! as `DIR/<stem>-compare-error.<ext>`, `-compare-tracking` and `-compare-control`.
+//! as `DIR/<stem>-compare-error.<ext>`, `-compare-error-settled`, `-compare-tracking` and
+//! `-compare-control`.
 
 use std::path::{Path, PathBuf};
 
@@ -192,9 +193,14 @@ pub fn trace_figure_paths(dir: &Path, stem: &str, format: ImageFormat) -> Vec<Pa
 }
 
 /// The names of a comparison's figures, after `<stem>-`.
-const COMPARISON: [&str; 3] = ["compare-error", "compare-tracking", "compare-control"];
+const COMPARISON: [&str; 4] = [
+    "compare-error",
+    "compare-error-settled",
+    "compare-tracking",
+    "compare-control",
+];
 
-/// The files [`write_comparison`] writes for `stem` in `dir`.
+/// The files [`write_comparison`] may write for `stem` in `dir`.
 pub fn comparison_paths(dir: &Path, stem: &str, format: ImageFormat) -> Vec<PathBuf> {
     COMPARISON
         .into_iter()
@@ -273,9 +279,12 @@ fn write_charts(
 }
 
 /// The figures of a comparison of controllers, one trace each (in the order given): their
-/// errors e (mm) overlaid, their positions x with the reference x_d (mm), and their controls
-/// u (V), against t (s); written into `dir` as `<stem>-compare-error.<ext>`,
-/// `<stem>-compare-tracking.<ext>` and `<stem>-compare-control.<ext>`, all together or none.
+/// errors e (mm) overlaid, the same from the scenario's `metrics.t_settle` on (the window of
+/// e_ss, where the transient no longer hides the steady state; left out when the run ends
+/// before it), their positions x with the reference x_d (mm), and their controls u (V),
+/// against t (s); written into `dir` as `<stem>-compare-error.<ext>`,
+/// `<stem>-compare-error-settled.<ext>`, `<stem>-compare-tracking.<ext>` and
+/// `<stem>-compare-control.<ext>`, all together or none.
 pub fn write_comparison(
     traces: &[TraceFile],
     dir: &Path,
@@ -291,10 +300,14 @@ pub fn write_comparison(
         });
     };
     let (name, _) = names(first);
-    let per = |y: fn(&TraceStep) -> f64| -> Vec<Series> {
+    let per = |y: fn(&TraceStep) -> f64, from: f64| -> Vec<Series> {
         traces
             .iter()
-            .map(|t| series(&names(t).1, &t.steps, |s| Some(y(s))))
+            .map(|t| {
+                let steps: Vec<TraceStep> =
+                    t.steps.iter().filter(|s| s.t >= from).cloned().collect();
+                series(&names(t).1, &steps, |s| Some(y(s)))
+            })
             .collect()
     };
     let chart = |what: &str, y_label: &str, series: Vec<Series>| Chart {
@@ -303,13 +316,38 @@ pub fn write_comparison(
         y_label: y_label.to_owned(),
         series,
     };
+    let start = f64::NEG_INFINITY;
     let mut tracking = vec![series("x_d (reference)", &first.steps, |s| Some(s.x_ref))];
-    tracking.extend(per(|s| s.x));
-    let charts = comparison_paths(dir, stem, format).into_iter().zip([
-        chart("tracking error", "e = x - x_d (mm)", per(|s| s.e)),
+    tracking.extend(per(|s| s.x, start));
+    let error_label = "e = x - x_d (mm)";
+    let paths = comparison_paths(dir, stem, format);
+    let mut charts = vec![(
+        paths[0].clone(),
+        chart("tracking error", error_label, per(|s| s.e, start)),
+    )];
+    let settle = first
+        .scenario
+        .get("metrics")
+        .and_then(|m| m.get("t_settle"))
+        .and_then(serde_json::Value::as_f64)
+        .filter(|&t| t > 0.0 && traces.iter().all(|tr| tr.steps.iter().any(|s| s.t >= t)));
+    if let Some(t_settle) = settle {
+        charts.push((
+            paths[1].clone(),
+            chart(
+                &format!("tracking error from t = {t_settle} s (the e_ss window)"),
+                error_label,
+                per(|s| s.e, t_settle),
+            ),
+        ));
+    }
+    charts.push((
+        paths[2].clone(),
         chart("tracking", "position (mm)", tracking),
-        chart("control", "u (V)", per(|s| s.u)),
-    ]);
-    let charts = charts.collect();
+    ));
+    charts.push((
+        paths[3].clone(),
+        chart("control", "u (V)", per(|s| s.u, start)),
+    ));
     write_charts(charts, format, size, inputs)
 }
