@@ -125,6 +125,8 @@ pub fn write_all(files: Vec<(PathBuf, Vec<u8>)>) -> Result<Vec<PathBuf>, PlotErr
         }
         temp.write_all(&bytes).map_err(io)?;
         temp.flush().map_err(io)?;
+        // On the disk before it takes the final name, as a trace is.
+        temp.as_file().sync_all().map_err(io)?;
         staged.push((given, final_path, mode.is_some(), temp.into_temp_path()));
     }
     let mut done: Vec<(PathBuf, bool)> = Vec::with_capacity(staged.len());
