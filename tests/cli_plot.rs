@@ -515,6 +515,23 @@ fn write_chart_takes_its_format_from_the_extension_and_refuses_others() {
     // The line rises to the right: x grows, y (downwards in SVG) shrinks.
     let line = &svg.lines[0].1;
     assert!(line[0].0 < line[1].0 && line[0].1 > line[1].1, "{line:?}");
+    // A missing value breaks the line: two polylines, the points either side of the gap.
+    let gap = Chart {
+        series: vec![Series {
+            label: "F".to_owned(),
+            points: vec![
+                (0.0, 0.0),
+                (1.0, 1.0),
+                (2.0, f64::NAN),
+                (3.0, 1.0),
+                (4.0, 0.0),
+            ],
+        }],
+        ..chart.clone()
+    };
+    let svg = Svg::parse(&plot::render_chart(&gap, ImageFormat::Svg, (400, 300)).expect("svg"));
+    let counts: Vec<usize> = svg.lines.iter().map(|l| l.1.len()).collect();
+    assert_eq!(counts, [2, 2]);
     let png_path = dir.path().join("c.png");
     plot::write_chart(&png_path, &chart).expect("png");
     let png = std::fs::read(&png_path).expect("read");

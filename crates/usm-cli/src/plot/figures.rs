@@ -351,3 +351,68 @@ pub fn write_comparison(
     ));
     write_charts(charts, format, size, inputs)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn trace(controller: &str, steps: Vec<TraceStep>) -> TraceFile {
+        TraceFile {
+            scenario: serde_json::json!({ "name": "t", "controller": { "kind": controller } }),
+            steps,
+            metrics: None,
+        }
+    }
+
+    fn step(k: u32) -> TraceStep {
+        TraceStep {
+            t: f64::from(k) * 0.1,
+            u: 1.0,
+            u_cmd: 1.0,
+            ..TraceStep::default()
+        }
+    }
+
+    #[test]
+    fn a_trace_without_network_values_has_no_network_figures() {
+        let t = trace("pid", (0..3).map(step).collect());
+        for (figure, missing) in [
+            (Figure::Friction, "F_NN"),
+            (Figure::Weights, "weights W"),
+            (Figure::Km, "km"),
+        ] {
+            let reason = trace_chart(&t, figure).expect_err("none");
+            assert!(
+                reason.starts_with("pid has no") && reason.contains(missing),
+                "{reason}"
+            );
+        }
+        assert_eq!(available(&t), ["tracking", "error", "control"]);
+    }
+
+    /// One series per weight, as many as the longest W; a sample without W is a gap.
+    #[test]
+    fn weights_are_one_series_each() {
+        let mut steps: Vec<TraceStep> = (0..3).map(step).collect();
+        steps[0].w = Some(vec![1.0, 2.0]);
+        steps[2].w = Some(vec![3.0, 4.0]);
+        let chart = trace_chart(&trace("ismc-nn", steps), Figure::Weights).expect("W");
+        let labels: Vec<&str> = chart.series.iter().map(|s| s.label.as_str()).collect();
+        assert_eq!(labels, ["W_1", "W_2"]);
+        assert_eq!(chart.series[1].points[2], (0.2, 4.0));
+        assert!(chart.series[0].points[1].1.is_nan());
+        assert_eq!(chart.title, "t, ismc-nn: network weights");
+    }
+
+    /// The command is drawn beside the applied control only where the actuator changed it.
+    #[test]
+    fn the_command_is_drawn_where_it_differs_from_the_control() {
+        let mut steps: Vec<TraceStep> = (0..3).map(step).collect();
+        let plain = trace_chart(&trace("pid", steps.clone()), Figure::Control).expect("u");
+        assert_eq!(plain.series.len(), 1);
+        steps[1].u_cmd = 5.0;
+        let limited = trace_chart(&trace("pid", steps), Figure::Control).expect("u");
+        assert_eq!(limited.series.len(), 2);
+        assert_eq!(limited.series[1].points[1], (0.1, 5.0));
+    }
+}
