@@ -274,7 +274,7 @@ fn bad_inputs_are_refused_with_their_reason_and_nothing_is_written() {
     let out = usm(&["plot", "s.mcap", "--size", "100x5000"], d);
     assert_eq!(out.status.code(), Some(2));
     assert!(
-        text(&out.stderr).contains("each from 200 to 8000"),
+        text(&out.stderr).contains("each from 200 to 4000"),
         "{}",
         text(&out.stderr)
     );

@@ -40,7 +40,8 @@ type Segment = Vec<(f64, f64)>;
 
 type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
 
-/// Draws with `paint` on a backend of `format` at `size` and returns the file's bytes.
+/// Draws with `paint_svg` or `paint_png` (the same drawing, for either backend) in `format` at
+/// `size` (pixels) and returns the file's bytes.
 fn render(
     title: &str,
     format: ImageFormat,

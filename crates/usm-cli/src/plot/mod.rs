@@ -30,8 +30,9 @@ pub use figures::{
 /// user units).
 pub const DEFAULT_SIZE: (u32, u32) = (900, 500);
 
-/// The smallest and largest width or height of a figure (pixels).
-pub const SIZE_LIMITS: (u32, u32) = (200, 8000);
+/// The smallest and largest width or height of a figure (pixels; a PNG of the largest is drawn
+/// in 48 MB of memory).
+pub const SIZE_LIMITS: (u32, u32) = (200, 4000);
 
 /// One line of a [`Chart`]: its legend text and its points `(x, y)` in the chart's units. A
 /// point whose `y` is not finite breaks the line there (a value missing at that sample).
