@@ -120,7 +120,7 @@ fn plot_draws_every_figure_of_an_ismc_nn_trace_with_its_series_and_labelled_axes
         (
             "friction",
             "friction (mm/s^2)",
-            vec!["F (true friction)", "F_NN = W.Phi (network)"],
+            vec!["F (true friction)", "W.Phi sign(v) (network)"],
         ),
         ("weights", "W (mm/s^2)", vec!["W_1", "W_2", "W_3"]),
         ("km", "km (mm/s^2)", vec![]),

@@ -19,8 +19,8 @@ pub enum Figure {
     Error,
     /// Control u (V) against t (s), and the command before the actuator where it differs.
     Control,
-    /// True friction F and the network's estimate F_NN = W.Phi of eq. (19) (mm/s^2) against
-    /// t (s) (Fig. 6); ISMC-NN only.
+    /// True friction F and the network's estimate of it, W.Phi sign(v) as it enters the
+    /// control law (22) (mm/s^2), against t (s) (Fig. 6); ISMC-NN only.
     Friction,
     /// Network weights W (mm/s^2), one line per weight, against t (s) (Fig. 7); ISMC-NN only.
     Weights,
@@ -54,6 +54,17 @@ impl Figure {
 
 /// The axis label of time.
 const TIME: &str = "t (s)";
+
+/// sign(v) as the controller takes it: 1, -1, or 0 at rest.
+fn sign(v: f64) -> f64 {
+    if v > 0.0 {
+        1.0
+    } else if v < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
 
 fn series(label: &str, steps: &[TraceStep], y: impl Fn(&TraceStep) -> Option<f64>) -> Series {
     Series {
@@ -116,12 +127,29 @@ pub fn trace_chart(trace: &TraceFile, figure: Figure) -> Result<Chart, String> {
             if steps.iter().all(|s| s.f_nn.is_none()) {
                 return Err(format!("{controller} has no network estimate F_NN"));
             }
+            // The network's estimate of F is its output times the sign of the velocity it was
+            // evaluated on, as it enters the control law (22): the reference velocity, or the
+            // feedback velocity (the estimate where the controller estimates one).
+            let on_reference = trace
+                .scenario
+                .pointer("/controller/ismc-nn/friction_velocity")
+                .and_then(serde_json::Value::as_str)
+                == Some("reference");
+            let velocity = |s: &TraceStep| {
+                if on_reference {
+                    s.v_ref
+                } else {
+                    s.v_est.unwrap_or(s.v)
+                }
+            };
             chart(
                 "friction and its estimate",
                 "friction (mm/s^2)",
                 vec![
                     series("F (true friction)", steps, |s| Some(s.friction)),
-                    series("F_NN = W.Phi (network)", steps, |s| s.f_nn),
+                    series("W.Phi sign(v) (network)", steps, |s| {
+                        s.f_nn.map(|f| f * sign(velocity(s)))
+                    }),
                 ],
             )
         }
@@ -388,6 +416,28 @@ mod tests {
             );
         }
         assert_eq!(available(&t), ["tracking", "error", "control"]);
+    }
+
+    /// The network's estimate is F_NN signed by the velocity the controller evaluated it on:
+    /// the feedback velocity (the estimate where there is one), or the reference velocity.
+    #[test]
+    fn the_friction_estimate_takes_the_sign_of_the_velocity_used() {
+        let mut steps: Vec<TraceStep> = (0..3).map(step).collect();
+        for (s, (v, v_ref)) in steps.iter_mut().zip([(2.0, -1.0), (-2.0, 1.0), (0.0, 1.0)]) {
+            s.v = v;
+            s.v_ref = v_ref;
+            s.f_nn = Some(1.5);
+        }
+        steps[1].v_est = Some(3.0);
+        let y = |t: &TraceFile| -> Vec<f64> {
+            let chart = trace_chart(t, Figure::Friction).expect("a network");
+            chart.series[1].points.iter().map(|p| p.1).collect()
+        };
+        assert_eq!(y(&trace("ismc-nn", steps.clone())), [1.5, 1.5, 0.0]);
+        let mut on_reference = trace("ismc-nn", steps);
+        on_reference.scenario["controller"]["ismc-nn"] =
+            serde_json::json!({ "friction_velocity": "reference" });
+        assert_eq!(y(&on_reference), [-1.5, 1.5, 1.5]);
     }
 
     /// One series per weight, as many as the longest W; a sample without W is a gap.

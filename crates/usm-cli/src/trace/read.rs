@@ -28,6 +28,8 @@ pub struct TraceStep {
     pub v: f64,
     /// Measured position (mm), `None` when no measurement arrived.
     pub x_meas: Option<f64>,
+    /// The controller's velocity estimate (mm/s), when it estimates one.
+    pub v_est: Option<f64>,
     /// Tracking error `e = x - x_d` of eq. (7) (mm).
     pub e: f64,
     /// The control applied to the plant (V).
