@@ -578,8 +578,20 @@ fn the_committed_figures_are_those_the_documented_command_draws() {
         &root(),
     );
     assert!(out.status.success(), "{}", text(&out.stderr));
+    // Fig. 4: the fit, drawn by its own documented command.
+    let fit_command = "cargo run -p usm-cli -- fit --plot docs/figures/fit.svg";
+    assert!(
+        readme.contains(fit_command),
+        "the README documents the fit's command"
+    );
+    let fit_path = out_dir.join("fit.svg");
+    let out = usm(
+        &["fit", "--plot", fit_path.to_str().expect("UTF-8 path")],
+        &root(),
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
     let names = sorted_names(&out_dir);
-    assert_eq!(names.len(), 6, "{names:?}");
+    assert_eq!(names.len(), 7, "{names:?}");
     assert_eq!(
         sorted_names(&committed),
         names,
@@ -590,12 +602,67 @@ fn the_committed_figures_are_those_the_documented_command_draws() {
         let old = std::fs::read(committed.join(name)).expect("committed");
         assert!(
             fresh == old,
-            "docs/figures/{name} is stale: regenerate it with `{command}`"
+            "docs/figures/{name} is stale: regenerate it with `{command}` and `{fit_command}`"
         );
         assert!(fresh.len() < 300_000, "{name}: {} bytes", fresh.len());
         assert!(
             readme.contains(&format!("](docs/figures/{name})")),
             "README embeds {name}"
         );
+    }
+}
+
+/// `fit --plot FILE` (Fig. 4): the friction model against the least-squares and the paper's
+/// networks, against t on the default signal and against v on a range; the JSON on stdout stays
+/// one document, and a bad figure name is refused before anything is computed.
+#[test]
+fn fit_plot_draws_the_friction_against_the_networks() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = usm(&["fit", "--plot", "fig4.svg"], dir.path());
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(text(&out.stderr).contains("figure: fig4.svg"));
+    let svg = Svg::parse(&std::fs::read(dir.path().join("fig4.svg")).expect("the figure"));
+    for label in [
+        "t (s)",
+        "friction (mm/s^2)",
+        "F (friction model)",
+        "least squares, 3 nodes, v_s = 1.000 mm/s",
+        "paper's W = [2, -2.68, 2.05]",
+    ] {
+        assert!(svg.has_text(label), "{label}: {:?}", svg.texts);
+    }
+    assert_eq!(svg.series(), 3);
+
+    let out = usm(
+        &[
+            "fit",
+            "--range=-2,2",
+            "--nodes",
+            "4",
+            "--json",
+            "--plot",
+            "r.png",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert_eq!(json_stdout(&out)["nodes"], 4);
+    let png = std::fs::read(dir.path().join("r.png")).expect("the PNG");
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    let out = usm(&["fit", "--range=-2,2", "--plot", "r.svg"], dir.path());
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let svg = Svg::parse(&std::fs::read(dir.path().join("r.svg")).expect("the figure"));
+    assert!(svg.has_text("v (mm/s)"), "{:?}", svg.texts);
+
+    for (bad, code) in [("fig.txt", 2), ("missing/fig.svg", 1)] {
+        let out = usm(&["fit", "--plot", bad], dir.path());
+        assert_eq!(
+            out.status.code(),
+            Some(code),
+            "{bad}: {}",
+            text(&out.stderr)
+        );
+        assert!(out.stdout.is_empty(), "{bad}: nothing computed nor printed");
+        assert!(!dir.path().join(bad).exists());
     }
 }

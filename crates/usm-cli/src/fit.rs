@@ -936,6 +936,57 @@ fn sig(x: f64) -> String {
     }
 }
 
+/// The figure of a fit (Fig. 4): the friction model against the least-squares network, the
+/// paper's network and, for a traced run, the network it learned (mm/s^2). Against the time
+/// t (s) of the signal v = sin(2 pi t) (as Fig. 4), or against the velocity v (mm/s), in
+/// increasing order, for a velocity range or the velocities of a run.
+pub fn chart(o: &FitOutcome) -> crate::plot::Chart {
+    use crate::plot::{Chart, Series};
+    let r = &o.report;
+    let by_time = r.times.as_ref().filter(|_| o.learned.is_none());
+    // The points' order along the x axis: as computed for a signal, by velocity otherwise.
+    let mut order: Vec<usize> = (0..r.velocities.len()).collect();
+    if by_time.is_none() {
+        order.sort_by(|&a, &b| r.velocities[a].total_cmp(&r.velocities[b]));
+    }
+    let x = |k: usize| by_time.map_or(r.velocities[k], |t| t[k]);
+    let series = |label: String, y: &[f64]| Series {
+        label,
+        points: order.iter().map(|&k| (x(k), y[k])).collect(),
+    };
+    let mut lines = vec![
+        series("F (friction model)".to_owned(), &r.friction),
+        series(
+            format!(
+                "least squares, {} nodes, v_s = {} mm/s",
+                o.fit.weights.len(),
+                sig(o.fit.vs)
+            ),
+            &r.network,
+        ),
+    ];
+    if let Some(paper) = &r.paper_network {
+        lines.push(series("paper's W = [2, -2.68, 2.05]".to_owned(), paper));
+    }
+    if let (Some(learned), Some((controller, _))) = (&r.learned_network, &o.learned) {
+        lines.push(series(
+            format!("learned by {controller} (final W)"),
+            learned,
+        ));
+    }
+    Chart {
+        title: format!("{}: friction and the network", o.friction_source),
+        x_label: if by_time.is_some() {
+            "t (s)"
+        } else {
+            "v (mm/s)"
+        }
+        .to_owned(),
+        y_label: "friction (mm/s^2)".to_owned(),
+        series: lines,
+    }
+}
+
 /// The fit's report as text: the networks side by side.
 pub fn text(o: &FitOutcome) -> String {
     let mut s = format!(

@@ -190,6 +190,9 @@ enum Command {
         /// Print the fit as JSON on stdout, for scripts.
         #[arg(long)]
         json: bool,
+        /// Draw the friction against the networks (Fig. 4) into this file (.svg or .png).
+        #[arg(long, value_name = "FILE.svg")]
+        plot: Option<PathBuf>,
         /// Override a field of SCENARIO (repeatable).
         #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
         set: Vec<Override>,
@@ -349,6 +352,7 @@ fn execute(command: Command, stop: &AtomicBool) -> Result<(), Failure> {
             range,
             from,
             json,
+            plot,
             set,
         } => {
             let args = usm_cli::fit::FitArgs {
@@ -359,15 +363,33 @@ fn execute(command: Command, stop: &AtomicBool) -> Result<(), Failure> {
                 range: *range,
                 from: from.clone(),
             };
+            // The figure's path and format are checked before the fit is computed.
+            if let Some(path) = plot {
+                let inputs: Vec<(&str, &Path)> =
+                    [("the scenario", &args.scenario), ("the trace", &args.from)]
+                        .into_iter()
+                        .filter_map(|(what, p)| p.as_deref().map(|p| (what, p)))
+                        .collect();
+                plot_cmd::check_figure_path(path, &inputs)?;
+            }
             let outcome = usm_cli::fit::run(&args).map_err(|e| Failure {
                 code: e.code,
                 message: e.message,
             })?;
-            return if *json {
-                emit(&format!("{:#}\n", usm_cli::fit::json(&outcome)), false)
+            let figure = plot
+                .as_deref()
+                .map(|path| plot_cmd::write_figure(path, &usm_cli::fit::chart(&outcome)))
+                .transpose()?;
+            if *json {
+                emit(&format!("{:#}\n", usm_cli::fit::json(&outcome)), false)?;
             } else {
-                emit(&usm_cli::fit::text(&outcome), false)
-            };
+                emit(&usm_cli::fit::text(&outcome), false)?;
+            }
+            // On stderr: stdout holds the fit alone (its JSON parses as one document).
+            if let Some(path) = figure {
+                note(&format!("figure: {}", path.display()));
+            }
+            return Ok(());
         }
         Command::Schema => return emit(&usm_cli::schema::scenario_schema_text(), false),
         Command::Plot {

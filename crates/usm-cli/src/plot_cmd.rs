@@ -46,6 +46,18 @@ fn read_failure(err: ReadTraceError) -> Failure {
     }
 }
 
+/// Checks a figure file given to `flag` (e.g. "fit --plot") before anything is computed: its
+/// format and folder, and that it overwrites none of `inputs`.
+pub(crate) fn check_figure_path(path: &Path, inputs: &[(&str, &Path)]) -> Result<(), Failure> {
+    plot::files::check_target(path).map_err(plot_failure)?;
+    plot::files::check_inputs(&[path.to_owned()], inputs).map_err(plot_failure)
+}
+
+/// Writes one figure, whole or not at all; returns the path written.
+pub(crate) fn write_figure(path: &Path, chart: &plot::Chart) -> Result<PathBuf, Failure> {
+    plot::write_chart(path, chart).map_err(plot_failure)
+}
+
 /// A folder for figures, checked before anything runs: an existing folder, or a new name in
 /// an existing one (created when the figures are written, and removed again if none is).
 pub(crate) struct PlotDir {

@@ -55,6 +55,13 @@ pub fn check_inputs(outputs: &[PathBuf], inputs: &[(&str, &Path)]) -> Result<(),
     Ok(())
 }
 
+/// Checks, before the work that draws it, that a figure can be written at `path`: a `.svg`
+/// or `.png` name in an existing folder, a regular file or a new name.
+pub fn check_target(path: &Path) -> Result<(), PlotError> {
+    super::ImageFormat::from_path(path)?;
+    target(path).map(|_| ())
+}
+
 /// Checks that a figure can be written at `path`: its folder exists, and the path is a regular
 /// file or a new name (its links followed). Returns the final file and whether it exists.
 fn target(path: &Path) -> Result<(PathBuf, Option<u32>), PlotError> {
