@@ -251,6 +251,51 @@ pub struct Scenario<const N: usize> {
     /// `[metrics]`: scoring.
     #[serde(default)]
     pub metrics: MetricsConfig,
+    /// `[sweep]`: the Monte Carlo or grid study `usm-cli sweep` runs on this scenario; ignored
+    /// by `run`, `compare` and `analyze`; default none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sweep: Option<SweepSection>,
+}
+
+/// `[sweep]`: what `usm-cli sweep` varies and how often (its flags override each key).
+///
+/// ```toml
+/// [sweep]
+/// samples = 64                 # Monte Carlo samples
+/// seed = 1                     # seeds the draws of the parameters (not the scenario's noise)
+/// controllers = "ismc-nn, ismc, pid"
+///
+/// [sweep.vary]                 # key path = distribution
+/// "plant.b0" = "uniform(-20%, +20%)"      # +/-20 % of the scenario's value
+/// "plant.friction.alpha0" = "normal(250, 50)"
+/// "controller.ismc-nn.k1" = "[5, 10, 20]"
+/// ```
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SweepSection {
+    /// Number of Monte Carlo samples (dimensionless), >= 1; default 100. With `grid = true`
+    /// the samples are the lists' Cartesian product, and a `samples` given must equal its size.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub samples: Option<u64>,
+    /// Seed of the parameters' draws (dimensionless); default 0. Sample `i`'s values depend on
+    /// this seed and `i` only; the scenario's own `seed` still drives its noise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+    /// The controllers each sample runs under, as one text of names separated by commas
+    /// (`"ismc-nn, ismc, pid"`, as `--controllers` takes them); default: every one the scenario
+    /// has settings for, `controller.kind` first (as `compare`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub controllers: Option<String>,
+    /// Enumerate every combination of the listed values instead of drawing at random; default
+    /// false. Every distribution must then be a list.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grid: Option<bool>,
+    /// The varied settings: key path (as `--set` takes it) = distribution, one of
+    /// `uniform(a, b)`, `normal(mean, std)`, `log-uniform(a, b)` (0 < a <= b) or a list
+    /// `[v1, v2, ...]`, in the key's own unit; bounds written with `%` (`uniform(-20%, +20%)`,
+    /// `[-10%, 0%, 10%]`) are relative: the scenario's value times (1 + x/100). Default none.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub vary: std::collections::BTreeMap<String, String>,
 }
 
 impl<const N: usize> Scenario<N> {
