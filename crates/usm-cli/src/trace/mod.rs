@@ -18,11 +18,13 @@ mod csv_file;
 mod mcap_file;
 mod pending;
 pub mod read;
+mod whole;
 mod writer;
 
 pub use csv_file::{CsvTrace, STDOUT};
 pub use mcap_file::{McapTrace, encode_step};
 pub use pending::final_path;
+pub use whole::WholeFile;
 pub use writer::{CompletedTrace, TraceWriter, Written, commit_together};
 
 use std::path::PathBuf;
