@@ -8,5 +8,6 @@ pub mod report;
 pub mod runner;
 pub mod scenario;
 pub mod schema;
+pub mod sweep;
 pub mod trace;
 pub mod warnings;

@@ -128,6 +128,14 @@ enum Command {
         #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
         set: Vec<Override>,
     },
+    /// Run a scenario over many samples of its uncertain settings (Monte Carlo or a grid),
+    /// under several controllers, and print percentiles of their metrics and how often each
+    /// wins.
+    #[command(after_help = usm_cli::sweep::cli::SWEEP_HELP)]
+    Sweep(usm_cli::sweep::cli::SweepArgs),
+    /// Join the CSV files of a sweep's shards into the file the whole sweep writes.
+    #[command(after_help = usm_cli::sweep::cli::MERGE_HELP)]
+    Merge(usm_cli::sweep::cli::MergeArgs),
     /// Print the JSON Schema of a scenario file (what configs/scenario.schema.json holds).
     #[command(
         after_help = "Example:\n  usm-cli schema > configs/scenario.schema.json\n\nA scenario file whose first line is `#:schema ./scenario.schema.json` is completed and\nchecked as it is typed by editors that read Taplo's directive (VS Code's Even Better TOML)."
@@ -277,6 +285,20 @@ fn execute(command: Command, stop: &AtomicBool) -> Result<(), Failure> {
         | Command::Check { scenario, set, .. }
         | Command::Analyze { scenario, set, .. } => (scenario.clone(), set.clone()),
         Command::Schema => return emit(&usm_cli::schema::scenario_schema_text(), false),
+        Command::Sweep(args) => {
+            let args = args.clone();
+            return emit(
+                &usm_cli::sweep::cli::sweep(args, stop).map_err(sweep_failure)?,
+                false,
+            );
+        }
+        Command::Merge(args) => {
+            let args = args.clone();
+            return emit(
+                &usm_cli::sweep::cli::merge(args).map_err(sweep_failure)?,
+                false,
+            );
+        }
         Command::Describe { path } => {
             let text =
                 usm_cli::schema::describe(path.as_deref().unwrap_or("")).map_err(Failure::usage)?;
@@ -304,6 +326,20 @@ fn execute(command: Command, stop: &AtomicBool) -> Result<(), Failure> {
     };
     parse::parse(&bytes, Format::from_path(&path), &set, task)
         .map_err(|e| Failure::scenario(e, &path))?
+}
+
+/// The exit status of a failed sweep or merge: 2 bad input, 1 I/O, 128 + the signal.
+fn sweep_failure(err: usm_cli::sweep::SweepError) -> Failure {
+    use usm_cli::sweep::SweepError;
+    let code = match &err {
+        SweepError::Usage(_) => 2,
+        SweepError::Io(_) => 1,
+        SweepError::Interrupted(_) => signal_status(),
+    };
+    Failure {
+        code,
+        message: err.to_string(),
+    }
 }
 
 /// A command, to be carried out on the parsed scenario.
@@ -545,7 +581,9 @@ impl WithScenario for Task<'_> {
                     }),
                 }
             }
-            Command::Schema | Command::Describe { .. } => Ok(()),
+            Command::Schema | Command::Describe { .. } | Command::Sweep(_) | Command::Merge(_) => {
+                Ok(())
+            }
             Command::Analyze {
                 controller, json, ..
             } => {

@@ -1,0 +1,282 @@
+//! The `sweep` and `merge` subcommands' arguments and what they do, for the binary: it parses
+//! the arguments, calls [`sweep`] or [`merge`] and prints the text returned.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::time::{Duration, Instant};
+
+use crate::parse::{self, Format, Override};
+use crate::scenario::ControllerKind;
+use crate::trace::WholeFile;
+
+use super::{Plan, Shard, SweepError, SweepFlags, shard_from_env};
+
+/// `usm-cli sweep`'s arguments.
+#[derive(Clone, Debug, clap::Args)]
+pub struct SweepArgs {
+    /// The scenario file (.toml or .json); its `[sweep]` section, if any, gives the defaults
+    /// of the flags below.
+    pub scenario: PathBuf,
+    /// Monte Carlo samples; default: `[sweep] samples`, else 100. With --grid: the grid's
+    /// size, which need not be given.
+    #[arg(long, value_name = "N")]
+    pub samples: Option<u64>,
+    /// Seed of the parameters' draws; default: `[sweep] seed`, else 0. Each sample still runs
+    /// with the scenario's own `seed` (its noise); vary it with `--vary seed=[0,1,2,3]`.
+    #[arg(long, value_name = "S")]
+    pub seed: Option<u64>,
+    /// Vary a setting (repeatable): uniform(a,b), normal(mean,std), log-uniform(a,b) with
+    /// 0 < a <= b, or a list `[v1,v2,...]`; bounds with % are relative to the scenario's value,
+    /// e.g. `--vary plant.b0=uniform(-20%,+20%)`. Replaces the `[sweep.vary]` entry of its key.
+    #[arg(long = "vary", value_name = "KEY.PATH=DIST")]
+    pub vary: Vec<String>,
+    /// Override a scenario field in every sample (repeatable), as `run --set`.
+    #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
+    pub set: Vec<Override>,
+    /// The controllers each sample runs under; default: `[sweep] controllers`, else every one
+    /// the scenario has settings for.
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub controllers: Vec<ControllerKind>,
+    /// Enumerate every combination of the varied lists (the first key varying slowest)
+    /// instead of drawing at random; every distribution must be a list.
+    #[arg(long)]
+    pub grid: bool,
+    /// Run only the K-th (0-based) of N disjoint parts of the samples, for `merge`; default,
+    /// in a Slurm array task: K = SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN,
+    /// N = SLURM_ARRAY_TASK_COUNT.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<Shard>,
+    /// Write every sample's values and every controller's metrics to this CSV file (whole, or
+    /// not at all when the sweep fails or is stopped).
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// Print the summary as JSON on stdout, for scripts.
+    #[arg(long)]
+    pub json: bool,
+    /// Worker threads; default: RAYON_NUM_THREADS, else one per CPU. The results are the same
+    /// for any number.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
+    pub threads: Option<u16>,
+}
+
+/// `usm-cli merge`'s arguments.
+#[derive(Clone, Debug, clap::Args)]
+pub struct MergeArgs {
+    /// The CSV files of every shard of one sweep (`sweep --shard K/N --csv FILE`), in any
+    /// order.
+    #[arg(required = true, value_name = "FILES")]
+    pub files: Vec<PathBuf>,
+    /// The merged CSV file: the bytes `sweep --csv` writes for the whole sweep.
+    #[arg(short, long, value_name = "FILE")]
+    pub output: PathBuf,
+}
+
+/// The help text after `sweep`'s options.
+pub const SWEEP_HELP: &str = "Sample i's values come from a generator seeded by (--seed, i) only, and the\n\
+results are collected in sample order: the output is the same for any number of threads\n\
+and shards. Every sample runs with the scenario's own `seed` (its sensor and disturbance\n\
+noise). Every sample is checked before anything runs; a run that diverges or fails is\n\
+recorded as such and the sweep goes on (exit status 0).\n\n\
+Percentiles are nearest-rank (p of n values: the ceil(p n / 100)-th smallest), over the\n\
+runs that ended. A sample's winner is the controller with the lowest e_ss among those\n\
+whose run ended; an exact tie is counted apart.\n\n\
+Examples:\n  \
+usm-cli sweep configs/sweep.toml --csv sweep.csv\n  \
+usm-cli sweep configs/paper.toml --samples 50 --vary 'plant.b0=uniform(-20%,+20%)'\n  \
+usm-cli sweep configs/realistic.toml --grid --vary 'controller.ismc-nn.xi1=[800,1000,1200]' \\\n      --vary 'seed=[0,1,2,3]'\n  \
+usm-cli sweep configs/sweep.toml --shard 0/4 --csv part-0.csv\n\n\
+Exit status: 0 done; 1 a file cannot be read or written; 2 a bad scenario, flag or\n\
+distribution (nothing was run); 129, 130, 143 stopped by a signal (no file is left).";
+
+/// The help text after `merge`'s options.
+pub const MERGE_HELP: &str = "A shard's CSV file starts with the sweep's identity,\n  \
+    # usm-cli sweep <id> samples=N\n\
+followed by lines describing the sweep (# scenario ..., # vary ...), the same in every shard\n\
+and in the whole sweep's file; then `# shard K/N samples A..B`, in a shard's file only;\n\
+then the header and one row per sample, whose first cell is the sample's index. The id is\n\
+a hash of all that defines the sweep: the scenario after --set, the variations, the mode,\n\
+seed, sample count and controllers.\n\n\
+merge checks that every file is a shard of the same sweep, that each part 0..N-1 is given\n\
+exactly once and holds the rows of its samples, and writes the first lines, the header\n\
+and the rows in sample order: exactly the file `sweep --csv` writes without --shard. The\n\
+output is written whole or not at all.\n\n\
+Example:\n  \
+for k in 0 1 2 3; do usm-cli sweep configs/sweep.toml --shard $k/4 --csv part-$k.csv; done\n  \
+usm-cli merge part-*.csv -o sweep.csv";
+
+/// A progress bar on stderr over a sweep's runs, drawn only when stderr is a terminal, from
+/// one second after the start; cleared when dropped.
+struct Bar {
+    bar: Option<indicatif::ProgressBar>,
+    started: Instant,
+}
+
+impl Bar {
+    fn new(total: u64) -> Self {
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let bar = indicatif::ProgressBar::with_draw_target(
+                Some(total),
+                indicatif::ProgressDrawTarget::hidden(),
+            );
+            let style = indicatif::ProgressStyle::with_template(
+                "{prefix} {wide_bar} {percent:>3}% of {human_len} runs, {eta} left",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
+            bar.set_style(style);
+            bar.set_prefix("sweep");
+            bar
+        });
+        Self {
+            bar,
+            started: Instant::now(),
+        }
+    }
+
+    fn update(&self, done: u64) {
+        if let Some(bar) = &self.bar {
+            if bar.is_hidden() && self.started.elapsed() >= Duration::from_secs(1) {
+                bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+            }
+            bar.set_position(done);
+        }
+    }
+}
+
+impl Drop for Bar {
+    fn drop(&mut self) {
+        if let Some(bar) = self.bar.take() {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+/// Whether `a` and `b` are the same existing file.
+fn same_file(a: &Path, b: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    let a = crate::trace::final_path(a);
+    match (std::fs::metadata(&a), std::fs::metadata(b)) {
+        (Ok(ma), Ok(mb)) => ma.dev() == mb.dev() && ma.ino() == mb.ino(),
+        _ => false,
+    }
+}
+
+/// Reads a file named on the command line: too large is bad input, unreadable an I/O error.
+fn read_scenario(path: &Path) -> Result<Vec<u8>, SweepError> {
+    parse::read_scenario_file(path).map_err(|e| {
+        let message = format!("cannot read the scenario {}: {e}", path.display());
+        match e {
+            parse::ReadError::TooLarge => SweepError::Usage(message),
+            parse::ReadError::Io(_) => SweepError::Io(message),
+        }
+    })
+}
+
+/// Runs `usm-cli sweep`: returns what goes to stdout (the table, or the JSON summary), after
+/// writing the CSV file if asked. `stop` is the binary's signal flag.
+pub fn sweep(args: SweepArgs, stop: &AtomicBool) -> Result<String, SweepError> {
+    let shard = match args.shard {
+        Some(shard) => Some(shard),
+        None => shard_from_env(|k| std::env::var(k).ok()).map_err(SweepError::Usage)?,
+    };
+    let bytes = read_scenario(&args.scenario)?;
+    let flags = SweepFlags {
+        samples: args.samples,
+        seed: args.seed,
+        vary: args.vary,
+        controllers: args.controllers,
+        grid: args.grid,
+        shard,
+    };
+    let plan = Plan::new(
+        &bytes,
+        Format::from_path(&args.scenario),
+        &args.scenario,
+        &args.set,
+        &flags,
+    )?;
+    let csv = match &args.csv {
+        Some(path) if path.as_os_str() == "-" => {
+            return Err(SweepError::Usage(
+                "--csv -: the sweep's CSV goes to a file (stdout carries the summary); give a \
+                 file name"
+                    .to_owned(),
+            ));
+        }
+        Some(path) if same_file(path, &args.scenario) => {
+            return Err(SweepError::Usage(format!(
+                "--csv {}: it would overwrite the scenario file",
+                path.display()
+            )));
+        }
+        Some(path) => Some((
+            path.clone(),
+            WholeFile::create(path).map_err(|e| SweepError::Io(e.to_string()))?,
+        )),
+        None => None,
+    };
+    let range = plan.range();
+    let result = {
+        let bar = Bar::new((range.end - range.start) * plan.controllers.len() as u64);
+        let work = || {
+            plan.check()?;
+            plan.run(stop, &|done| bar.update(done))
+        };
+        match args.threads {
+            Some(n) => rayon::ThreadPoolBuilder::new()
+                .num_threads(usize::from(n))
+                .build()
+                .map_err(|e| SweepError::Io(format!("cannot start {n} worker threads: {e}")))?
+                .install(work),
+            None => work(),
+        }?
+    };
+    let mut text = if args.json {
+        result.json()
+    } else {
+        result.table()
+    };
+    if let Some((path, file)) = csv {
+        file.write(result.csv().as_bytes())
+            .map_err(|e| SweepError::Io(e.to_string()))?;
+        if !args.json {
+            text.push_str(&format!(
+                "\ncsv: {} ({} samples)\n",
+                path.display(),
+                result.rows.len()
+            ));
+        }
+    }
+    Ok(text)
+}
+
+/// Runs `usm-cli merge`: writes the merged file; returns a line for stdout.
+pub fn merge(args: MergeArgs) -> Result<String, SweepError> {
+    let mut files = Vec::with_capacity(args.files.len());
+    for path in &args.files {
+        if same_file(&args.output, path) {
+            return Err(SweepError::Usage(format!(
+                "merge -o {}: it is one of the shard files being merged; give another name",
+                args.output.display()
+            )));
+        }
+        let text = std::fs::read(path)
+            .map_err(|e| SweepError::Io(format!("cannot read {}: {e}", path.display())))?;
+        let text = String::from_utf8(text).map_err(|_| {
+            SweepError::Usage(format!(
+                "{}: not a sweep's CSV file (it is not UTF-8 text)",
+                path.display()
+            ))
+        })?;
+        files.push((path.display().to_string(), text));
+    }
+    let merged = super::merge::merge(&files)?;
+    let out = WholeFile::create(&args.output).map_err(|e| SweepError::Io(e.to_string()))?;
+    out.write(merged.as_bytes())
+        .map_err(|e| SweepError::Io(e.to_string()))?;
+    Ok(format!(
+        "merged {} shards into {}\n",
+        files.len(),
+        args.output.display()
+    ))
+}
