@@ -492,6 +492,11 @@ const BOUNDS: &[(&str, f64, &str)] = &[
         "the one-sample delay costs x_d' Ts = 6.3e-4 mm, plus a few counts of 1e-4 mm",
     ),
     (
+        "sweep.toml",
+        2e-4,
+        "realistic.toml's loop on its nominal plant (the [sweep] section is not run)",
+    ),
+    (
         "faults.toml",
         2.0,
         "a dead actuator and a stuck encoder: the loop stays on the 2 mm stroke",

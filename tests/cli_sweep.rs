@@ -671,3 +671,67 @@ fn a_bad_plan_is_bad_input() {
         "{err:?}"
     );
 }
+
+/// configs/sweep.toml declares the README's study: 64 samples under the three controllers,
+/// +/-20 % on a1, a0, b0 and +/-50 % on the friction levels; two samples of it (cut to 1.2 s)
+/// stay within those spreads of eq. (26) and realistic.toml's levels.
+#[test]
+fn the_shipped_sweep_declares_its_study() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let config = configs().join("sweep.toml");
+    let config = config.to_str().expect("UTF-8 path");
+    let out = usm(
+        &[
+            "sweep",
+            config,
+            "--samples",
+            "2",
+            "--set",
+            "duration=1.2",
+            "--json",
+            "--csv",
+            "s.csv",
+        ],
+        dir.path(),
+    );
+    let v: serde_json::Value = serde_json::from_str(&ok(&out)).expect("JSON");
+    let names: Vec<&str> = v["controllers"]
+        .as_array()
+        .expect("controllers")
+        .iter()
+        .map(|c| c["controller"].as_str().expect("name"))
+        .collect();
+    assert_eq!(names, ["ismc-nn", "ismc", "pid"]);
+    let csv = std::fs::read_to_string(dir.path().join("s.csv")).expect("csv");
+    assert!(
+        csv.starts_with("# usm-cli sweep ") && csv.contains(" samples=2\n"),
+        "{csv}"
+    );
+    let check = usm(&["check", config, "--json"], dir.path());
+    let resolved: serde_json::Value = serde_json::from_str(&ok(&check)).expect("JSON");
+    assert_eq!(resolved["sweep"]["samples"], 64);
+    assert_eq!(
+        resolved["sweep"]["vary"].as_object().map(|m| m.len()),
+        Some(6)
+    );
+    let rows = rows(&csv);
+    let spreads = [
+        ("plant.a0", 248.4, 0.2),
+        ("plant.a1", 202.0, 0.2),
+        ("plant.b0", 4940.0, 0.2),
+        ("plant.friction.alpha0", 250.0, 0.5),
+        ("plant.friction.alpha1", 250.0, 0.5),
+        ("plant.friction.alpha2", 100.0, 0.5),
+    ];
+    for (column, (key, nominal, spread)) in spreads.iter().enumerate() {
+        assert_eq!(rows[0][column + 1], *key);
+        for row in &rows[1..] {
+            let x: f64 = row[column + 1].parse().expect("a number");
+            assert!(
+                (x / nominal - 1.0).abs() <= *spread + 1e-12,
+                "{key} = {x}, nominal {nominal}"
+            );
+        }
+    }
+    assert_eq!(rows.len(), 3);
+}
