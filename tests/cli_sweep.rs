@@ -735,3 +735,46 @@ fn the_shipped_sweep_declares_its_study() {
     }
     assert_eq!(rows.len(), 3);
 }
+
+/// On a terminal (a pseudo-terminal from `script`, where it exists), a sweep longer than a
+/// second draws its bar over the runs on stderr; Ctrl-C (SIGINT after 2.5 s) stops it with exit
+/// 130, the bar cleared before the message, and no CSV left. In a pipe (every other test here)
+/// stderr stays empty.
+#[test]
+fn progress_bar_on_a_terminal_only() {
+    let has = |tool: &str| {
+        Command::new(tool)
+            .arg("--version")
+            .output()
+            .is_ok_and(|o| o.status.success())
+    };
+    if !(has("script") && has("timeout")) {
+        eprintln!("skipped: needs script(1) and timeout(1) for a pseudo-terminal");
+        return;
+    }
+    let dir = tempfile::tempdir().expect("temp dir");
+    let command = format!(
+        "timeout --preserve-status -s INT 2.5 {BIN} sweep {} --samples 100 --threads 1 \
+         --set duration=2 --csv s.csv",
+        paper()
+    );
+    let out = Command::new("script")
+        .args(["-qec", &command, "/dev/null"])
+        .current_dir(dir.path())
+        .output()
+        .expect("script runs");
+    let shown = text(&out.stdout);
+    assert_eq!(out.status.code(), Some(130), "{shown}");
+    // checking the 100 samples, or running their 200 runs by then
+    assert!(
+        shown.contains("% of 100 samples") || shown.contains("% of 200 runs"),
+        "{shown:?}"
+    );
+    let after_bar = shown.rsplit("\r\u{1b}[2K").next().unwrap_or_default();
+    assert!(after_bar.starts_with("error: interrupted"), "{shown:?}");
+    assert!(support::files_in(dir.path()).is_empty(), "left behind");
+
+    let piped = sweep(&["--samples", "2"], dir.path());
+    ok(&piped);
+    assert!(piped.stderr.is_empty(), "{}", text(&piped.stderr));
+}

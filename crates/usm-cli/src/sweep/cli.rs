@@ -105,31 +105,35 @@ Example:\n  \
 for k in 0 1 2 3; do usm-cli sweep configs/sweep.toml --shard $k/4 --csv part-$k.csv; done\n  \
 usm-cli merge part-*.csv -o sweep.csv";
 
-/// A progress bar on stderr over a sweep's runs, drawn only when stderr is a terminal, from
-/// one second after the start; cleared when dropped.
+/// A progress bar on stderr, drawn only when stderr is a terminal, from one second after the
+/// start: over the samples while they are checked, then over the runs; cleared when dropped.
 struct Bar {
     bar: Option<indicatif::ProgressBar>,
     started: Instant,
 }
 
 impl Bar {
-    fn new(total: u64) -> Self {
+    fn new() -> Self {
         let bar = std::io::stderr().is_terminal().then(|| {
-            let bar = indicatif::ProgressBar::with_draw_target(
-                Some(total),
-                indicatif::ProgressDrawTarget::hidden(),
-            );
-            let style = indicatif::ProgressStyle::with_template(
-                "{prefix} {wide_bar} {percent:>3}% of {human_len} runs, {eta} left",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
-            bar.set_style(style);
-            bar.set_prefix("sweep");
-            bar
+            indicatif::ProgressBar::with_draw_target(None, indicatif::ProgressDrawTarget::hidden())
         });
         Self {
             bar,
             started: Instant::now(),
+        }
+    }
+
+    /// Starts a phase of `total` steps, each a `unit` ("samples", "runs").
+    fn phase(&self, prefix: &str, total: u64, unit: &str) {
+        if let Some(bar) = &self.bar {
+            let style = indicatif::ProgressStyle::with_template(&format!(
+                "{{prefix}} {{wide_bar}} {{percent:>3}}% of {{human_len}} {unit}, {{eta}} left"
+            ))
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
+            bar.set_style(style);
+            bar.set_prefix(prefix.to_owned());
+            bar.set_length(total);
+            bar.reset();
         }
     }
 
@@ -217,9 +221,12 @@ pub fn sweep(args: SweepArgs, stop: &AtomicBool) -> Result<String, SweepError> {
     };
     let range = plan.range();
     let result = {
-        let bar = Bar::new((range.end - range.start) * plan.controllers.len() as u64);
+        let bar = Bar::new();
         let work = || {
-            plan.check()?;
+            bar.phase("checking", plan.samples, "samples");
+            plan.check(stop, &|done| bar.update(done))?;
+            let runs = (range.end - range.start) * plan.controllers.len() as u64;
+            bar.phase("sweep", runs, "runs");
             plan.run(stop, &|done| bar.update(done))
         };
         match args.threads {

@@ -581,10 +581,20 @@ impl Plan {
     /// Parses and checks every sample of the whole sweep (not only this shard's) under every
     /// controller, as `run` would before its first step: an error names the sample and the
     /// variation at fault. In parallel; the error reported is that of the first sample.
-    pub fn check(&self) -> Result<(), SweepError> {
+    /// `progress` is called with the number of samples checked after each; `stop` ends the
+    /// check with [`SweepError::Interrupted`].
+    pub fn check(
+        &self,
+        stop: &AtomicBool,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<(), SweepError> {
+        let done = AtomicUsize::new(0);
         let first_error = (0..self.samples)
             .into_par_iter()
             .map(|i| {
+                if stop.load(Ordering::SeqCst) {
+                    return Err(interrupted());
+                }
                 let values = self.values(i);
                 let overrides = self.overrides(i, &values)?;
                 let checked = parse::parse(
@@ -596,6 +606,7 @@ impl Plan {
                         base_dir: &self.base_dir,
                     },
                 );
+                progress(done.fetch_add(1, Ordering::SeqCst) as u64 + 1);
                 checked
                     .and_then(|r| r)
                     .map_err(|e| self.sample_error(i, &values, e))
@@ -629,10 +640,7 @@ impl Plan {
                 let (s, c) = ((task / kinds) as usize, (task % kinds) as usize);
                 let (i, values, overrides) = &samples[s];
                 if stop.load(Ordering::SeqCst) {
-                    return Err(SweepError::Interrupted(
-                        "interrupted: the sweep stopped before its end; no file was written"
-                            .to_owned(),
-                    ));
+                    return Err(interrupted());
                 }
                 let status = parse::parse(
                     &self.bytes,
@@ -648,10 +656,7 @@ impl Plan {
                 .map_err(|e| self.sample_error(*i, values, e))
                 .and_then(|r| r.map_err(|e| self.sample_error(*i, values, e)))?;
                 let status = match status {
-                    Err(RunError::Interrupted { .. }) => Err(SweepError::Interrupted(
-                        "interrupted: the sweep stopped before its end; no file was written"
-                            .to_owned(),
-                    )),
+                    Err(RunError::Interrupted { .. }) => Err(interrupted()),
                     other => Ok(RunStatus::from(other)),
                 };
                 progress(done.fetch_add(1, Ordering::SeqCst) as u64 + 1);
@@ -684,6 +689,13 @@ impl Plan {
             rows,
         })
     }
+}
+
+/// What a sweep stopped by a signal says.
+fn interrupted() -> SweepError {
+    SweepError::Interrupted(
+        "interrupted: the sweep stopped before its end; no file was written".to_owned(),
+    )
 }
 
 /// Checks one sample under each controller.
