@@ -420,6 +420,10 @@ fn bad_variations_are_named_and_nothing_is_written() {
             "the lower bound 6000 is above",
         ),
         ("plant.b00=uniform(-5%, 5%)", "the scenario has none"),
+        (
+            "plant.x0=uniform(-5%, 5%)",
+            "it is 0, so every % of it is 0",
+        ),
         ("plant.b0", "expected KEY.PATH=DIST"),
     ] {
         let out = sweep(

@@ -165,10 +165,15 @@ pub struct Variation {
 impl Variation {
     /// How the user wrote it: `--vary KEY=DIST` or `[sweep.vary] "KEY" = "DIST"`.
     pub fn named(&self) -> String {
-        match self.origin {
-            Origin::Flag => format!("--vary {}={}", self.key, self.text),
-            Origin::File => format!("[sweep.vary] \"{}\" = \"{}\"", self.key, self.text),
-        }
+        naming(&self.origin, &self.key, &self.text)
+    }
+}
+
+/// A variation as the user wrote it.
+fn naming(origin: &Origin, key: &str, text: &str) -> String {
+    match origin {
+        Origin::Flag => format!("--vary {key}={text}"),
+        Origin::File => format!("[sweep.vary] \"{key}\" = \"{text}\""),
     }
 }
 
@@ -353,42 +358,41 @@ impl Plan {
         }
         let mut variations = Vec::new();
         for (key, text, origin) in texts {
-            let mut v = Variation {
-                dist: Dist::Uniform {
-                    a: 0.0,
-                    b: 0.0,
-                    relative: false,
-                },
-                key,
-                text,
-                origin,
-                base: None,
+            let where_ = match origin {
+                Origin::Flag => naming(&origin, &key, &text),
+                Origin::File => format!("{shown}: {}", naming(&origin, &key, &text)),
             };
-            let where_ = match v.origin {
-                Origin::Flag => v.named(),
-                Origin::File => format!("{shown}: {}", v.named()),
-            };
-            v.dist = v
-                .text
+            let dist: Dist = text
                 .parse()
                 .map_err(|e| SweepError::Usage(format!("{where_}: {e}")))?;
-            if v.dist.is_relative() {
-                let value = lookup(&base.json, &v.key);
-                v.base = Some(value.and_then(serde_json::Value::as_f64).ok_or_else(|| {
-                    SweepError::Usage(format!(
-                        "{where_}: a spread in % is relative to the scenario's value of `{}`, \
-                         and {}: give the values in the setting's unit instead",
-                        v.key,
-                        match value {
-                            None => "the scenario has none (a key that does not exist, or a \
-                                     setting left unset)"
-                                .to_owned(),
-                            Some(other) => format!("it is {other}, not a number"),
-                        }
-                    ))
-                })?);
-            }
-            variations.push(v);
+            let base = if dist.is_relative() {
+                let value = lookup(&base.json, &key);
+                match value.and_then(serde_json::Value::as_f64) {
+                    Some(v0) if v0 != 0.0 => Some(v0),
+                    found => {
+                        return Err(SweepError::Usage(format!(
+                            "{where_}: a spread in % is relative to the scenario's value of \
+                             `{key}`, and {}: give the values in the setting's unit instead",
+                            match (found, value) {
+                                (Some(_), _) => "it is 0, so every % of it is 0".to_owned(),
+                                (None, None) => "the scenario has none (a key that does not \
+                                                 exist, or a setting left unset)"
+                                    .to_owned(),
+                                (None, Some(other)) => format!("it is {other}, not a number"),
+                            }
+                        )));
+                    }
+                }
+            } else {
+                None
+            };
+            variations.push(Variation {
+                key,
+                dist,
+                text,
+                origin,
+                base,
+            });
         }
         let grid = flags.grid || section.grid.unwrap_or(false);
         let samples_from = |flag: Option<u64>| {
