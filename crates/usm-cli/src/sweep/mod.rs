@@ -837,6 +837,15 @@ pub struct SweepResult {
     pub rows: Vec<SampleRow>,
 }
 
+/// `n` and the noun, plural unless `n` is 1.
+fn count(n: usize, noun: &str) -> String {
+    if n == 1 {
+        format!("1 {noun}")
+    } else {
+        format!("{n} {noun}s")
+    }
+}
+
 impl SweepResult {
     /// Per controller, the e_ss (mm) of every sample whose run ended with one, in sample order
     /// (diverged and failed runs are left out): what a plot of its distribution draws.
@@ -872,10 +881,10 @@ impl SweepResult {
     pub fn table(&self) -> String {
         let runs = self.rows.len();
         let mut text = format!(
-            "{}: {} sweep of {} samples{}, {} controllers ({} runs)\n\n",
+            "{}: {} sweep of {}{}, {} ({})\n\n",
             self.name,
             if self.grid { "grid" } else { "Monte Carlo" },
-            self.samples,
+            count(self.samples as usize, "sample"),
             match self.shard {
                 Some(s) => {
                     let r = s.range(self.samples);
@@ -884,8 +893,8 @@ impl SweepResult {
                 None if self.grid => String::new(),
                 None => format!(", seed {}", self.seed),
             },
-            self.controllers.len(),
-            runs * self.controllers.len()
+            count(self.controllers.len(), "controller"),
+            count(runs * self.controllers.len(), "run")
         );
         text.push_str(&self.summary().table(runs));
         text
