@@ -782,3 +782,45 @@ fn progress_bar_on_a_terminal_only() {
     ok(&piped);
     assert!(piped.stderr.is_empty(), "{}", text(&piped.stderr));
 }
+
+/// Runs that end before `metrics.t_settle` (the minimal scenario's 0.01 s against 1 s) score no
+/// e_ss: the sweep still runs, warns of the setting as `run` does, leaves e_ss empty and says
+/// that no sample has a winner.
+#[test]
+fn a_sweep_without_e_ss_says_so() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::write(dir.path().join("min.toml"), support::MINIMAL_SCENARIO).expect("write");
+    let out = usm(
+        &[
+            "sweep",
+            "min.toml",
+            "--samples",
+            "3",
+            "--vary",
+            "plant.b0=uniform(4000,6000)",
+            "--csv",
+            "min.csv",
+        ],
+        dir.path(),
+    );
+    let table = ok(&out);
+    assert!(
+        text(&out.stderr).starts_with("warning: `metrics.t_settle`: t_settle = 1 s"),
+        "{}",
+        text(&out.stderr)
+    );
+    assert!(table.contains("no winner 3"), "{table}");
+    assert!(table.contains("e_ss: none scored"), "{table}");
+    let csv = std::fs::read_to_string(dir.path().join("min.csv")).expect("csv");
+    let rows = rows(&csv);
+    let e_ss = rows[0]
+        .iter()
+        .position(|c| c == "ismc-nn.e_ss")
+        .expect("column");
+    assert!(
+        rows[1..]
+            .iter()
+            .all(|r| r[e_ss].is_empty() && r[e_ss - 1] == "ok"),
+        "{csv}"
+    );
+}

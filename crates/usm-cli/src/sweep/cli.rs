@@ -1,7 +1,7 @@
 //! The `sweep` and `merge` subcommands' arguments and what they do, for the binary: it parses
 //! the arguments, calls [`sweep`] or [`merge`] and prints the text returned.
 
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
@@ -219,6 +219,9 @@ pub fn sweep(args: SweepArgs, stop: &AtomicBool) -> Result<String, SweepError> {
         )),
         None => None,
     };
+    for warning in &plan.warnings {
+        let _ = writeln!(std::io::stderr(), "warning: {warning}");
+    }
     let range = plan.range();
     let result = {
         let bar = Bar::new();

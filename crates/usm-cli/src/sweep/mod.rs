@@ -223,6 +223,9 @@ pub struct Plan {
     pub variations: Vec<Variation>,
     /// The part to run, if not all.
     pub shard: Option<Shard>,
+    /// Settings of the scenario (after `--set`, before the variations) that are legal but
+    /// almost surely a mistake, as `run` warns of them ([`crate::warnings`]).
+    pub warnings: Vec<String>,
 }
 
 /// What the first parse of the scenario gives.
@@ -493,11 +496,23 @@ impl Plan {
         for v in &variations {
             identity.push_str(&format!("vary {}={}\n", v.key, v.dist));
         }
+        let base_dir = file.parent().map(Path::to_owned).unwrap_or_default();
+        let warnings = parse::parse(
+            bytes,
+            format,
+            set,
+            Warn {
+                kinds: &controllers,
+                base_dir: &base_dir,
+            },
+        )
+        .unwrap_or_default();
         Ok(Self {
+            warnings,
             bytes: bytes.to_vec(),
             format,
             set: set.to_vec(),
-            base_dir: file.parent().map(Path::to_owned).unwrap_or_default(),
+            base_dir,
             stem,
             file: shown,
             name: base.name,
@@ -702,6 +717,23 @@ fn interrupted() -> SweepError {
     )
 }
 
+/// The settings warnings of the scenario for the controllers that run ([`crate::warnings`]).
+struct Warn<'a> {
+    kinds: &'a [ControllerKind],
+    base_dir: &'a Path,
+}
+
+impl WithScenario for Warn<'_> {
+    type Output = Vec<String>;
+
+    fn call<const N: usize>(self, scenario: Scenario<N>, _source: &Source) -> Self::Output {
+        crate::warnings::warnings(&scenario, self.kinds, self.base_dir)
+            .iter()
+            .map(ToString::to_string)
+            .collect()
+    }
+}
+
 /// Checks one sample under each controller.
 struct CheckSample<'a> {
     kinds: &'a [ControllerKind],
@@ -712,18 +744,6 @@ impl WithScenario for CheckSample<'_> {
     type Output = Result<(), ScenarioError>;
 
     fn call<const N: usize>(self, scenario: Scenario<N>, source: &Source) -> Self::Output {
-        let t_settle = scenario.metrics.t_settle;
-        if scenario.duration.is_finite() && t_settle.is_finite() && scenario.duration < t_settle {
-            return Err(source.error_at(
-                "metrics.t_settle",
-                format!(
-                    "a sweep ranks the controllers by e_ss, scored from t_settle = {t_settle} s \
-                     on, but the run lasts duration = {} s: expected a t_settle below the \
-                     duration",
-                    scenario.duration
-                ),
-            ));
-        }
         for &kind in self.kinds {
             runner::check(&scenario, source, kind, self.base_dir)?;
         }

@@ -240,6 +240,12 @@ impl Summary {
                 )
             })
             .collect();
+        if self.controllers.iter().all(|c| c.e_ss.is_none()) {
+            text.push_str(
+                "e_ss: none scored (the runs end before `metrics.t_settle`), so no sample has \
+                 a winner\n",
+            );
+        }
         if lost.is_empty() {
             text.push_str("diverged: none\n");
         } else {
