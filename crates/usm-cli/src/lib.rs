@@ -1,8 +1,10 @@
 //! Scenario files, the runner, metrics and traces behind the `usm-cli` binary.
 
 pub mod analysis;
+pub mod fit;
 pub mod metrics;
 pub mod parse;
+pub mod plot;
 pub mod preset;
 pub mod report;
 pub mod runner;

@@ -31,6 +31,8 @@ use usm_cli::runner::{self, RunError, RunOutcome, TraceTargets};
 use usm_cli::scenario::{ControllerKind, Scenario};
 use usm_cli::trace::{STDOUT, TraceError};
 
+mod plot_cmd;
+
 #[derive(Parser)]
 #[command(
     name = "usm-cli",
@@ -62,6 +64,10 @@ enum Command {
         /// Write no MCAP file (--csv still writes its file).
         #[arg(long, conflicts_with = "output")]
         no_trace: bool,
+        /// Also draw the run's figures (as `usm-cli plot` does) into this folder, as SVG:
+        /// DIR/<scenario>-tracking.svg, -error, -control, -friction, -weights, -km.
+        #[arg(long, value_name = "DIR")]
+        plot: Option<PathBuf>,
         /// Print the metrics as JSON on stdout, for scripts.
         #[arg(long)]
         json: bool,
@@ -92,6 +98,10 @@ enum Command {
         /// as DIR/<scenario>-<controller>.csv; all or nothing with the MCAP traces.
         #[arg(long, value_name = "DIR")]
         csv: Option<PathBuf>,
+        /// Also draw the controllers' errors, positions and controls overlaid into this
+        /// folder, as SVG: DIR/<scenario>-compare-error.svg, -compare-tracking, -compare-control.
+        #[arg(long, value_name = "DIR")]
+        plot: Option<PathBuf>,
         /// Print the metrics as JSON on stdout, for scripts.
         #[arg(long)]
         json: bool,
@@ -117,6 +127,27 @@ enum Command {
         #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
         set: Vec<Override>,
     },
+    /// Draw the figures of an MCAP trace: tracking, error, control, friction against the
+    /// network's estimate, weights W and gain km (those its controller has).
+    #[command(
+        after_help = "Files: DIR/<trace-stem>-<figure>.svg (or .png), <figure> one of tracking, error,\ncontrol, friction, weights, km; written all together or none.\n\nExamples:\n  usm-cli plot paper.mcap -o figures\n  usm-cli plot paper.mcap --figures error,weights --format png --size 1200x600"
+    )]
+    Plot {
+        /// The MCAP trace written by `usm-cli run`.
+        trace: PathBuf,
+        /// The folder for the figures (an existing one, or a new one in an existing folder).
+        #[arg(short, long, value_name = "DIR", default_value = ".")]
+        output: PathBuf,
+        /// The image format.
+        #[arg(long, value_enum, default_value_t = usm_cli::plot::ImageFormat::Svg)]
+        format: usm_cli::plot::ImageFormat,
+        /// Only these figures (comma-separated); default: every one the controller has.
+        #[arg(long, value_enum, value_delimiter = ',')]
+        figures: Vec<usm_cli::plot::Figure>,
+        /// The size of each figure in pixels, WIDTHxHEIGHT.
+        #[arg(long, value_name = "WxH", default_value = "900x500", value_parser = plot_cmd::parse_size)]
+        size: (u32, u32),
+    },
     /// Validate a scenario and print it fully resolved, every default filled in.
     Check {
         /// The scenario file (.toml or .json).
@@ -125,6 +156,41 @@ enum Command {
         #[arg(long)]
         json: bool,
         /// Override a scenario field (repeatable).
+        #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
+        set: Vec<Override>,
+    },
+    /// Least-squares weights of the jump-basis network, eq. (3)-(5), for a friction model
+    /// (Fig. 4), beside the paper's W = [2, -2.68, 2.05].
+    #[command(
+        after_help = "The friction: eq. (2) with the paper's parameters and sign, or the [plant.friction] of\nSCENARIO (or of the trace). Over v = sin(2 pi t) mm/s, t in [0, 1] s, a range, or the\nvelocities of a run. --vs auto searches v_s from 1e-3 to 1e2 times the largest speed.\n\nExamples:\n  usm-cli fit\n  usm-cli fit --nodes 4 --vs auto --json\n  usm-cli fit configs/karnopp.toml --range -2,2\n  usm-cli fit --from paper.mcap"
+    )]
+    Fit {
+        /// A scenario whose [plant.friction] is fitted (.toml or .json); its network's node
+        /// count and v_s are the defaults. None: eq. (2) with the paper's parameters.
+        scenario: Option<PathBuf>,
+        /// Nodes of the network, 1 to 8; default the scenario's or trace's network's, else 3.
+        #[arg(long, value_parser = usm_cli::fit::parse_nodes)]
+        nodes: Option<usize>,
+        /// Velocity scale v_s of eq. (3) (mm/s), or `auto` for the best; default the
+        /// scenario's or trace's network's, else 1.
+        #[arg(long, value_name = "S|auto", allow_hyphen_values = true)]
+        vs: Option<usm_cli::fit::VsChoice>,
+        /// Fit over velocities uniform in [VMIN, VMAX] (mm/s) instead of v = sin(2 pi t).
+        #[arg(
+            long,
+            value_name = "VMIN,VMAX",
+            allow_hyphen_values = true,
+            conflicts_with = "from"
+        )]
+        range: Option<usm_cli::fit::VelocityRange>,
+        /// Fit over the velocities a run visited (its MCAP trace), and compare with the
+        /// weights W it learned.
+        #[arg(long, value_name = "TRACE.mcap")]
+        from: Option<PathBuf>,
+        /// Print the fit as JSON on stdout, for scripts.
+        #[arg(long)]
+        json: bool,
+        /// Override a field of SCENARIO (repeatable).
         #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
         set: Vec<Override>,
     },
@@ -284,6 +350,33 @@ fn execute(command: Command, stop: &AtomicBool) -> Result<(), Failure> {
         | Command::Compare { scenario, set, .. }
         | Command::Check { scenario, set, .. }
         | Command::Analyze { scenario, set, .. } => (scenario.clone(), set.clone()),
+        Command::Fit {
+            scenario,
+            nodes,
+            vs,
+            range,
+            from,
+            json,
+            set,
+        } => {
+            let args = usm_cli::fit::FitArgs {
+                scenario: scenario.clone(),
+                set: set.clone(),
+                nodes: *nodes,
+                vs: *vs,
+                range: *range,
+                from: from.clone(),
+            };
+            let outcome = usm_cli::fit::run(&args).map_err(|e| Failure {
+                code: e.code,
+                message: e.message,
+            })?;
+            return if *json {
+                emit(&format!("{:#}\n", usm_cli::fit::json(&outcome)), false)
+            } else {
+                emit(&usm_cli::fit::text(&outcome), false)
+            };
+        }
         Command::Schema => return emit(&usm_cli::schema::scenario_schema_text(), false),
         Command::Sweep(args) => {
             let args = args.clone();
@@ -299,6 +392,13 @@ fn execute(command: Command, stop: &AtomicBool) -> Result<(), Failure> {
                 false,
             );
         }
+        Command::Plot {
+            trace,
+            output,
+            format,
+            figures,
+            size,
+        } => return plot_cmd::plot(trace, output, *format, figures, *size),
         Command::Describe { path } => {
             let text =
                 usm_cli::schema::describe(path.as_deref().unwrap_or("")).map_err(Failure::usage)?;
@@ -396,6 +496,7 @@ impl WithScenario for Task<'_> {
                 no_trace,
                 json,
                 controller,
+                plot,
                 ..
             } => {
                 let kind = controller.unwrap_or(scenario.controller.kind);
@@ -453,6 +554,17 @@ impl WithScenario for Task<'_> {
                         m.display()
                     )));
                 }
+                let mut plot = plot
+                    .map(|dir| plot_cmd::PlotDir::new(&dir, "run --plot", Default::default()))
+                    .transpose()?;
+                let mut mcap = mcap;
+                if let Some(plot) = &mut plot {
+                    let mut inputs = vec![("the scenario file", file.as_path())];
+                    inputs.extend(mcap.as_deref().map(|m| ("the trace", m)));
+                    inputs.extend(csv.as_deref().map(|c| ("the CSV trace", c)));
+                    plot.check(&plot.trace_paths(&self.stem), &inputs)?;
+                    plot.trace_target(&mut mcap, &format!("{}.mcap", self.stem))?;
+                }
                 let targets = TraceTargets { mcap, csv };
                 // warnings only on a scenario that can run
                 runner::check_run(&scenario, source, kind, &self.base_dir, &targets)
@@ -472,9 +584,12 @@ impl WithScenario for Task<'_> {
                 );
                 // The bar is gone before anything else is printed.
                 drop(bar);
-                let outcome = staged
+                let mut outcome = staged
                     .and_then(runner::Staged::commit)
                     .map_err(|e| Failure::run(e, file))?;
+                if let Some(plot) = &plot {
+                    plot.after_run(&mut outcome, &self.stem)?;
+                }
                 warn_faults(&outcome);
                 warn_unused_band(scenario.metrics.band, &[&outcome]);
                 emit(&run_report(&scenario.name, &outcome, json), csv_on_stdout)
@@ -484,6 +599,7 @@ impl WithScenario for Task<'_> {
                 json,
                 output,
                 csv,
+                plot,
                 ..
             } => {
                 let kinds = if controllers.is_empty() {
@@ -492,9 +608,23 @@ impl WithScenario for Task<'_> {
                     controllers
                 };
                 let folders = TraceFolders::new(output, csv, &scenario.name)?;
-                let targets: Vec<TraceTargets> =
+                let mut targets: Vec<TraceTargets> =
                     kinds.iter().map(|&kind| folders.targets(kind)).collect();
                 folders.check_paths(&targets, file)?;
+                let mut plot = plot
+                    .map(|dir| plot_cmd::PlotDir::new(&dir, "compare --plot", Default::default()))
+                    .transpose()?;
+                if let Some(plot) = &mut plot {
+                    let mut inputs = vec![("the scenario file", file.as_path())];
+                    for t in &targets {
+                        inputs.extend(t.mcap.as_deref().map(|m| ("a trace", m)));
+                        inputs.extend(t.csv.as_deref().map(|c| ("a CSV trace", c)));
+                    }
+                    plot.check(&plot.comparison_paths(&self.stem), &inputs)?;
+                    for (kind, t) in kinds.iter().zip(&mut targets) {
+                        plot.trace_target(&mut t.mcap, &format!("{}.mcap", kind.name()))?;
+                    }
+                }
                 // Check every controller before running any.
                 for (&kind, targets) in kinds.iter().zip(&targets) {
                     runner::check_run(&scenario, source, kind, &self.base_dir, targets)
@@ -549,10 +679,14 @@ impl WithScenario for Task<'_> {
                 let ran: Vec<&RunOutcome> = staged.iter().map(|run| &run.outcome).collect();
                 warn_unused_band(scenario.metrics.band, &ran);
                 let outcomes = if diverged.is_empty() {
-                    runner::commit_all(staged).map_err(|e| {
+                    let mut outcomes = runner::commit_all(staged).map_err(|e| {
                         created.remove_if_empty();
                         Failure::run(e, file)
-                    })?
+                    })?;
+                    if let Some(plot) = &plot {
+                        plot.after_compare(&mut outcomes, &self.stem)?;
+                    }
+                    outcomes
                 } else {
                     // No partial set: the traces of the runs that ended are dropped (removed).
                     let outcomes = staged.into_iter().map(|run| run.outcome).collect();
@@ -581,9 +715,12 @@ impl WithScenario for Task<'_> {
                     }),
                 }
             }
-            Command::Schema | Command::Describe { .. } | Command::Sweep(_) | Command::Merge(_) => {
-                Ok(())
-            }
+            Command::Schema
+            | Command::Describe { .. }
+            | Command::Fit { .. }
+            | Command::Plot { .. }
+            | Command::Sweep(_)
+            | Command::Merge(_) => Ok(()),
             Command::Analyze {
                 controller, json, ..
             } => {

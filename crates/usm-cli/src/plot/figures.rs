@@ -1,0 +1,418 @@
+//! The figures of a trace (Figs. 5-7 of the paper) and of a comparison of controllers.
+//!
+//! A trace's figures are written as `DIR/<stem>-<figure>.<ext>`, `<figure>` one of
+//! [`Figure::name`]: `tracking`, `error`, `control`, `friction`, `weights`, `km`; a comparison's
+//! as `DIR/<stem>-compare-error.<ext>`, `-compare-error-settled`, `-compare-tracking` and
+//! `-compare-control`.
+
+use std::path::{Path, PathBuf};
+
+use super::{Chart, ImageFormat, PlotError, Series, files, render_chart};
+use crate::trace::read::{TraceFile, TraceStep};
+
+/// A figure of a trace.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Figure {
+    /// Position x and reference x_d (mm) against t (s) (Fig. 5 of the paper).
+    Tracking,
+    /// Tracking error e = x - x_d of eq. (7) (mm) against t (s).
+    Error,
+    /// Control u (V) against t (s), and the command before the actuator where it differs.
+    Control,
+    /// True friction F and the network's estimate F_NN = W.Phi of eq. (19) (mm/s^2) against
+    /// t (s) (Fig. 6); ISMC-NN only.
+    Friction,
+    /// Network weights W (mm/s^2), one line per weight, against t (s) (Fig. 7); ISMC-NN only.
+    Weights,
+    /// Robust gain km (mm/s^2) against t (s); ISMC-NN and ISMC.
+    Km,
+}
+
+impl Figure {
+    /// Every figure, in the order they are written.
+    pub const ALL: [Self; 6] = [
+        Self::Tracking,
+        Self::Error,
+        Self::Control,
+        Self::Friction,
+        Self::Weights,
+        Self::Km,
+    ];
+
+    /// The figure's name, the last part of its file name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Tracking => "tracking",
+            Self::Error => "error",
+            Self::Control => "control",
+            Self::Friction => "friction",
+            Self::Weights => "weights",
+            Self::Km => "km",
+        }
+    }
+}
+
+/// The axis label of time.
+const TIME: &str = "t (s)";
+
+fn series(label: &str, steps: &[TraceStep], y: impl Fn(&TraceStep) -> Option<f64>) -> Series {
+    Series {
+        label: label.to_owned(),
+        points: steps
+            .iter()
+            .map(|s| (s.t, y(s).unwrap_or(f64::NAN)))
+            .collect(),
+    }
+}
+
+/// The scenario's name and the controller, for titles.
+fn names(trace: &TraceFile) -> (String, String) {
+    let name = trace
+        .scenario
+        .get("name")
+        .and_then(|n| n.as_str())
+        .filter(|n| !n.is_empty())
+        .unwrap_or("trace")
+        .to_owned();
+    let controller = trace
+        .controller()
+        .unwrap_or("unknown controller")
+        .to_owned();
+    (name, controller)
+}
+
+/// The chart of `figure` for `trace`, or why the trace's controller has none.
+pub fn trace_chart(trace: &TraceFile, figure: Figure) -> Result<Chart, String> {
+    let (name, controller) = names(trace);
+    let steps = &trace.steps;
+    let chart = |what: &str, y_label: &str, series: Vec<Series>| Chart {
+        title: format!("{name}, {controller}: {what}"),
+        x_label: TIME.to_owned(),
+        y_label: y_label.to_owned(),
+        series,
+    };
+    Ok(match figure {
+        Figure::Tracking => chart(
+            "tracking",
+            "position (mm)",
+            vec![
+                series("x_d (reference)", steps, |s| Some(s.x_ref)),
+                series("x (position)", steps, |s| Some(s.x)),
+            ],
+        ),
+        Figure::Error => chart(
+            "tracking error",
+            "e = x - x_d (mm)",
+            vec![series("e", steps, |s| Some(s.e))],
+        ),
+        Figure::Control => {
+            let mut lines = vec![series("u (applied)", steps, |s| Some(s.u))];
+            if steps.iter().any(|s| s.u_cmd.to_bits() != s.u.to_bits()) {
+                lines.push(series("u_cmd (commanded)", steps, |s| Some(s.u_cmd)));
+            }
+            chart("control", "u (V)", lines)
+        }
+        Figure::Friction => {
+            if steps.iter().all(|s| s.f_nn.is_none()) {
+                return Err(format!("{controller} has no network estimate F_NN"));
+            }
+            chart(
+                "friction and its estimate",
+                "friction (mm/s^2)",
+                vec![
+                    series("F (true friction)", steps, |s| Some(s.friction)),
+                    series("F_NN = W.Phi (network)", steps, |s| s.f_nn),
+                ],
+            )
+        }
+        Figure::Weights => {
+            let n = steps
+                .iter()
+                .filter_map(|s| s.w.as_ref().map(Vec::len))
+                .max()
+                .unwrap_or(0);
+            if n == 0 {
+                return Err(format!("{controller} has no network weights W"));
+            }
+            let lines = (0..n)
+                .map(|i| {
+                    series(&format!("W_{}", i + 1), steps, |s| {
+                        s.w.as_ref().and_then(|w| w.get(i).copied())
+                    })
+                })
+                .collect();
+            chart("network weights", "W (mm/s^2)", lines)
+        }
+        Figure::Km => {
+            if steps.iter().all(|s| s.km.is_none()) {
+                return Err(format!("{controller} has no robust gain km"));
+            }
+            chart(
+                "robust gain",
+                "km (mm/s^2)",
+                vec![series("km", steps, |s| s.km)],
+            )
+        }
+    })
+}
+
+/// What [`write_trace_figures`] did.
+#[derive(Clone, Debug, Default)]
+pub struct TracePlots {
+    /// The files written, in the order of [`Figure::ALL`].
+    pub written: Vec<PathBuf>,
+    /// The figures left out and why (the controller does not have them).
+    pub left_out: Vec<(Figure, String)>,
+}
+
+impl TracePlots {
+    /// One line per file written, then one for the figures left out, if any.
+    pub fn report(&self) -> String {
+        let mut text = String::new();
+        for path in &self.written {
+            text.push_str(&format!("plot: {}\n", path.display()));
+        }
+        if !self.left_out.is_empty() {
+            let why: Vec<String> = self
+                .left_out
+                .iter()
+                .map(|(f, reason)| format!("{} ({reason})", f.name()))
+                .collect();
+            text.push_str(&format!("left out: {}\n", why.join(", ")));
+        }
+        text
+    }
+}
+
+/// The files [`write_trace_figures`] may write for `stem` in `dir` (every figure).
+pub fn trace_figure_paths(dir: &Path, stem: &str, format: ImageFormat) -> Vec<PathBuf> {
+    Figure::ALL
+        .into_iter()
+        .map(|f| figure_path(dir, stem, f.name(), format))
+        .collect()
+}
+
+/// The names of a comparison's figures, after `<stem>-`.
+const COMPARISON: [&str; 4] = [
+    "compare-error",
+    "compare-error-settled",
+    "compare-tracking",
+    "compare-control",
+];
+
+/// The files [`write_comparison`] may write for `stem` in `dir`.
+pub fn comparison_paths(dir: &Path, stem: &str, format: ImageFormat) -> Vec<PathBuf> {
+    COMPARISON
+        .into_iter()
+        .map(|name| figure_path(dir, stem, name, format))
+        .collect()
+}
+
+/// Where the figure `name` of `stem` goes in `dir`.
+fn figure_path(dir: &Path, stem: &str, name: &str, format: ImageFormat) -> PathBuf {
+    dir.join(format!("{stem}-{name}.{}", format.extension()))
+}
+
+/// Draws `figures` of `trace` (none given: every one its controller has) in `format` at `size`
+/// (pixels) and writes them into `dir` as `<stem>-<figure>.<ext>`, all together or none. A
+/// figure asked for by name that the controller does not have is an error
+/// ([`PlotError::Unavailable`]); one left out of "every one" is listed in
+/// [`TracePlots::left_out`]. No figure may be one of `inputs` (what each is and its path).
+pub fn write_trace_figures(
+    trace: &TraceFile,
+    dir: &Path,
+    stem: &str,
+    format: ImageFormat,
+    size: (u32, u32),
+    figures: &[Figure],
+    inputs: &[(&str, &Path)],
+) -> Result<TracePlots, PlotError> {
+    let explicit = !figures.is_empty();
+    let wanted: Vec<Figure> = Figure::ALL
+        .into_iter()
+        .filter(|f| !explicit || figures.contains(f))
+        .collect();
+    let mut plots = TracePlots::default();
+    let mut charts = Vec::new();
+    for figure in wanted {
+        match trace_chart(trace, figure) {
+            Ok(chart) => charts.push((figure_path(dir, stem, figure.name(), format), chart)),
+            Err(reason) if explicit => {
+                return Err(PlotError::Unavailable {
+                    figure: figure.name().to_owned(),
+                    reason: format!(
+                        "{reason} (the trace's figures are {})",
+                        available(trace).join(", ")
+                    ),
+                });
+            }
+            Err(reason) => plots.left_out.push((figure, reason)),
+        }
+    }
+    plots.written = write_charts(charts, format, size, inputs)?;
+    Ok(plots)
+}
+
+/// The names of the figures `trace` has.
+fn available(trace: &TraceFile) -> Vec<&'static str> {
+    Figure::ALL
+        .into_iter()
+        .filter(|&f| trace_chart(trace, f).is_ok())
+        .map(Figure::name)
+        .collect()
+}
+
+/// Renders every chart, then writes them all together.
+fn write_charts(
+    charts: Vec<(PathBuf, Chart)>,
+    format: ImageFormat,
+    size: (u32, u32),
+    inputs: &[(&str, &Path)],
+) -> Result<Vec<PathBuf>, PlotError> {
+    let paths: Vec<PathBuf> = charts.iter().map(|(p, _)| p.clone()).collect();
+    files::check_inputs(&paths, inputs)?;
+    let mut rendered = Vec::with_capacity(charts.len());
+    for (path, chart) in charts {
+        rendered.push((path, render_chart(&chart, format, size)?));
+    }
+    files::write_all(rendered)
+}
+
+/// The figures of a comparison of controllers, one trace each (in the order given): their
+/// errors e (mm) overlaid, the same from the scenario's `metrics.t_settle` on (the window of
+/// e_ss, where the transient no longer hides the steady state; left out when the run ends
+/// before it), their positions x with the reference x_d (mm), and their controls u (V),
+/// against t (s); written into `dir` as `<stem>-compare-error.<ext>`,
+/// `<stem>-compare-error-settled.<ext>`, `<stem>-compare-tracking.<ext>` and
+/// `<stem>-compare-control.<ext>`, all together or none.
+pub fn write_comparison(
+    traces: &[TraceFile],
+    dir: &Path,
+    stem: &str,
+    format: ImageFormat,
+    size: (u32, u32),
+    inputs: &[(&str, &Path)],
+) -> Result<Vec<PathBuf>, PlotError> {
+    let Some(first) = traces.first() else {
+        return Err(PlotError::Empty {
+            title: format!("{stem}: comparison"),
+            reason: "no controller's run to compare".to_owned(),
+        });
+    };
+    let (name, _) = names(first);
+    let per = |y: fn(&TraceStep) -> f64, from: f64| -> Vec<Series> {
+        traces
+            .iter()
+            .map(|t| {
+                let steps: Vec<TraceStep> =
+                    t.steps.iter().filter(|s| s.t >= from).cloned().collect();
+                series(&names(t).1, &steps, |s| Some(y(s)))
+            })
+            .collect()
+    };
+    let chart = |what: &str, y_label: &str, series: Vec<Series>| Chart {
+        title: format!("{name}: {what}"),
+        x_label: TIME.to_owned(),
+        y_label: y_label.to_owned(),
+        series,
+    };
+    let start = f64::NEG_INFINITY;
+    let mut tracking = vec![series("x_d (reference)", &first.steps, |s| Some(s.x_ref))];
+    tracking.extend(per(|s| s.x, start));
+    let error_label = "e = x - x_d (mm)";
+    let paths = comparison_paths(dir, stem, format);
+    let mut charts = vec![(
+        paths[0].clone(),
+        chart("tracking error", error_label, per(|s| s.e, start)),
+    )];
+    let settle = first
+        .scenario
+        .get("metrics")
+        .and_then(|m| m.get("t_settle"))
+        .and_then(serde_json::Value::as_f64)
+        .filter(|&t| t > 0.0 && traces.iter().all(|tr| tr.steps.iter().any(|s| s.t >= t)));
+    if let Some(t_settle) = settle {
+        charts.push((
+            paths[1].clone(),
+            chart(
+                &format!("tracking error from t = {t_settle} s (the e_ss window)"),
+                error_label,
+                per(|s| s.e, t_settle),
+            ),
+        ));
+    }
+    charts.push((
+        paths[2].clone(),
+        chart("tracking", "position (mm)", tracking),
+    ));
+    charts.push((
+        paths[3].clone(),
+        chart("control", "u (V)", per(|s| s.u, start)),
+    ));
+    write_charts(charts, format, size, inputs)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn trace(controller: &str, steps: Vec<TraceStep>) -> TraceFile {
+        TraceFile {
+            scenario: serde_json::json!({ "name": "t", "controller": { "kind": controller } }),
+            steps,
+            metrics: None,
+        }
+    }
+
+    fn step(k: u32) -> TraceStep {
+        TraceStep {
+            t: f64::from(k) * 0.1,
+            u: 1.0,
+            u_cmd: 1.0,
+            ..TraceStep::default()
+        }
+    }
+
+    #[test]
+    fn a_trace_without_network_values_has_no_network_figures() {
+        let t = trace("pid", (0..3).map(step).collect());
+        for (figure, missing) in [
+            (Figure::Friction, "F_NN"),
+            (Figure::Weights, "weights W"),
+            (Figure::Km, "km"),
+        ] {
+            let reason = trace_chart(&t, figure).expect_err("none");
+            assert!(
+                reason.starts_with("pid has no") && reason.contains(missing),
+                "{reason}"
+            );
+        }
+        assert_eq!(available(&t), ["tracking", "error", "control"]);
+    }
+
+    /// One series per weight, as many as the longest W; a sample without W is a gap.
+    #[test]
+    fn weights_are_one_series_each() {
+        let mut steps: Vec<TraceStep> = (0..3).map(step).collect();
+        steps[0].w = Some(vec![1.0, 2.0]);
+        steps[2].w = Some(vec![3.0, 4.0]);
+        let chart = trace_chart(&trace("ismc-nn", steps), Figure::Weights).expect("W");
+        let labels: Vec<&str> = chart.series.iter().map(|s| s.label.as_str()).collect();
+        assert_eq!(labels, ["W_1", "W_2"]);
+        assert_eq!(chart.series[1].points[2], (0.2, 4.0));
+        assert!(chart.series[0].points[1].1.is_nan());
+        assert_eq!(chart.title, "t, ismc-nn: network weights");
+    }
+
+    /// The command is drawn beside the applied control only where the actuator changed it.
+    #[test]
+    fn the_command_is_drawn_where_it_differs_from_the_control() {
+        let mut steps: Vec<TraceStep> = (0..3).map(step).collect();
+        let plain = trace_chart(&trace("pid", steps.clone()), Figure::Control).expect("u");
+        assert_eq!(plain.series.len(), 1);
+        steps[1].u_cmd = 5.0;
+        let limited = trace_chart(&trace("pid", steps), Figure::Control).expect("u");
+        assert_eq!(limited.series.len(), 2);
+        assert_eq!(limited.series[1].points[1], (0.1, 5.0));
+    }
+}
