@@ -425,6 +425,10 @@ fn bad_variations_are_named_and_nothing_is_written() {
             "it is 0, so every % of it is 0",
         ),
         ("plant.b0", "expected KEY.PATH=DIST"),
+        (
+            "disturbance.terms[5].std=uniform(1, 2)",
+            "--vary disturbance.terms[5].std=uniform(1, 2): sample 0 sets",
+        ),
     ] {
         let out = sweep(
             &["--samples", "2", "--vary", vary, "--csv", "bad.csv"],

@@ -137,6 +137,17 @@ impl Bar {
         }
     }
 
+    /// A line on stderr, with the bar (if drawn) out of its way.
+    fn note(&self, text: &str) {
+        let write = || {
+            let _ = writeln!(std::io::stderr(), "{text}");
+        };
+        match &self.bar {
+            Some(bar) => bar.suspend(write),
+            None => write(),
+        }
+    }
+
     fn update(&self, done: u64) {
         if let Some(bar) = &self.bar {
             if bar.is_hidden() && self.started.elapsed() >= Duration::from_secs(1) {
@@ -219,15 +230,16 @@ pub fn sweep(args: SweepArgs, stop: &AtomicBool) -> Result<String, SweepError> {
         )),
         None => None,
     };
-    for warning in &plan.warnings {
-        let _ = writeln!(std::io::stderr(), "warning: {warning}");
-    }
     let range = plan.range();
     let result = {
         let bar = Bar::new();
         let work = || {
             bar.phase("checking", plan.samples, "samples");
             plan.check(stop, &|done| bar.update(done))?;
+            // as `run`, warnings only for a scenario that can run
+            for warning in &plan.warnings {
+                bar.note(&format!("warning: {warning}"));
+            }
             let runs = (range.end - range.start) * plan.controllers.len() as u64;
             bar.phase("sweep", runs, "runs");
             plan.run(stop, &|done| bar.update(done))

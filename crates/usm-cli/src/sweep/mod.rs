@@ -575,7 +575,8 @@ impl Plan {
                 && (at == v.key
                     || at.starts_with(&format!("{}.", v.key))
                     || at.starts_with(&format!("{}[", v.key))
-                    || v.key.starts_with(&format!("{at}.")))
+                    || v.key.starts_with(&format!("{at}."))
+                    || v.key.starts_with(&format!("{at}[")))
         });
         let message = err.in_file(self.file.clone()).to_string();
         SweepError::Usage(match culprit {
