@@ -666,3 +666,63 @@ fn fit_plot_draws_the_friction_against_the_networks() {
         assert!(!dir.path().join(bad).exists());
     }
 }
+
+/// `sweep --plot DIR`: the distributions of e_ss, e_rms and u_tv under each controller, one
+/// box per controller carrying its sample count; a folder whose parent is missing is refused
+/// before anything runs.
+#[test]
+fn sweep_plot_draws_each_metrics_distribution_per_controller() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let paper = root().join("configs/paper.toml");
+    let paper = paper.to_str().expect("UTF-8 path");
+    let args = [
+        "sweep",
+        paper,
+        "--set",
+        "duration=0.05",
+        "--set",
+        "metrics.t_settle=0.02",
+        "--samples",
+        "5",
+        "--vary",
+        "plant.friction.alpha0=uniform(0.5,2)",
+        "--controllers",
+        "ismc-nn,ismc",
+    ];
+    let mut with_plot = args.to_vec();
+    with_plot.extend(["--plot", "figs"]);
+    let out = usm(&with_plot, dir.path());
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(text(&out.stdout).contains("figures: figs/paper-sweep-e_ss.svg"));
+    for (metric, label) in [
+        ("e_ss", "e_ss (mm)"),
+        ("e_rms", "e_rms (mm)"),
+        ("u_tv", "u_tv (V/s)"),
+    ] {
+        let name = format!("paper-sweep-{metric}.svg");
+        let svg = Svg::parse(&std::fs::read(dir.path().join("figs").join(&name)).expect("read"));
+        assert!(svg.has_text(label), "{name}: {:?}", svg.texts);
+        assert!(
+            svg.texts
+                .iter()
+                .any(|t| t.starts_with("paper: ") && t.ends_with("over 5 samples")),
+            "{name}: {:?}",
+            svg.texts
+        );
+        for controller in ["ismc-nn", "ismc"] {
+            assert!(
+                svg.texts
+                    .iter()
+                    .any(|t| t.starts_with(controller) && t.contains("n = 5")),
+                "{name}: a box for {controller} with its count: {:?}",
+                svg.texts
+            );
+        }
+    }
+    let mut bad = args.to_vec();
+    bad.extend(["--plot", "missing/figs"]);
+    let out = usm(&bad, dir.path());
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out.stderr));
+    assert!(out.stdout.is_empty());
+    assert!(text(&out.stderr).contains("missing/figs"));
+}

@@ -828,3 +828,47 @@ fn a_sweep_without_e_ss_says_so() {
         "{csv}"
     );
 }
+
+/// Varying the plant's a1, a0 or b0 while a controller has no model of its own warns: that
+/// controller's nominal model is then each sample's plant. With a model given, no warning.
+#[test]
+fn a_controller_whose_model_follows_the_varied_plant_is_warned_of() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let base = ["--samples", "2", "--vary", "plant.b0=uniform(-20%,+20%)"];
+    let mut args = base.to_vec();
+    args.extend(["--controllers", "ismc-nn"]);
+    let out = sweep(&args, dir.path());
+    ok(&out);
+    let stderr = text(&out.stderr);
+    assert!(
+        stderr.contains("`controller.ismc-nn.model` is not set")
+            && stderr.contains("varied plant.b0"),
+        "{stderr}"
+    );
+    let mut fixed = args.clone();
+    fixed.extend([
+        "--set",
+        "controller.ismc-nn.model={ a1 = 202.0, a0 = 248.4, b0 = 4940.0 }",
+    ]);
+    let out = sweep(&fixed, dir.path());
+    ok(&out);
+    assert!(
+        !text(&out.stderr).contains("model` is not set"),
+        "{}",
+        text(&out.stderr)
+    );
+    // Friction levels do not make the controller know its plant: no warning.
+    let out = sweep(
+        &[
+            "--samples",
+            "2",
+            "--vary",
+            "plant.friction.alpha0=uniform(0.5,2)",
+            "--controllers",
+            "ismc-nn",
+        ],
+        dir.path(),
+    );
+    ok(&out);
+    assert!(!text(&out.stderr).contains("model` is not set"));
+}

@@ -54,6 +54,10 @@ pub struct SweepArgs {
     /// Print the summary as JSON on stdout, for scripts.
     #[arg(long)]
     pub json: bool,
+    /// Draw the distributions of e_ss, e_rms and u_tv per controller into this folder, as
+    /// `DIR/<scenario>-sweep-<metric>.svg` (a new folder is created when its parent exists).
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
     /// Worker threads; default: RAYON_NUM_THREADS, else one per CPU. The results are the same
     /// for any number.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
@@ -176,6 +180,101 @@ fn same_file(a: &Path, b: &Path) -> bool {
     }
 }
 
+/// The folder of `sweep --plot`, checked before anything runs: an existing folder, or a new
+/// name in an existing one. Returns the figures' paths, in [`super::SweepResult::distributions`]'
+/// order, and whether the folder is to be created.
+fn plot_paths(dir: &Path, stem: &str) -> Result<(Vec<PathBuf>, bool), SweepError> {
+    let create = match std::fs::metadata(dir) {
+        Ok(meta) if meta.is_dir() => false,
+        Ok(_) => {
+            return Err(SweepError::Io(format!(
+                "--plot {}: it is not a folder; the figures are written into a folder (an \
+                 existing one, or a new one in an existing folder)",
+                dir.display()
+            )));
+        }
+        Err(_) => {
+            let parent = match dir.parent() {
+                Some(p) if !p.as_os_str().is_empty() => p,
+                _ => Path::new("."),
+            };
+            if !parent.is_dir() {
+                return Err(SweepError::Io(format!(
+                    "--plot {}: neither it nor the folder {} it would be created in exists",
+                    dir.display(),
+                    parent.display()
+                )));
+            }
+            true
+        }
+    };
+    let paths: Vec<PathBuf> = ["e_ss", "e_rms", "u_tv"]
+        .iter()
+        .map(|m| dir.join(format!("{stem}-sweep-{m}.svg")))
+        .collect();
+    if !create {
+        for path in &paths {
+            crate::plot::files::check_target(path).map_err(|e| plot_error(&e))?;
+        }
+    }
+    Ok((paths, create))
+}
+
+fn plot_error(e: &crate::plot::PlotError) -> SweepError {
+    if e.is_usage() {
+        SweepError::Usage(e.to_string())
+    } else {
+        SweepError::Io(e.to_string())
+    }
+}
+
+/// Draws the sweep's distributions into `paths` (see [`plot_paths`]), all or none; a folder
+/// created for them is removed again if they cannot be written. Returns the metrics left out
+/// because no run scored them.
+fn write_plots(
+    result: &super::SweepResult,
+    dir: &Path,
+    paths: &[PathBuf],
+    create: bool,
+) -> Result<Vec<&'static str>, SweepError> {
+    use crate::plot::{DEFAULT_SIZE, ImageFormat, files, render_distribution};
+    let mut files_out = Vec::new();
+    let mut skipped = Vec::new();
+    for (d, path) in result.distributions().iter().zip(paths) {
+        // A metric no run scored (e_ss of runs that end before t_settle) has no figure.
+        if d.groups
+            .iter()
+            .all(|(_, v)| !v.iter().any(|x| x.is_finite()))
+        {
+            skipped.push(d.metric);
+            continue;
+        }
+        let bytes = render_distribution(
+            &d.title,
+            d.value_label,
+            &d.groups,
+            ImageFormat::Svg,
+            DEFAULT_SIZE,
+        )
+        .map_err(|e| plot_error(&e))?;
+        files_out.push((path.clone(), bytes));
+    }
+    if files_out.is_empty() {
+        return Ok(skipped);
+    }
+    if create {
+        std::fs::create_dir(dir).map_err(|e| {
+            SweepError::Io(format!("cannot create the folder {}: {e}", dir.display()))
+        })?;
+    }
+    files::write_all(files_out).map(|_| skipped).map_err(|e| {
+        if create {
+            let _ = std::fs::remove_dir(dir);
+        }
+        plot_error(&e)
+    })
+}
+
 /// Reads a file named on the command line: too large is bad input, unreadable an I/O error.
 fn read_scenario(path: &Path) -> Result<Vec<u8>, SweepError> {
     parse::read_scenario_file(path).map_err(|e| {
@@ -230,6 +329,22 @@ pub fn sweep(args: SweepArgs, stop: &AtomicBool) -> Result<String, SweepError> {
         )),
         None => None,
     };
+    let plots = match &args.plot {
+        Some(dir) => {
+            let stem = args.scenario.file_stem().map_or_else(
+                || "scenario".to_owned(),
+                |s| s.to_string_lossy().into_owned(),
+            );
+            let (paths, create) = plot_paths(dir, &stem)?;
+            let mut inputs: Vec<(&str, &Path)> = vec![("the scenario", &args.scenario)];
+            if let Some(csv) = &args.csv {
+                inputs.push(("the CSV file", csv));
+            }
+            crate::plot::files::check_inputs(&paths, &inputs).map_err(|e| plot_error(&e))?;
+            Some((dir.clone(), paths, create))
+        }
+        None => None,
+    };
     let range = plan.range();
     let result = {
         let bar = Bar::new();
@@ -258,6 +373,10 @@ pub fn sweep(args: SweepArgs, stop: &AtomicBool) -> Result<String, SweepError> {
     } else {
         result.table()
     };
+    let skipped = match &plots {
+        Some((dir, paths, create)) => write_plots(&result, dir, paths, *create)?,
+        None => Vec::new(),
+    };
     if let Some((path, file)) = csv {
         file.write(result.csv().as_bytes())
             .map_err(|e| SweepError::Io(e.to_string()))?;
@@ -267,6 +386,27 @@ pub fn sweep(args: SweepArgs, stop: &AtomicBool) -> Result<String, SweepError> {
                 path.display(),
                 result.rows.len()
             ));
+        }
+    }
+    if let Some((_, paths, _)) = &plots {
+        let names: Vec<String> = ["e_ss", "e_rms", "u_tv"]
+            .iter()
+            .zip(paths)
+            .filter(|(metric, _)| !skipped.contains(metric))
+            .map(|(_, p)| p.display().to_string())
+            .collect();
+        let mut line = format!("figures: {}", names.join(", "));
+        if !skipped.is_empty() {
+            line.push_str(&format!(
+                " (none for {}: no run scored it)",
+                skipped.join(", ")
+            ));
+        }
+        if args.json {
+            // stdout holds the JSON alone
+            let _ = writeln!(std::io::stderr(), "{line}");
+        } else {
+            text.push_str(&format!("{line}\n"));
         }
     }
     Ok(text)

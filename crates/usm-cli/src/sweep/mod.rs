@@ -507,6 +507,8 @@ impl Plan {
             },
         )
         .unwrap_or_default();
+        let mut warnings = warnings;
+        warnings.extend(model_follows_plant(&base.json, &controllers, &variations));
         Ok(Self {
             warnings,
             bytes: bytes.to_vec(),
@@ -718,6 +720,43 @@ fn interrupted() -> SweepError {
     )
 }
 
+/// A warning when ISMC-NN or ISMC runs without a `model` (in `[controller.ismc-nn]`, which
+/// both read) while the plant's `a1`, `a0` or `b0` is varied: their nominal model then
+/// defaults to each sample's plant, so they know it exactly and the spread tests nothing.
+fn model_follows_plant(
+    scenario: &serde_json::Value,
+    controllers: &[ControllerKind],
+    variations: &[Variation],
+) -> Vec<String> {
+    let varied: Vec<&str> = variations
+        .iter()
+        .map(|v| v.key.as_str())
+        .filter(|k| matches!(*k, "plant.a1" | "plant.a0" | "plant.b0"))
+        .collect();
+    if varied.is_empty() {
+        return Vec::new();
+    }
+    let sliding = controllers
+        .iter()
+        .any(|k| matches!(k, ControllerKind::IsmcNn | ControllerKind::Ismc));
+    // ISMC runs on the settings of [controller.ismc-nn], with L = 0.
+    let unset = scenario
+        .pointer("/controller/ismc-nn/model")
+        .is_none_or(serde_json::Value::is_null);
+    (sliding && unset)
+        .then(|| {
+            format!(
+                "`controller.ismc-nn.model` is not set, so the nominal model of ISMC-NN and \
+                 ISMC is each sample's plant: they know the varied {} exactly; give them a \
+                 fixed model, e.g. `model = {{ a1 = ..., a0 = ..., b0 = ... }}` under \
+                 [controller.ismc-nn]",
+                varied.join(", ")
+            )
+        })
+        .into_iter()
+        .collect()
+}
+
 /// The settings warnings of the scenario for the controllers that run ([`crate::warnings`]).
 struct Warn<'a> {
     kinds: &'a [ControllerKind],
@@ -867,10 +906,32 @@ fn count(n: usize, noun: &str) -> String {
     }
 }
 
+/// One metric's distribution over a sweep's samples, per controller, for a figure.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Distribution {
+    /// The metric's name, e.g. `e_ss`.
+    pub metric: &'static str,
+    /// The figure's title.
+    pub title: String,
+    /// The value axis' label, with the unit, e.g. `e_ss (mm)`.
+    pub value_label: &'static str,
+    /// Per controller, its name and the metric of every sample whose run scored it.
+    pub groups: Vec<(String, Vec<f64>)>,
+}
+
 impl SweepResult {
     /// Per controller, the e_ss (mm) of every sample whose run ended with one, in sample order
     /// (diverged and failed runs are left out): what a plot of its distribution draws.
     pub fn e_ss_by_controller(&self) -> Vec<(ControllerKind, Vec<f64>)> {
+        self.metric_by_controller(|m| m.e_ss)
+    }
+
+    /// Per controller, `metric` of every sample whose run ended with it, in sample order
+    /// (diverged and failed runs are left out).
+    pub fn metric_by_controller(
+        &self,
+        metric: impl Fn(&crate::metrics::Metrics) -> Option<f64>,
+    ) -> Vec<(ControllerKind, Vec<f64>)> {
         self.controllers
             .iter()
             .enumerate()
@@ -879,11 +940,40 @@ impl SweepResult {
                     .rows
                     .iter()
                     .filter_map(|row| match &row.runs[c] {
-                        RunStatus::Ended(m) => m.e_ss,
+                        RunStatus::Ended(m) => metric(m),
                         _ => None,
                     })
                     .collect();
                 (kind, values)
+            })
+            .collect()
+    }
+
+    /// The figures of `sweep --plot`: per metric (e_ss, e_rms, u_tv), its distribution under
+    /// each controller.
+    pub fn distributions(&self) -> Vec<Distribution> {
+        type Metric = fn(&crate::metrics::Metrics) -> Option<f64>;
+        let metrics: [(&'static str, &str, &'static str, Metric); 3] = [
+            ("e_ss", "steady-state error e_ss", "e_ss (mm)", |m| m.e_ss),
+            ("e_rms", "RMS error e_rms", "e_rms (mm)", |m| Some(m.e_rms)),
+            (
+                "u_tv",
+                "total variation of the control u_tv",
+                "u_tv (V/s)",
+                |m| Some(m.u_tv),
+            ),
+        ];
+        metrics
+            .into_iter()
+            .map(|(metric, what, value_label, values)| Distribution {
+                metric,
+                title: format!("{}: {what} over {} samples", self.name, self.rows.len()),
+                value_label,
+                groups: self
+                    .metric_by_controller(values)
+                    .into_iter()
+                    .map(|(kind, values)| (kind.to_string(), values))
+                    .collect(),
             })
             .collect()
     }
