@@ -38,7 +38,7 @@ mod plot_cmd;
     name = "usm-cli",
     version,
     about = "Simulate ISMC-NN, ISMC and PID control of a piezoelectric ultrasonic motor",
-    after_help = "Examples:\n  usm-cli run configs/paper.toml\n  usm-cli run configs/paper.toml --csv paper.csv --set controller.ismc-nn.k1=12\n  usm-cli compare configs/realistic.toml\n  usm-cli check configs/mismatch.toml\n  usm-cli describe plant.friction.karnopp\n  usm-cli analyze configs/realistic.toml\n\nExit status: 0 success; 1 a file cannot be read or written, or the simulation failed or\ndiverged; 2 a bad scenario or bad arguments; 129, 130, 143 stopped by SIGHUP, SIGINT (Ctrl-C),\nSIGTERM (no trace is left); 141 stdout closed by its reader."
+    after_help = "Examples:\n  usm-cli run configs/paper.toml\n  usm-cli run configs/paper.toml --csv paper.csv --set controller.ismc-nn.k1=12\n  usm-cli compare configs/realistic.toml\n  usm-cli check configs/mismatch.toml\n  usm-cli describe plant.friction.karnopp\n  usm-cli analyze configs/realistic.toml\n  usm-cli run configs/paper.toml --plot figures\n  usm-cli fit --vs auto --plot fit.svg\n  usm-cli sweep configs/sweep.toml --csv sweep.csv --plot figures\n\nExit status: 0 success; 1 a file cannot be read or written, or the simulation failed or\ndiverged; 2 a bad scenario or bad arguments; 129, 130, 143 stopped by SIGHUP, SIGINT (Ctrl-C),\nSIGTERM (no trace is left); 141 stdout closed by its reader."
 )]
 struct Cli {
     #[command(subcommand)]
