@@ -726,3 +726,50 @@ fn sweep_plot_draws_each_metrics_distribution_per_controller() {
     assert!(out.stdout.is_empty());
     assert!(text(&out.stderr).contains("missing/figs"));
 }
+
+/// `run --plot DIR --plot-format png` and the same for `compare`: PNG figures, by their
+/// signature; `--plot-format` without `--plot` is a usage error.
+#[test]
+fn run_and_compare_draw_png_on_request() {
+    let (dir, out) = run_in(
+        MINIMAL_SCENARIO,
+        &["--no-trace", "--plot", "r", "--plot-format", "png"],
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let names = sorted_names(&dir.path().join("r"));
+    assert_eq!(names.len(), 6, "{names:?}");
+    for name in &names {
+        assert!(name.ends_with(".png"), "{name}");
+        let png = std::fs::read(dir.path().join("r").join(name)).expect("read");
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{name}");
+    }
+    let out = usm(
+        &[
+            "compare",
+            "s.toml",
+            "--controllers",
+            "ismc-nn,ismc",
+            "--plot",
+            "c",
+            "--plot-format",
+            "png",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let names = sorted_names(&dir.path().join("c"));
+    assert!(
+        !names.is_empty() && names.iter().all(|n| n.ends_with(".png")),
+        "{names:?}"
+    );
+    let out = usm(
+        &["run", "s.toml", "--no-trace", "--plot-format", "png"],
+        dir.path(),
+    );
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        text(&out.stderr).contains("--plot <DIR>"),
+        "{}",
+        text(&out.stderr)
+    );
+}

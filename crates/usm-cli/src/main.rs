@@ -64,10 +64,13 @@ enum Command {
         /// Write no MCAP file (--csv still writes its file).
         #[arg(long, conflicts_with = "output")]
         no_trace: bool,
-        /// Also draw the run's figures (as `usm-cli plot` does) into this folder, as SVG:
+        /// Also draw the run's figures (as `usm-cli plot` does) into this folder:
         /// DIR/<scenario>-tracking.svg, -error, -control, -friction, -weights, -km.
         #[arg(long, value_name = "DIR")]
         plot: Option<PathBuf>,
+        /// The figures' format with --plot.
+        #[arg(long, value_enum, default_value_t = usm_cli::plot::ImageFormat::Svg, requires = "plot")]
+        plot_format: usm_cli::plot::ImageFormat,
         /// Print the metrics as JSON on stdout, for scripts.
         #[arg(long)]
         json: bool,
@@ -99,9 +102,12 @@ enum Command {
         #[arg(long, value_name = "DIR")]
         csv: Option<PathBuf>,
         /// Also draw the controllers' errors, positions and controls overlaid into this
-        /// folder, as SVG: DIR/<scenario>-compare-error.svg, -compare-tracking, -compare-control.
+        /// folder: DIR/<scenario>-compare-error.svg, -compare-tracking, -compare-control.
         #[arg(long, value_name = "DIR")]
         plot: Option<PathBuf>,
+        /// The figures' format with --plot.
+        #[arg(long, value_enum, default_value_t = usm_cli::plot::ImageFormat::Svg, requires = "plot")]
+        plot_format: usm_cli::plot::ImageFormat,
         /// Print the metrics as JSON on stdout, for scripts.
         #[arg(long)]
         json: bool,
@@ -519,6 +525,7 @@ impl WithScenario for Task<'_> {
                 json,
                 controller,
                 plot,
+                plot_format,
                 ..
             } => {
                 let kind = controller.unwrap_or(scenario.controller.kind);
@@ -577,7 +584,7 @@ impl WithScenario for Task<'_> {
                     )));
                 }
                 let mut plot = plot
-                    .map(|dir| plot_cmd::PlotDir::new(&dir, "run --plot", Default::default()))
+                    .map(|dir| plot_cmd::PlotDir::new(&dir, "run --plot", plot_format))
                     .transpose()?;
                 let mut mcap = mcap;
                 if let Some(plot) = &mut plot {
@@ -622,6 +629,7 @@ impl WithScenario for Task<'_> {
                 output,
                 csv,
                 plot,
+                plot_format,
                 ..
             } => {
                 let kinds = if controllers.is_empty() {
@@ -634,7 +642,7 @@ impl WithScenario for Task<'_> {
                     kinds.iter().map(|&kind| folders.targets(kind)).collect();
                 folders.check_paths(&targets, file)?;
                 let mut plot = plot
-                    .map(|dir| plot_cmd::PlotDir::new(&dir, "compare --plot", Default::default()))
+                    .map(|dir| plot_cmd::PlotDir::new(&dir, "compare --plot", plot_format))
                     .transpose()?;
                 if let Some(plot) = &mut plot {
                     let mut inputs = vec![("the scenario file", file.as_path())];
