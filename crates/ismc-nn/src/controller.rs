@@ -105,6 +105,19 @@ pub trait Telemetry<T> {
     fn f_nn(&self) -> Option<T> {
         None
     }
+    /// The composite law's `lambda_min(Q)` (s): how well the data excite every direction of `W`
+    /// ([`crate::composite`]).
+    fn lambda_min(&self) -> Option<T> {
+        None
+    }
+    /// The composite law's excitation gate, in [0, 1].
+    fn gate(&self) -> Option<T> {
+        None
+    }
+    /// The composite law's prediction error `|zeta| = |Q W - r|` (mm/s).
+    fn prediction_error(&self) -> Option<T> {
+        None
+    }
 }
 
 /// A discrete controller at a fixed sample time: settings (`self`, validated once when built)

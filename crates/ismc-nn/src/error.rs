@@ -27,6 +27,14 @@ pub enum Problem {
         /// The largest admissible value of the rate (1/s) at this sample time.
         max: f64,
     },
+    /// A gain so large that one explicit-Euler step of length `Ts` would overshoot: the
+    /// product named must be at most 1.
+    TooLargeForSampleTime {
+        /// The product that must not exceed 1, as it is written (e.g. `ts * kappa * max(l)`).
+        product: &'static str,
+        /// The largest admissible value of the parameter at this sample time.
+        max: f64,
+    },
     /// The value must lie in the closed interval `[lo, hi]`.
     OutOfRange {
         /// The lowest admissible value.
@@ -103,6 +111,11 @@ impl fmt::Display for Problem {
             Problem::TooFastForSampleTime { max } => write!(
                 f,
                 "is too fast for the sample time: ts * value must be <= 1, so at most {}",
+                Number(max)
+            ),
+            Problem::TooLargeForSampleTime { product, max } => write!(
+                f,
+                "is too large for the sample time: {product} must be <= 1, so at most {}",
                 Number(max)
             ),
             Problem::OutOfRange { lo, hi } => {

@@ -391,7 +391,7 @@ impl<T: Real, const N: usize> IsmcNn<T, N> {
 
     /// The safe output on a fault: the state is left as it was but for the count of missed
     /// samples.
-    fn fault(&self, state: &mut IsmcNnState<T, N>, flag: Flags) -> IsmcNnOutput<T, N> {
+    pub(crate) fn fault(&self, state: &mut IsmcNnState<T, N>, flag: Flags) -> IsmcNnOutput<T, N> {
         state.missed = state.missed.saturating_add(1);
         let u = self.config.fault.output(state.u_prev, &self.clamp);
         IsmcNnOutput {

@@ -72,7 +72,9 @@
 
 mod adaptation;
 pub mod basis;
+pub mod composite;
 pub mod controller;
+pub mod eigen;
 pub mod error;
 pub mod ismc_nn;
 pub mod law;
@@ -85,7 +87,12 @@ pub mod sliding;
 pub mod velocity;
 
 pub use basis::JumpBasis;
+pub use composite::{
+    CompositeConfig, CompositeForm, CompositeIsmcNn, CompositeIsmcNnOutput, CompositeIsmcNnState,
+    CompositeLaw, CompositeMemory, CompositeTelemetry, GateShape, ResidualSource,
+};
 pub use controller::{Controller, Flags, Measurement, Reference, Telemetry};
+pub use eigen::lambda_min;
 pub use error::{ConfigError, Number, Problem};
 pub use ismc_nn::{IsmcNn, IsmcNnConfig, IsmcNnOutput, IsmcNnState};
 pub use law::{BacksteppingLaw, LawTerms, NominalModel};

@@ -1,0 +1,639 @@
+//! Composite learning (beyond the paper): an optional prediction-error term added to the
+//! adaptive law (20)/(25), built from measured signals, so that the network's weights converge
+//! to the friction curve wherever the data excite them (in the spirit of the paper's reference
+//! [2]).
+//!
+//! With eq. (20) alone, `W` moves only with the tracking error `theta`; on a sine reference only
+//! the sum of the weights is identified, and the learned curve is not the friction. The composite
+//! law forms, from the controller's nominal model, the friction the motor actually showed over
+//! each sample interval, remembers how the regressor `Phi` explained it (`Q`, `r`), and adds the
+//! gradient (or a Newton step) of that prediction error to `W'`.
+//!
+//! # The discrete equations, in order, at sample `k`
+//!
+//! With the nominal model `a1, a0, b0`, the sample time `Ts`, `u_(k-1)` the output applied over
+//! `[t_(k-1), t_k)`, and `s = sign` (`sign(0) = 0`):
+//!
+//! ```text
+//! 1. residual over one interval (ResidualSource::Velocity; v the feedback velocity):
+//!      v_m   = (v_k + v_(k-1)) / 2 + Ts (a1 (v_k - v_(k-1)) + a0 Ts (v_k + v_(k-1)) / 2) / 12
+//!      x_m   = (x_k + x_(k-1)) / 2 - Ts (v_k - v_(k-1)) / 12
+//!      y_k   = (v_k - v_(k-1)) / Ts + a1 v_m + a0 x_m - b0 u_(k-1)
+//!      phi_k = Phi((v_k + v_(k-1)) / 2),   s_k = s(v_k)         if s(v_(k-1)) = s(v_k) != 0
+//!    (ResidualSource::Position; x_d' the reference velocity, centred on t_(k-1)):
+//!      y_k   = (x_k - 2 x_(k-1) + x_(k-2)) / Ts^2 + a1 (x_k - x_(k-2)) / (2 Ts) + a0 x_(k-1)
+//!              - b0 (u_(k-1) + u_(k-2)) / 2
+//!      phi_k = Phi(x_d'(t_(k-1))),   s_k = s(x_d'(t_(k-1)))   if the three s(x_d') agree, != 0
+//!    and y_k = 0, phi_k = 0 on an interval where the sign changes (a reversal) or is 0 (rest);
+//! 2. the sign removed, then one low-pass on both (the ZOH-exact discretisation of
+//!    f' = w (input - f), a = exp(-2 pi filter_hz Ts)):
+//!      y_f,k   = a y_f,(k-1)   + (1 - a) s_k y_k
+//!      phi_f,k = a phi_f,(k-1) + (1 - a) phi_k
+//! 3. the regressor memory with forgetting (d = exp(-l Ts), l = `forgetting`):
+//!      Q_k = d Q_(k-1) + Ts phi_f,k phi_f,k^T          (s)
+//!      r_k = d r_(k-1) + Ts phi_f,k y_f,k              (mm/s)
+//! 4. the prediction error with the weights W_k this step used:
+//!      zeta_k = Q_k W_k - r_k                          (mm/s)
+//! 5. the excitation gate from lambda_min(Q_k) (crate::eigen::lambda_min), g in [0, 1]:
+//!      g = clamp(lambda_min / gate_threshold, 0, 1)   (GateShape::Ramp)
+//!      g = [lambda_min >= gate_threshold]             (GateShape::Step)
+//! 6. the metric, with tau = max(tr Q_k, trace_floor):
+//!      M = I / tau                                     (CompositeForm::Gradient)
+//!      M = (Q_k + delta tau I)^-1                      (CompositeForm::Newton, by Cholesky)
+//! 7. the weights, explicit Euler like eq. (20) in this crate:
+//!      W_(k+1) = [eq. (20)/(25) step from W_k] - Ts L g kappa M zeta_k
+//! ```
+//!
+//! The data term moves `W` only when eq. (20) does (not in the dead zone, not at rest, not held
+//! by anti-windup, not on a faulted sample); `Q` and `r` take every good sample. After a faulted
+//! sample the residual history starts again (one or two samples give no residual).
+//!
+//! Why the relation stays exact: if the motor's friction is `F = W*.Phi(v) s(v)`, step 1 gives
+//! `s_k y_k = W*.phi_k` up to `O(Ts^2)`: `v_k - v_(k-1)` is the exact integral of `x''` over
+//! the interval, `v_m` and `x_m` are the means of `x'` and `x` over it (the trapezoid less
+//! `Ts^2 / 12` times the second derivative, which the nominal model gives: inside an interval
+//! `u` is constant, so `x''' = -a1 x'' - a0 x' + F'`), and the regressor is taken at the mean
+//! velocity. Both filters and both sums are linear, so `y_f = W*.phi_f` and `r = Q W*`:
+//! `zeta = Q (W - W*)`. Position is not differenced: its noise enters through `a0 x` alone (a
+//! difference of position would multiply it by `a1 / Ts`). The plain trapezoid would leave a
+//! bias `a1 Ts^2 x''' / 12`, which the poorly conditioned `Q` of a jump basis amplifies into
+//! the weights.
+//!
+//! # Lyapunov
+//!
+//! With `W~ = W - W*` and `V3 = V2 + (k1 / 2) W~^T L^-1 W~ + (k1 / (2 gamma)) km~^2` of eq. (23),
+//! the data term of `W~' = L [Phi s(x') theta - g kappa M zeta]` adds
+//!
+//! ```text
+//! k1 W~^T L^-1 (-L g kappa M Q W~) = -k1 g kappa W~^T M Q W~ <= 0
+//! ```
+//!
+//! to `V3'`: `M Q` is symmetric positive semi-definite in both forms (`Q / tau`, and
+//! `(Q + delta tau I)^-1 Q`, which commute). So the term never destroys the paper's stability
+//! argument, and it makes `V3'` strictly negative in `W~` along the excited directions of `Q`.
+//! Discretely, `Ts kappa max(L) <= 1` (checked) keeps `I - Ts L g kappa M Q` a contraction.
+
+use nalgebra::{SMatrix, SVector};
+
+use crate::basis::JumpBasis;
+use crate::controller::{Controller, Flags, Measurement, Reference, Telemetry};
+use crate::eigen::lambda_min;
+use crate::error::{ConfigError, Problem, check};
+use crate::ismc_nn::{IsmcNn, IsmcNnConfig, IsmcNnOutput, IsmcNnState};
+use crate::law::NominalModel;
+use crate::real::{Real, all_finite, c, sign, to_f64};
+use crate::velocity::LowPass;
+
+/// Which signals form the friction residual `y` and its regressor (step 1 of [`crate::composite`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum ResidualSource {
+    /// The feedback velocity (measured, or estimated from position), differenced once over the
+    /// sample interval; the regressor at the interval's mean velocity.
+    #[default]
+    Velocity,
+    /// Position only: the second difference of position over two intervals; the regressor fed
+    /// by the reference velocity at the middle sample.
+    Position,
+}
+
+/// How the excitation gate `g` follows `lambda_min(Q)`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum GateShape {
+    /// `g = clamp(lambda_min / gate_threshold, 0, 1)`: continuous, so `W'` has no jump.
+    #[default]
+    Ramp,
+    /// `g = 1` when `lambda_min >= gate_threshold`, else 0.
+    Step,
+}
+
+/// The metric `M` of the data term (step 6 of [`crate::composite`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(rename_all = "kebab-case", deny_unknown_fields)
+)]
+pub enum CompositeForm<T> {
+    /// `M = I / max(tr Q, trace_floor)`: a normalised gradient; the weakly excited directions
+    /// of `Q` converge `lambda_max / lambda_min` times slower than the strongest.
+    #[default]
+    Gradient,
+    /// `M = (Q + delta max(tr Q, trace_floor) I)^-1`: a regularised Newton step; every excited
+    /// direction converges at the rate `L kappa / (1 + delta ...)`.
+    Newton {
+        /// Regularisation `delta` (dimensionless), > 0: relative to `tr Q`, what is added to
+        /// `Q`'s diagonal before it is inverted.
+        delta: T,
+    },
+}
+
+/// Settings of the composite adaptation law (see [`crate::composite`] for the equations), as a
+/// user writes them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+pub struct CompositeConfig<T> {
+    /// Forgetting rate `l` of the regressor memory (1/s), >= 0: `Q` and `r` weigh the data
+    /// `e^(-l (t - s))`, so they remember about the last `1 / l` seconds. 0: never forget.
+    pub forgetting: T,
+    /// Cutoff `f` of the low-pass on the residual and the regressor (Hz), > 0 and below the
+    /// Nyquist frequency `1 / (2 Ts)`: `a = exp(-2 pi f Ts)`.
+    pub filter_hz: T,
+    /// Gain `kappa` of the data term (s), >= 0, with `Ts kappa max(L) <= 1`: excited directions
+    /// of `W` converge at about `L_i kappa` (1/s) in the Newton form.
+    pub kappa: T,
+    /// Excitation threshold on `lambda_min(Q)` (s), > 0: the gate opens fully at it.
+    pub gate_threshold: T,
+    /// Shape of the gate. Default: ramp.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub gate: GateShape,
+    /// Floor of `tr Q` in the metric (s), > 0: keeps `M` bounded when the memory is nearly
+    /// empty (at start, or after a long rest with forgetting).
+    pub trace_floor: T,
+    /// Gradient or Newton form of the metric. Default: gradient.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub form: CompositeForm<T>,
+    /// Which signals form the residual. Default: the feedback velocity.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub residual: ResidualSource,
+}
+
+impl<T: Real> CompositeConfig<T> {
+    /// Settings that suit the paper's scenario (`Ts = 1e-4` s, `L = diag(100, 200, 200)`): a
+    /// memory of about 2 s (`forgetting = 0.5` 1/s), a 50 Hz filter, `kappa = 0.5` s (excited
+    /// directions converge at 50 to 100 1/s), the gate fully open at `lambda_min(Q) = 1e-4` s,
+    /// `trace_floor = 1e-3` s, the Newton form with `delta = 1e-3`, the feedback velocity.
+    ///
+    /// Eq. (20)'s own term keeps moving `W` with `theta`; the data term pulls it back, so the
+    /// weights stay within about `|theta| / kappa` of the data's fit: a larger `kappa` holds
+    /// them closer, and passes more of the residual's noise into them.
+    pub fn recommended() -> Self {
+        Self {
+            forgetting: c(0.5),
+            filter_hz: c(50.0),
+            kappa: c(0.5),
+            gate_threshold: c(1e-4),
+            gate: GateShape::Ramp,
+            trace_floor: c(1e-3),
+            form: CompositeForm::Newton { delta: c(1e-3) },
+            residual: ResidualSource::Velocity,
+        }
+    }
+
+    /// Validates these settings against the controller's `base` settings (which give `Ts`,
+    /// `L`, `v_s` and the nominal model) and precomputes the step's coefficients.
+    ///
+    /// # Errors
+    /// A [`ConfigError`] naming the first composite parameter that is not finite or out of
+    /// range, or the base settings' own first error.
+    pub fn build<const N: usize>(
+        &self,
+        base: &IsmcNnConfig<T, N>,
+    ) -> Result<CompositeLaw<T, N>, ConfigError> {
+        let ts = check::positive("ts", base.ts)?;
+        let model = base
+            .model
+            .ok_or(ConfigError::new("model", f64::NAN, Problem::Missing))?;
+        model.validate()?;
+        let basis = JumpBasis::new(base.v_s)?;
+        let forgetting = check::non_negative("forgetting", self.forgetting)?;
+        let pole = LowPass::new("filter_hz", self.filter_hz, ts)?.pole();
+        let kappa = check::non_negative("kappa", self.kappa)?;
+        let l_max = base.l.iter().fold(T::zero(), |m, l| m.max(*l));
+        if ts * kappa * l_max > T::one() {
+            return Err(ConfigError::new(
+                "kappa",
+                to_f64(kappa),
+                Problem::TooLargeForSampleTime {
+                    product: "ts * kappa * max(l)",
+                    max: 1.0 / to_f64(ts * l_max),
+                },
+            ));
+        }
+        let gate_threshold = check::positive("gate_threshold", self.gate_threshold)?;
+        let trace_floor = check::positive("trace_floor", self.trace_floor)?;
+        if let CompositeForm::Newton { delta } = self.form {
+            check::positive("delta", delta)?;
+        }
+        Ok(CompositeLaw {
+            config: *self,
+            ts,
+            inv_ts: T::one() / ts,
+            inv_ts2: T::one() / (ts * ts),
+            half_inv_ts: c::<T>(0.5) / ts,
+            ts_12: ts / c(12.0),
+            decay: (-forgetting * ts).exp(),
+            pole,
+            gain: T::one() - pole,
+            ts_l: base.l * ts,
+            kappa,
+            inv_gate_threshold: T::one() / gate_threshold,
+            gate_threshold,
+            trace_floor,
+            basis,
+            model,
+        })
+    }
+}
+
+/// The composite law, built from [`CompositeConfig`] for one controller's settings: immutable;
+/// its memory lives in [`CompositeMemory`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CompositeLaw<T, const N: usize> {
+    config: CompositeConfig<T>,
+    ts: T,
+    /// `1 / Ts` (1/s).
+    inv_ts: T,
+    /// `1 / Ts^2` (1/s^2).
+    inv_ts2: T,
+    /// `1 / (2 Ts)` (1/s).
+    half_inv_ts: T,
+    /// `Ts / 12` (s).
+    ts_12: T,
+    /// `d = exp(-l Ts)`.
+    decay: T,
+    /// `a = exp(-2 pi f Ts)`.
+    pole: T,
+    /// `1 - a`.
+    gain: T,
+    /// `Ts L` (1/s).
+    ts_l: SVector<T, N>,
+    kappa: T,
+    inv_gate_threshold: T,
+    gate_threshold: T,
+    trace_floor: T,
+    basis: JumpBasis<T>,
+    model: NominalModel<T>,
+}
+
+/// What the composite law remembers between samples: `N^2 + 2 N + 8` numbers and a count.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CompositeMemory<T, const N: usize> {
+    /// The regressor memory `Q` (s), symmetric positive semi-definite.
+    pub q: SMatrix<T, N, N>,
+    /// Its right-hand side `r` (mm/s).
+    pub r: SVector<T, N>,
+    /// The filtered regressor `phi_f` (dimensionless).
+    pub phi_f: SVector<T, N>,
+    /// The filtered, sign-removed residual `y_f` (mm/s^2).
+    pub y_f: T,
+    /// `x_(k-1)`, `x_(k-2)` (mm).
+    pub x_prev: [T; 2],
+    /// `v_(k-1)`, `v_(k-2)`: the feedback velocities at the last two samples (mm/s).
+    pub v_prev: [T; 2],
+    /// `u_(k-1)`, `u_(k-2)`: the outputs applied over the last two intervals (V).
+    pub u_prev: [T; 2],
+    /// `x_d'(t_(k-1))`, `x_d'(t_(k-2))` (mm/s).
+    pub v_ref_prev: [T; 2],
+    /// How many consecutive good samples the history above holds (0, 1 or 2).
+    pub history: u8,
+}
+
+impl<T: Real, const N: usize> CompositeMemory<T, N> {
+    /// The memory before the first sample: no data (`Q = 0`, `r = 0`), filters at 0, no history.
+    pub fn empty() -> Self {
+        Self {
+            q: SMatrix::zeros(),
+            r: SVector::zeros(),
+            phi_f: SVector::zeros(),
+            y_f: T::zero(),
+            x_prev: [T::zero(); 2],
+            v_prev: [T::zero(); 2],
+            u_prev: [T::zero(); 2],
+            v_ref_prev: [T::zero(); 2],
+            history: 0,
+        }
+    }
+}
+
+/// What the composite law computed at one sample, for a trace.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CompositeTelemetry<T> {
+    /// `lambda_min(Q_k)` (s): how well the data excite every direction of `W`.
+    pub lambda_min: T,
+    /// The excitation gate `g` in [0, 1].
+    pub gate: T,
+    /// `|zeta_k| = |Q_k W_k - r_k|` (mm/s), Euclidean: the prediction error.
+    pub zeta_norm: T,
+    /// `tr Q_k` (s).
+    pub trace: T,
+    /// Whether the data term moved `W` at this sample (`g > 0` and eq. (20) adapted).
+    pub applied: bool,
+}
+
+impl<T: Real, const N: usize> CompositeLaw<T, N> {
+    /// The settings this law was built from.
+    pub fn config(&self) -> &CompositeConfig<T> {
+        &self.config
+    }
+
+    /// The filter pole `a = exp(-2 pi filter_hz Ts)`.
+    pub fn pole(&self) -> T {
+        self.pole
+    }
+
+    /// The forgetting factor `d = exp(-forgetting Ts)` per sample.
+    pub fn decay(&self) -> T {
+        self.decay
+    }
+
+    /// Steps 2 and 3: feeds one sign-removed residual `s y` (mm/s^2) and its regressor `phi`
+    /// into the filters and the memory.
+    #[inline]
+    pub fn accumulate(&self, memory: &mut CompositeMemory<T, N>, sy: T, phi: &SVector<T, N>) {
+        // y_f = a y_f + (1 - a) s y;  phi_f = a phi_f + (1 - a) phi
+        memory.y_f = self.pole * memory.y_f + self.gain * sy;
+        memory.phi_f = memory.phi_f * self.pole + phi * self.gain;
+        // Q = d Q + Ts phi_f phi_f^T;  r = d r + Ts phi_f y_f
+        let scaled = memory.phi_f * self.ts;
+        memory.q = memory.q * self.decay + scaled * memory.phi_f.transpose();
+        memory.r = memory.r * self.decay + scaled * memory.y_f;
+    }
+
+    /// Step 1: the sign-removed residual `s y` (mm/s^2) and its regressor over the last
+    /// interval(s), from the sample `x` (mm), the feedback velocity `v` (mm/s) and the
+    /// reference velocity `v_ref` (mm/s) at `t_k`; `None` while the history is too short.
+    #[inline]
+    pub fn residual(
+        &self,
+        memory: &CompositeMemory<T, N>,
+        x: T,
+        v: T,
+        v_ref: T,
+    ) -> Option<(T, SVector<T, N>)> {
+        let m = &self.model;
+        let [x1, x2] = memory.x_prev;
+        let [u1, u2] = memory.u_prev;
+        let (y, s, phi) = match self.config.residual {
+            ResidualSource::Velocity => {
+                if memory.history < 1 {
+                    return None;
+                }
+                let v1 = memory.v_prev[0];
+                let dv = v - v1;
+                let v_bar = (v + v1) * c(0.5);
+                // the means of x' and x over the interval: the trapezoid less Ts^2 / 12 times
+                // the second derivative, from the nominal model (x''' = -a1 x'' - a0 x' + F')
+                let v_mean = v_bar + (m.a1 * dv + m.a0 * self.ts * v_bar) * self.ts_12;
+                let x_mean = (x + x1) * c(0.5) - dv * self.ts_12;
+                // y = (v_k - v_(k-1)) / Ts + a1 v_mean + a0 x_mean - b0 u_(k-1)
+                let y = dv * self.inv_ts + m.a1 * v_mean + m.a0 * x_mean - m.b0 * u1;
+                let s = sign(v);
+                let keep = s != T::zero() && sign(v1) == s;
+                (y, s, keep.then(|| self.basis.eval::<N>((v + v1) * c(0.5))))
+            }
+            ResidualSource::Position => {
+                if memory.history < 2 {
+                    return None;
+                }
+                let [vr1, vr2] = memory.v_ref_prev;
+                // y = (x_k - 2 x_(k-1) + x_(k-2)) / Ts^2 + a1 (x_k - x_(k-2)) / (2 Ts) + a0 x_(k-1)
+                //     - b0 (u_(k-1) + u_(k-2)) / 2
+                let y = (x - (x1 + x1) + x2) * self.inv_ts2
+                    + m.a1 * (x - x2) * self.half_inv_ts
+                    + m.a0 * x1
+                    - m.b0 * (u1 + u2) * c(0.5);
+                let s = sign(vr1);
+                let keep = s != T::zero() && sign(vr2) == s && sign(v_ref) == s;
+                (y, s, keep.then(|| self.basis.eval::<N>(vr1)))
+            }
+        };
+        Some(match phi {
+            Some(phi) => (s * y, phi),
+            None => (T::zero(), SVector::zeros()),
+        })
+    }
+
+    /// Steps 4 to 6 with the weights `w` (mm/s^2): the data term's direction `g kappa M zeta`
+    /// (mm/s^2, before `Ts L`) and the telemetry.
+    #[inline]
+    pub fn data_term(
+        &self,
+        memory: &CompositeMemory<T, N>,
+        w: &SVector<T, N>,
+    ) -> (SVector<T, N>, CompositeTelemetry<T>) {
+        let q = &memory.q;
+        // zeta = Q W - r
+        let zeta = q * w - memory.r;
+        let lambda = lambda_min(q);
+        let gate = match self.config.gate {
+            GateShape::Ramp => (lambda * self.inv_gate_threshold).clamp(T::zero(), T::one()),
+            GateShape::Step => {
+                if lambda >= self.gate_threshold {
+                    T::one()
+                } else {
+                    T::zero()
+                }
+            }
+        };
+        let trace = q.trace();
+        let telemetry = CompositeTelemetry {
+            lambda_min: lambda,
+            gate,
+            zeta_norm: zeta.norm(),
+            trace,
+            applied: false,
+        };
+        if gate == T::zero() {
+            return (SVector::zeros(), telemetry);
+        }
+        let tau = trace.max(self.trace_floor);
+        let m_zeta = match self.config.form {
+            // M zeta = zeta / tau
+            CompositeForm::Gradient => zeta / tau,
+            // M zeta = (Q + delta tau I)^-1 zeta
+            CompositeForm::Newton { delta } => {
+                let regularised = q + SMatrix::<T, N, N>::identity() * (delta * tau);
+                match regularised.cholesky() {
+                    Some(ch) => ch.solve(&zeta),
+                    // Q + delta tau I is positive definite; only a non-finite Q fails here
+                    None => SVector::from_element(c(f64::NAN)),
+                }
+            }
+        };
+        (m_zeta * (gate * self.kappa), telemetry)
+    }
+
+    /// Records the sample `x`, `v`, `v_ref` and the output `u` it produced as the history of the
+    /// next residual.
+    #[inline]
+    fn remember(&self, memory: &mut CompositeMemory<T, N>, x: T, v: T, v_ref: T, u: T) {
+        memory.x_prev = [x, memory.x_prev[0]];
+        memory.v_prev = [v, memory.v_prev[0]];
+        memory.u_prev = [u, memory.u_prev[0]];
+        memory.v_ref_prev = [v_ref, memory.v_ref_prev[0]];
+        memory.history = (memory.history + 1).min(2);
+    }
+}
+
+/// The ISMC-NN controller with the composite adaptation law, or without it: with `None` it is
+/// [`IsmcNn`] exactly (every output and state the same bits) plus one branch per step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CompositeIsmcNn<T, const N: usize> {
+    base: IsmcNn<T, N>,
+    composite: Option<CompositeLaw<T, N>>,
+}
+
+/// What [`CompositeIsmcNn`] remembers between samples.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CompositeIsmcNnState<T, const N: usize> {
+    /// The ISMC-NN state (the weights `W` among it).
+    pub base: IsmcNnState<T, N>,
+    /// The composite law's memory (untouched when the law is off).
+    pub memory: CompositeMemory<T, N>,
+}
+
+/// One step of [`CompositeIsmcNn`]: the ISMC-NN output and what the composite law computed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CompositeIsmcNnOutput<T, const N: usize> {
+    /// The ISMC-NN output: `u`, its parts, the weights `W_k` used.
+    pub base: IsmcNnOutput<T, N>,
+    /// The composite law's telemetry: `None` when the law is off, on a faulted sample, and while
+    /// the history holds no residual yet.
+    pub composite: Option<CompositeTelemetry<T>>,
+}
+
+impl<T: Real, const N: usize> CompositeIsmcNn<T, N> {
+    /// The controller for `config`, with the composite law `composite` or without it.
+    ///
+    /// # Errors
+    /// The first [`ConfigError`] of either settings.
+    pub fn new(
+        config: &IsmcNnConfig<T, N>,
+        composite: Option<&CompositeConfig<T>>,
+    ) -> Result<Self, ConfigError> {
+        Ok(Self {
+            base: config.build()?,
+            composite: composite.map(|cc| cc.build(config)).transpose()?,
+        })
+    }
+
+    /// The ISMC-NN controller underneath.
+    pub fn base(&self) -> &IsmcNn<T, N> {
+        &self.base
+    }
+
+    /// The composite law, if on.
+    pub fn composite(&self) -> Option<&CompositeLaw<T, N>> {
+        self.composite.as_ref()
+    }
+}
+
+impl<T: Real, const N: usize> Controller<T> for CompositeIsmcNn<T, N> {
+    type State = CompositeIsmcNnState<T, N>;
+    type Output = CompositeIsmcNnOutput<T, N>;
+
+    fn sample_time(&self) -> T {
+        self.base.sample_time()
+    }
+
+    fn initial_state(&self) -> CompositeIsmcNnState<T, N> {
+        CompositeIsmcNnState {
+            base: self.base.initial_state(),
+            memory: CompositeMemory::empty(),
+        }
+    }
+
+    fn step(
+        &self,
+        state: &mut CompositeIsmcNnState<T, N>,
+        reference: &Reference<T>,
+        measurement: &Measurement<T>,
+    ) -> CompositeIsmcNnOutput<T, N> {
+        let Some(law) = &self.composite else {
+            return CompositeIsmcNnOutput {
+                base: self.base.step(&mut state.base, reference, measurement),
+                composite: None,
+            };
+        };
+        let before = state.base;
+        let base = self.base.step(&mut state.base, reference, measurement);
+        if base.flags.is_fault() {
+            // no residual across a gap: the history starts again
+            state.memory.history = 0;
+            return CompositeIsmcNnOutput {
+                base,
+                composite: None,
+            };
+        }
+        let mut memory = state.memory;
+        let residual = law.residual(&memory, measurement.x, base.v, reference.v);
+        let mut telemetry = None;
+        let mut w_next = state.base.w;
+        if let Some((sy, phi)) = residual {
+            law.accumulate(&mut memory, sy, &phi);
+            let (direction, mut t) = law.data_term(&memory, &base.w);
+            let adapted = !base
+                .flags
+                .intersects(Flags::DEAD_ZONE | Flags::AT_REST | Flags::ADAPTATION_HELD);
+            if adapted && t.gate > T::zero() {
+                // W_(k+1) = [eq. (20) step] - Ts L g kappa M zeta
+                w_next -= law.ts_l.component_mul(&direction);
+                t.applied = true;
+            }
+            telemetry = Some(t);
+        }
+        if !(all_finite(w_next.as_slice())
+            && all_finite(memory.q.as_slice())
+            && all_finite(memory.r.as_slice()))
+        {
+            state.base = before;
+            state.memory.history = 0;
+            return CompositeIsmcNnOutput {
+                base: self.base.fault(&mut state.base, Flags::FAULT_NUMERIC),
+                composite: None,
+            };
+        }
+        law.remember(&mut memory, measurement.x, base.v, reference.v, base.u);
+        state.base.w = w_next;
+        state.memory = memory;
+        CompositeIsmcNnOutput {
+            base,
+            composite: telemetry,
+        }
+    }
+}
+
+impl<T: Real, const N: usize> Telemetry<T> for CompositeIsmcNnOutput<T, N> {
+    fn u(&self) -> T {
+        self.base.u()
+    }
+    fn flags(&self) -> Flags {
+        self.base.flags()
+    }
+    fn velocity_estimate(&self) -> Option<T> {
+        self.base.velocity_estimate()
+    }
+    fn sigma1(&self) -> Option<T> {
+        self.base.sigma1()
+    }
+    fn theta(&self) -> Option<T> {
+        self.base.theta()
+    }
+    fn km(&self) -> Option<T> {
+        self.base.km()
+    }
+    fn weights(&self) -> Option<&[T]> {
+        self.base.weights()
+    }
+    fn f_nn(&self) -> Option<T> {
+        self.base.f_nn()
+    }
+    fn lambda_min(&self) -> Option<T> {
+        self.composite.map(|t| t.lambda_min)
+    }
+    fn gate(&self) -> Option<T> {
+        self.composite.map(|t| t.gate)
+    }
+    fn prediction_error(&self) -> Option<T> {
+        self.composite.map(|t| t.zeta_norm)
+    }
+}
