@@ -21,8 +21,10 @@
 //!      y_k   = (v_k - v_(k-1)) / Ts + a1 v_m + a0 x_m - b0 u_(k-1)
 //!      phi_k = Phi((v_k + v_(k-1)) / 2),   s_k = s(v_k)         if s(v_(k-1)) = s(v_k) != 0
 //!    (ResidualSource::Position; x_d' the reference velocity, centred on t_(k-1)):
-//!      y_k   = (x_k - 2 x_(k-1) + x_(k-2)) / Ts^2 + a1 (x_k - x_(k-2)) / (2 Ts) + a0 x_(k-1)
-//!              - b0 (u_(k-1) + u_(k-2)) / 2
+//!      d2    = x_k - 2 x_(k-1) + x_(k-2),   v_c = (x_k - x_(k-2)) / (2 Ts)
+//!      v_m   = v_c + (a1 d2 + a0 Ts^2 v_c) / 12 - b0 Ts (u_(k-1) - u_(k-2)) / 12
+//!      x_m   = x_(k-1) + d2 / 12
+//!      y_k   = d2 / Ts^2 + a1 v_m + a0 x_m - b0 (u_(k-1) + u_(k-2)) / 2
 //!      phi_k = Phi(x_d'(t_(k-1))),   s_k = s(x_d'(t_(k-1)))   if the three s(x_d') agree, != 0
 //!    and y_k = 0, phi_k = 0 on an interval where the sign changes (a reversal) or is 0 (rest);
 //! 2. the sign removed, then one low-pass on both (the ZOH-exact discretisation of
@@ -57,7 +59,10 @@
 //! `zeta = Q (W - W*)`. Position is not differenced: its noise enters through `a0 x` alone (a
 //! difference of position would multiply it by `a1 / Ts`). The plain trapezoid would leave a
 //! bias `a1 Ts^2 x''' / 12`, which the poorly conditioned `Q` of a jump basis amplifies into
-//! the weights.
+//! the weights. Position only, the second difference weighs `x''` by a triangle over two
+//! intervals; `v_m` and `x_m` are the triangle's means of `x'` and `x`, corrected the same way
+//! and for the jump of `x''` where `u` changes at `t_(k-1)`; the regressor is the reference's,
+//! so the plant's friction is matched only to within the tracking error.
 //!
 //! # Lyapunov
 //!
@@ -353,9 +358,10 @@ impl<T: Real, const N: usize> CompositeLaw<T, N> {
         memory.y_f = self.pole * memory.y_f + self.gain * sy;
         memory.phi_f = memory.phi_f * self.pole + phi * self.gain;
         // Q = d Q + Ts phi_f phi_f^T;  r = d r + Ts phi_f y_f
-        let scaled = memory.phi_f * self.ts;
-        memory.q = memory.q * self.decay + scaled * memory.phi_f.transpose();
-        memory.r = memory.r * self.decay + scaled * memory.y_f;
+        // (phi_i phi_j is phi_j phi_i to the bit, so Q stays exactly symmetric)
+        let outer = memory.phi_f * memory.phi_f.transpose();
+        memory.q = memory.q * self.decay + outer * self.ts;
+        memory.r = memory.r * self.decay + memory.phi_f * (self.ts * memory.y_f);
     }
 
     /// Step 1: the sign-removed residual `s y` (mm/s^2) and its regressor over the last
@@ -395,12 +401,17 @@ impl<T: Real, const N: usize> CompositeLaw<T, N> {
                     return None;
                 }
                 let [vr1, vr2] = memory.v_ref_prev;
-                // y = (x_k - 2 x_(k-1) + x_(k-2)) / Ts^2 + a1 (x_k - x_(k-2)) / (2 Ts) + a0 x_(k-1)
-                //     - b0 (u_(k-1) + u_(k-2)) / 2
-                let y = (x - (x1 + x1) + x2) * self.inv_ts2
-                    + m.a1 * (x - x2) * self.half_inv_ts
-                    + m.a0 * x1
-                    - m.b0 * (u1 + u2) * c(0.5);
+                // the triangle-weighted means over [t_(k-2), t_k] (the weight the second
+                // difference gives x''): the centred difference of x, less Ts^2 / 12 times x'''
+                // from the nominal model and the jump b0 (u_(k-1) - u_(k-2)) of x'' at t_(k-1)
+                let d2 = x - (x1 + x1) + x2;
+                let v_c = (x - x2) * self.half_inv_ts;
+                let v_mean = v_c + (m.a1 * d2 + m.a0 * self.ts * self.ts * v_c) * c(1.0 / 12.0)
+                    - m.b0 * (u1 - u2) * self.ts_12;
+                let x_mean = x1 + d2 * c(1.0 / 12.0);
+                // y = (x_k - 2 x_(k-1) + x_(k-2)) / Ts^2 + a1 v_mean + a0 x_mean - b0 (u_(k-1) + u_(k-2)) / 2
+                let y =
+                    d2 * self.inv_ts2 + m.a1 * v_mean + m.a0 * x_mean - m.b0 * (u1 + u2) * c(0.5);
                 let s = sign(vr1);
                 let keep = s != T::zero() && sign(vr2) == s && sign(v_ref) == s;
                 (y, s, keep.then(|| self.basis.eval::<N>(vr1)))

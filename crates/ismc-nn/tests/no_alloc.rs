@@ -4,7 +4,8 @@
 //! (`harness = false`): its `main` is the only thread.
 
 use ismc_nn::{
-    Controller, IsmcNnConfig, Measurement, NominalModel, PidConfig, Reference, VelocitySource,
+    CompositeConfig, CompositeForm, CompositeIsmcNn, Controller, IsmcNnConfig, Measurement,
+    NominalModel, PidConfig, Reference, VelocitySource,
 };
 use stats_alloc::{INSTRUMENTED_SYSTEM, Region, StatsAlloc};
 use std::alloc::System;
@@ -26,6 +27,23 @@ fn steps_do_not_allocate() {
     let mut pid_config = PidConfig::new(5.0, 100.0, 0.01);
     pid_config.feedforward = Some(NominalModel::paper());
     let pid = pid_config.build().expect("valid");
+    // The composite law in both forms (the Newton form solves by Cholesky), 5 nodes (the
+    // Jacobi sweeps) as well as 3 (the closed form).
+    let newton = CompositeConfig::recommended();
+    let gradient = CompositeConfig {
+        form: CompositeForm::Gradient,
+        ..newton
+    };
+    let c3 = CompositeIsmcNn::new(&config, Some(&newton)).expect("valid");
+    let mut config5 = IsmcNnConfig::<f64, 5>::new(
+        config.gains(),
+        NominalModel::paper(),
+        nalgebra::SVector::from_element(100.0),
+        0.1,
+    );
+    config5.velocity = config.velocity;
+    let c5 = CompositeIsmcNn::new(&config5, Some(&gradient)).expect("valid");
+    let (mut s3, mut s5) = (c3.initial_state(), c5.initial_state());
     let (mut s1, mut s2) = (ismc.initial_state(), pid.initial_state());
     let mut sum = 0.0;
 
@@ -40,11 +58,22 @@ fn steps_do_not_allocate() {
         };
         let m = Measurement::full(0.9 * r.x, 0.9 * r.v);
         sum += ismc.step(&mut s1, &r, &m).u + pid.step(&mut s2, &r, &m).u;
+        sum += c3.step(&mut s3, &r, &m).base.u + c5.step(&mut s5, &r, &m).base.u;
         // The fault path too.
         sum += ismc.step(&mut s1, &r, &Measurement::full(f64::NAN, 0.0)).u;
+        if k % 100 == 0 {
+            sum += c3
+                .step(&mut s3, &r, &Measurement::full(f64::NAN, 0.0))
+                .base
+                .u;
+        }
     }
     let stats = region.change();
     assert!(sum.is_finite());
+    assert!(
+        s3.memory.q.trace() > 0.0 && s5.memory.q.trace() > 0.0,
+        "the memories filled"
+    );
     assert_eq!(stats.allocations, 0, "{stats:?}");
     assert_eq!(stats.reallocations, 0, "{stats:?}");
 }
