@@ -1,7 +1,7 @@
 //! Composite learning (beyond the paper): an optional prediction-error term added to the
 //! adaptive law (20)/(25), built from measured signals, so that the network's weights converge
-//! to the friction curve wherever the data excite them (in the spirit of the paper's reference
-//! [2]).
+//! to the friction curve wherever the data excite them (in the spirit of the composite
+//! learning of the paper's reference 2, Guo, Pan and Yu).
 //!
 //! With eq. (20) alone, `W` moves only with the tracking error `theta`; on a sine reference only
 //! the sum of the weights is identified, and the learned curve is not the friction. The composite

@@ -17,7 +17,9 @@
 //! freeze, measured or estimated velocity, and a defined safe output on non-finite input (all off
 //! or neutral by default, so the defaults are the paper's law). [`IsmcNn`] is the controller;
 //! [`IsmcNnConfig::without_network`] is the paper's ISMC baseline, and [`Pid`] a PID baseline.
-//! All implement [`Controller`], so one runner drives any of them.
+//! All implement [`Controller`], so one runner drives any of them. Beyond the paper,
+//! [`CompositeIsmcNn`] adds an optional composite adaptation law ([`composite`]) that makes the
+//! weights converge to the friction curve where the data excite them.
 //!
 //! Settings are apart from state: a `*Config` holds physical parameters, `build()` validates them
 //! once (a [`ConfigError`] names the parameter at fault) and precomputes the coefficients, and

@@ -130,3 +130,37 @@ fn pole_placement_gives_a_triple_pole() {
     assert_eq!(c.derivative_setpoint_weight, 1.0);
     assert!(c.build().is_ok());
 }
+
+/// The composite law's settings as a table: the recommended ones spelled out, the defaults of
+/// `gate`, `form` and `residual`, and an unknown key rejected with its name.
+#[test]
+fn composite_settings_from_toml() {
+    use ismc_nn::{CompositeConfig, CompositeForm, GateShape, ResidualSource};
+    let text = r#"
+        forgetting = 0.5
+        filter_hz = 50.0
+        kappa = 0.5
+        gate_threshold = 1e-4
+        trace_floor = 1e-3
+        form = { newton = { delta = 1e-3 } }
+    "#;
+    let cc: CompositeConfig<f64> = toml::from_str(text).expect("a valid table");
+    assert_eq!(cc, CompositeConfig::recommended());
+    let text = r#"
+        forgetting = 0.0
+        filter_hz = 20.0
+        kappa = 1.0
+        gate_threshold = 1e-3
+        trace_floor = 1e-2
+        gate = "step"
+        form = "gradient"
+        residual = "position"
+    "#;
+    let cc: CompositeConfig<f64> = toml::from_str(text).expect("a valid table");
+    assert_eq!(
+        (cc.gate, cc.form, cc.residual),
+        (GateShape::Step, CompositeForm::Gradient, ResidualSource::Position)
+    );
+    let err = toml::from_str::<CompositeConfig<f64>>("forgeting = 1.0").expect_err("a typo");
+    assert!(err.to_string().contains("forgeting"), "{err}");
+}
