@@ -725,3 +725,87 @@ fn bad_settings_are_named() {
         "model"
     );
 }
+
+/// The Lyapunov claim: with `r = Q W*`, the data term's direction `g kappa M zeta` (before
+/// `Ts L`) has `W~ . (g kappa M Q W~) >= 0` in both forms, so it adds
+/// `-k1 g kappa W~^T M Q W~ <= 0` to `V3'`; on 500 random memories (of rank 1 to 3) and errors.
+#[test]
+fn data_term_never_raises_the_lyapunov_function() {
+    let mut rng = Rng(11);
+    for form in [
+        CompositeForm::Gradient,
+        CompositeForm::Newton { delta: 1e-3 },
+    ] {
+        let cc = CompositeConfig {
+            form,
+            gate_threshold: 1e-12,
+            ..CompositeConfig::recommended()
+        };
+        let law = law(&cc);
+        for case in 0..500 {
+            let rank = 1 + case % 3;
+            let b =
+                SMatrix::<f64, 3, 3>::from_fn(|_, j| if j < rank { rng.next() - 0.5 } else { 0.0 });
+            let q = b * b.transpose();
+            let w_star = SVector::from([0.0; 3].map(|_| 4.0 * rng.next() - 2.0));
+            let w = SVector::from([0.0; 3].map(|_| 4.0 * rng.next() - 2.0));
+            let memory = CompositeMemory {
+                q,
+                r: q * w_star,
+                ..CompositeMemory::empty()
+            };
+            let (direction, t) = law.data_term(&memory, &w);
+            let w_err = w - w_star;
+            let quadratic = w_err.dot(&(q * w_err));
+            // exact arithmetic gives >= 0; rounding, a few ulps of the terms' size
+            let slack = 1e-12 * w_err.norm() * direction.norm().max(quadratic);
+            assert!(
+                w_err.dot(&direction) >= -slack,
+                "{form:?}, case {case}: {}",
+                w_err.dot(&direction)
+            );
+            assert!((0.0..=1.0).contains(&t.gate));
+        }
+    }
+}
+
+/// While the reference holds still for a second (after 3 s of the exciting reference and a
+/// 0.1 s transient), the composite law holds the weights within 1e-3 of where they were
+/// (measured: 7e-5): the memory keeps them at the data's fit. Eq. (20) alone drifts by more
+/// than 1e-2 in the same second (measured: 0.085), as every law driven by `theta` alone does.
+#[test]
+fn weights_hold_while_the_reference_rests() {
+    let mut drifts = [0.0f64; 2];
+    for (composite, drift) in [Some(identifying()), None].iter().zip(drifts.iter_mut()) {
+        let config = IsmcNnConfig::<f64, 3>::paper();
+        let controller = CompositeIsmcNn::new(&config, composite.as_ref()).expect("valid");
+        let mut state = controller.initial_state();
+        let mut plant = Plant::new(W_STAR);
+        let hold = multisine(3.0, &EXCITING).x;
+        let mut w_hold = None;
+        for k in 0..41_000 {
+            let t = k as f64 * TS;
+            let r = if t < 3.0 {
+                multisine(t, &EXCITING)
+            } else {
+                Reference {
+                    x: hold,
+                    v: 0.0,
+                    a: 0.0,
+                }
+            };
+            let out = controller.step(&mut state, &r, &Measurement::full(plant.x, plant.v));
+            if t >= 3.1 {
+                let w0 = *w_hold.get_or_insert(out.base.w);
+                *drift = drift.max((out.base.w - w0).amax());
+            }
+            plant.advance(out.base.u);
+        }
+    }
+    let [composite, paper] = drifts;
+    assert!(
+        composite <= 1e-3,
+        "the composite law's weights moved by {composite:e}"
+    );
+    assert!(paper > 1e-2, "eq. (20) alone moved by {paper:e} only");
+}

@@ -159,7 +159,11 @@ fn composite_settings_from_toml() {
     let cc: CompositeConfig<f64> = toml::from_str(text).expect("a valid table");
     assert_eq!(
         (cc.gate, cc.form, cc.residual),
-        (GateShape::Step, CompositeForm::Gradient, ResidualSource::Position)
+        (
+            GateShape::Step,
+            CompositeForm::Gradient,
+            ResidualSource::Position
+        )
     );
     let err = toml::from_str::<CompositeConfig<f64>>("forgeting = 1.0").expect_err("a typo");
     assert!(err.to_string().contains("forgeting"), "{err}");
