@@ -279,7 +279,8 @@ pub struct CompositeLaw<T, const N: usize> {
     model: NominalModel<T>,
 }
 
-/// What the composite law remembers between samples: `N^2 + 2 N + 8` numbers and a count.
+/// What the composite law remembers between samples: `N^2 + 2 N + 9` numbers and a count
+/// (100 bytes in `f32` with 3 nodes).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CompositeMemory<T, const N: usize> {
     /// The regressor memory `Q` (s), symmetric positive semi-definite.

@@ -32,3 +32,19 @@ fn settings_fit_in_a_few_hundred_bytes() {
     assert!(three < 300, "{three} B");
     assert_eq!(five - three, 5 * 2 * 4, "5 vectors of 2 more f32");
 }
+
+/// The composite law's memory: Q (N^2), r and phi_f (N each), y_f, and the last two samples of
+/// x, v, u and x_d' (8), 9 + 2 N + N^2 words, and the history count (a word with its padding):
+/// 100 bytes in f32 with 3 nodes.
+#[test]
+fn composite_memory_is_a_few_dozen_words() {
+    use ismc_nn::CompositeMemory;
+    assert_eq!(
+        size_of::<CompositeMemory<f32, 3>>(),
+        4 * (9 + 2 * 3 + 9 + 1)
+    );
+    assert_eq!(
+        size_of::<CompositeMemory<f32, 5>>(),
+        4 * (9 + 2 * 5 + 25 + 1)
+    );
+}
