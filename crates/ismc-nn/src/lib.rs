@@ -17,7 +17,9 @@
 //! freeze, measured or estimated velocity, and a defined safe output on non-finite input (all off
 //! or neutral by default, so the defaults are the paper's law). [`IsmcNn`] is the controller;
 //! [`IsmcNnConfig::without_network`] is the paper's ISMC baseline, and [`Pid`] a PID baseline.
-//! All implement [`Controller`], so one runner drives any of them.
+//! All implement [`Controller`], so one runner drives any of them. Beyond the paper,
+//! [`CompositeIsmcNn`] adds an optional composite adaptation law ([`composite`]) that makes the
+//! weights converge to the friction curve where the data excite them.
 //!
 //! Settings are apart from state: a `*Config` holds physical parameters, `build()` validates them
 //! once (a [`ConfigError`] names the parameter at fault) and precomputes the coefficients, and
@@ -72,7 +74,9 @@
 
 mod adaptation;
 pub mod basis;
+pub mod composite;
 pub mod controller;
+pub mod eigen;
 pub mod error;
 pub mod ismc_nn;
 pub mod law;
@@ -85,7 +89,12 @@ pub mod sliding;
 pub mod velocity;
 
 pub use basis::JumpBasis;
+pub use composite::{
+    CompositeConfig, CompositeForm, CompositeIsmcNn, CompositeIsmcNnOutput, CompositeIsmcNnState,
+    CompositeLaw, CompositeMemory, CompositeTelemetry, GateShape, ResidualSource,
+};
 pub use controller::{Controller, Flags, Measurement, Reference, Telemetry};
+pub use eigen::lambda_min;
 pub use error::{ConfigError, Number, Problem};
 pub use ismc_nn::{IsmcNn, IsmcNnConfig, IsmcNnOutput, IsmcNnState};
 pub use law::{BacksteppingLaw, LawTerms, NominalModel};
