@@ -872,3 +872,55 @@ fn a_controller_whose_model_follows_the_varied_plant_is_warned_of() {
     ok(&out);
     assert!(!text(&out.stderr).contains("model` is not set"));
 }
+
+/// A setting varied by two --vary flags is refused (neither silently wins), and so is a
+/// variation of `controller.kind`, which the sweep's controller list overrides in every run.
+#[test]
+fn a_setting_varied_twice_or_the_controller_kind_is_refused() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = sweep(
+        &[
+            "--samples",
+            "2",
+            "--vary",
+            "plant.b0=uniform(1, 2)",
+            "--vary",
+            "plant.b0=uniform(3, 4)",
+            "--csv",
+            "twice.csv",
+        ],
+        dir.path(),
+    );
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--vary plant.b0=uniform(3, 4): `plant.b0` is already varied by --vary plant.b0=uniform(1, 2)"),
+        "{err}"
+    );
+    let out = sweep(
+        &[
+            "--samples",
+            "2",
+            "--vary",
+            "controller.kind=[\"pid\", \"ismc\"]",
+        ],
+        dir.path(),
+    );
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("choose the controllers there"), "{err}");
+    // in the file's [sweep.vary] too
+    let paper = std::fs::read_to_string(configs().join("paper.toml")).expect("paper");
+    std::fs::write(
+        dir.path().join("k.toml"),
+        format!(
+            "{paper}\n[sweep]\nsamples = 2\n[sweep.vary]\n\"controller.kind\" = \"[\\\"pid\\\"]\"\n"
+        ),
+    )
+    .expect("write");
+    let out = usm(&["sweep", "k.toml"], dir.path());
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("controller.kind"), "{err}");
+    assert!(!dir.path().join("twice.csv").exists());
+}

@@ -355,6 +355,12 @@ impl Plan {
                 )));
             }
             match texts.iter_mut().find(|(k, _, _)| *k == key) {
+                Some((_, earlier, Origin::Flag)) => {
+                    return Err(SweepError::Usage(format!(
+                        "--vary {flag}: `{key}` is already varied by --vary {key}={earlier}; \
+                         give each setting one --vary"
+                    )));
+                }
                 Some(entry) => *entry = (key, text.trim().to_owned(), Origin::Flag),
                 None => texts.push((key, text.trim().to_owned(), Origin::Flag)),
             }
@@ -365,6 +371,13 @@ impl Plan {
                 Origin::Flag => naming(&origin, &key, &text),
                 Origin::File => format!("{shown}: {}", naming(&origin, &key, &text)),
             };
+            if key == "controller.kind" {
+                return Err(SweepError::Usage(format!(
+                    "{where_}: every sample runs under each controller of --controllers (or \
+                     `[sweep] controllers`), whatever `controller.kind` says; choose the \
+                     controllers there instead of varying the kind"
+                )));
+            }
             let dist: Dist = text
                 .parse()
                 .map_err(|e| SweepError::Usage(format!("{where_}: {e}")))?;
