@@ -518,7 +518,7 @@ fn the_sweep_section_is_read_and_overridden() {
 }
 
 /// merge refuses shards of different sweeps, a missing part, a part given twice, a file cut
-/// short and a whole sweep's file, naming the files and their samples; it writes nothing then.
+/// short, a row with a cell too many and a whole sweep's file, naming the files and their samples; it writes nothing then.
 #[test]
 fn merge_refuses_what_does_not_make_one_sweep() {
     let dir = tempfile::tempdir().expect("temp dir");
@@ -566,6 +566,12 @@ fn merge_refuses_what_does_not_make_one_sweep() {
         .map(|l| format!("{l}\n"))
         .collect();
     std::fs::write(d.join("short.csv"), short_rows).expect("write");
+    // a cell added to the last row: as many rows, each starting with its sample
+    std::fs::write(
+        d.join("wide.csv"),
+        format!("{},1.0\n", full.trim_end_matches('\n')),
+    )
+    .expect("write");
     for (files, says) in [
         (
             vec!["a0.csv", "b1.csv", "a2.csv"],
@@ -600,6 +606,12 @@ fn merge_refuses_what_does_not_make_one_sweep() {
         (
             vec!["whole.csv"],
             vec!["whole.csv: the file of a whole sweep, not of a shard"],
+        ),
+        (
+            vec!["a0.csv", "a1.csv", "wide.csv"],
+            vec![
+                "wide.csv (shard 2/3, samples 2..4): the row of sample 3 has 12 cells where the header has 11",
+            ],
         ),
     ] {
         let mut args = vec!["merge"];

@@ -32,6 +32,21 @@ fn bad(name: &str, what: impl std::fmt::Display) -> SweepError {
     SweepError::Usage(format!("{name}: {what}"))
 }
 
+/// The number of cells of a CSV line, commas inside quotes not counting (RFC 4180, as
+/// [`super::csv::cell`] quotes them).
+fn cells(line: &str) -> usize {
+    let mut quoted = false;
+    1 + line
+        .chars()
+        .filter(|&c| {
+            if c == '"' {
+                quoted = !quoted;
+            }
+            c == ',' && !quoted
+        })
+        .count()
+}
+
 /// `# shard K/N samples A..B`, read.
 fn shard_line(name: &str, line: &str) -> Result<(Shard, std::ops::Range<u64>), SweepError> {
     let wrong = || {
@@ -131,12 +146,23 @@ fn read<'a>(name: &'a str, text: &'a str) -> Result<Part<'a>, SweepError> {
             ),
         ));
     }
+    let columns = cells(part.header);
     for (row, sample) in part.rows.iter().zip(part.range.clone()) {
         let first = row.split(',').next().unwrap_or("");
         if first.parse::<u64>().ok() != Some(sample) {
             return Err(bad(
                 &part.described(),
                 format!("a row starts with sample `{first}` where sample {sample} was expected"),
+            ));
+        }
+        let found = cells(row);
+        if found != columns {
+            return Err(bad(
+                &part.described(),
+                format!(
+                    "the row of sample {sample} has {found} cells where the header has \
+                     {columns}: the file was edited or damaged"
+                ),
             ));
         }
     }
@@ -238,4 +264,18 @@ pub fn merge(files: &[(String, String)]) -> Result<String, SweepError> {
         }
     }
     Ok(text)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::cells;
+
+    /// Cells counted by hand: commas inside quotes (and doubled quotes) do not split a cell.
+    #[test]
+    fn cells_of_quoted_lines() {
+        assert_eq!(cells("0"), 1);
+        assert_eq!(cells("0,1.5,ok,,"), 5);
+        assert_eq!(cells("3,\"[1, 2]\",ok"), 3);
+        assert_eq!(cells("3,\"\"\"pid\"\"\",\"a,\"\"b\"\",c\",x"), 4);
+    }
 }
