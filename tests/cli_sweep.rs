@@ -936,3 +936,46 @@ fn a_setting_varied_twice_or_the_controller_kind_is_refused() {
     assert!(err.contains("controller.kind"), "{err}");
     assert!(!dir.path().join("twice.csv").exists());
 }
+
+/// `--csv` and `--plot` naming one path is refused before anything runs (the figures' folder
+/// would otherwise be written and the CSV file then fail on it), and an output path that
+/// cannot take the CSV file is named as a CSV file, by its flag.
+#[test]
+fn csv_outputs_that_cannot_be_written_are_refused_up_front() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    let out = sweep(&["--samples", "2", "--csv", "same", "--plot", "same"], d);
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--csv same and --plot same: the same path"),
+        "{err}"
+    );
+    assert!(
+        support::files_in(d).is_empty(),
+        "{:?}",
+        support::files_in(d)
+    );
+    // a folder where the CSV file should go
+    std::fs::create_dir(d.join("folder")).expect("mkdir");
+    let out = sweep(&["--samples", "2", "--csv", "folder"], d);
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("--csv folder: cannot write the CSV file there: it is a folder"),
+        "{err}"
+    );
+    assert!(!err.contains("trace"), "{err}");
+    ok(&sweep(
+        &["--samples", "2", "--shard", "0/1", "--csv", "p.csv"],
+        d,
+    ));
+    let out = usm(&["merge", "p.csv", "-o", "folder"], d);
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("merge -o folder: cannot write the CSV file there: it is a folder"),
+        "{err}"
+    );
+    assert!(!err.contains("trace"), "{err}");
+}

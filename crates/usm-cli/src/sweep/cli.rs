@@ -180,6 +180,35 @@ fn same_file(a: &Path, b: &Path) -> bool {
     }
 }
 
+/// Whether `a` and `b` name the same place: the same existing file or folder, or the same
+/// absolute path (for names that do not exist yet).
+fn same_path(a: &Path, b: &Path) -> bool {
+    let absolute = |p: &Path| {
+        std::path::absolute(p)
+            .map(|p| p.components().collect::<PathBuf>())
+            .ok()
+    };
+    same_file(a, b) || matches!((absolute(a), absolute(b)), (Some(x), Some(y)) if x == y)
+}
+
+/// A CSV output (`flag` names it) that cannot be created, in the words of a CSV file rather
+/// than of a trace.
+fn output_error(flag: &str, e: crate::trace::TraceError) -> SweepError {
+    match e {
+        crate::trace::TraceError::Target { path, reason } => SweepError::Io(format!(
+            "{flag} {path}: cannot write the CSV file there: {}",
+            reason
+                .replace(
+                    "a trace is written to a regular file or a new name (it was left as it is; \
+                     `--csv -` writes the CSV to stdout)",
+                    "the CSV is written to a regular file or a new name (it was left as it is)",
+                )
+                .replace("trace.mcap", "sweep.csv")
+        )),
+        other => SweepError::Io(other.to_string()),
+    }
+}
+
 /// The folder of `sweep --plot`, checked before anything runs: an existing folder, or a new
 /// name in an existing one. Returns the figures' paths, in [`super::SweepResult::distributions`]'
 /// order, and whether the folder is to be created.
@@ -323,10 +352,22 @@ pub fn sweep(args: SweepArgs, stop: &AtomicBool) -> Result<String, SweepError> {
                 path.display()
             )));
         }
-        Some(path) => Some((
-            path.clone(),
-            WholeFile::create(path).map_err(|e| SweepError::Io(e.to_string()))?,
-        )),
+        Some(path) => {
+            if let Some(dir) = &args.plot
+                && same_path(path, dir)
+            {
+                return Err(SweepError::Usage(format!(
+                    "--csv {} and --plot {}: the same path, for a file and a folder; give the \
+                     CSV file another name (or put it inside the folder)",
+                    path.display(),
+                    dir.display()
+                )));
+            }
+            Some((
+                path.clone(),
+                WholeFile::create(path).map_err(|e| output_error("--csv", e))?,
+            ))
+        }
         None => None,
     };
     let plots = match &args.plot {
@@ -433,7 +474,7 @@ pub fn merge(args: MergeArgs) -> Result<String, SweepError> {
         files.push((path.display().to_string(), text));
     }
     let merged = super::merge::merge(&files)?;
-    let out = WholeFile::create(&args.output).map_err(|e| SweepError::Io(e.to_string()))?;
+    let out = WholeFile::create(&args.output).map_err(|e| output_error("merge -o", e))?;
     out.write(merged.as_bytes())
         .map_err(|e| SweepError::Io(e.to_string()))?;
     Ok(format!(
