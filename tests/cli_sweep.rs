@@ -979,3 +979,57 @@ fn csv_outputs_that_cannot_be_written_are_refused_up_front() {
     );
     assert!(!err.contains("trace"), "{err}");
 }
+
+/// `usm-cli sweep <paper.toml> SHORT --samples 2 ARGS...` in `dir` with the environment `env`.
+fn sweep_env(env: &[(&str, &str)], args: &[&str], dir: &Path) -> Output {
+    let paper = paper();
+    Command::new(BIN)
+        .args(["sweep", &paper, "--samples", "2"])
+        .args(SHORT)
+        .args(args)
+        .envs(env.iter().copied())
+        .current_dir(dir)
+        .output()
+        .expect("runs")
+}
+
+/// An environment that cannot be read as asked is refused (exit 2) where it was ignored: a
+/// Slurm array task's ID without the array's size (each task would run the whole sweep), and
+/// a RAYON_NUM_THREADS that is not a number. RAYON_NUM_THREADS=0 is rayon's "one per CPU".
+#[test]
+fn an_inconsistent_environment_is_refused() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    for (env, says) in [
+        (
+            &[("SLURM_ARRAY_TASK_ID", "1")][..],
+            "SLURM_ARRAY_TASK_ID = \"1\" is set, but SLURM_ARRAY_TASK_COUNT is not",
+        ),
+        (
+            &[("RAYON_NUM_THREADS", "garbage")][..],
+            "RAYON_NUM_THREADS = \"garbage\": expected a whole number of worker threads",
+        ),
+        (
+            &[("RAYON_NUM_THREADS", "-2")][..],
+            "RAYON_NUM_THREADS = \"-2\"",
+        ),
+    ] {
+        let out = sweep_env(env, &["--csv", "e.csv"], dir.path());
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{env:?}: {err}");
+        assert!(err.contains(says), "{env:?}: {err}");
+        assert!(support::files_in(dir.path()).is_empty());
+    }
+    // --threads decides when given; 0 is one per CPU
+    ok(&sweep_env(
+        &[("RAYON_NUM_THREADS", "garbage")],
+        &["--threads", "1"],
+        dir.path(),
+    ));
+    ok(&sweep_env(&[("RAYON_NUM_THREADS", "0")], &[], dir.path()));
+    // with --shard, the array's environment is not read
+    ok(&sweep_env(
+        &[("SLURM_ARRAY_TASK_ID", "1")],
+        &["--shard", "0/2"],
+        dir.path(),
+    ));
+}

@@ -58,8 +58,8 @@ pub struct SweepArgs {
     /// `DIR/<scenario>-sweep-<metric>.svg` (a new folder is created when its parent exists).
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
-    /// Worker threads; default: RAYON_NUM_THREADS, else one per CPU. The results are the same
-    /// for any number.
+    /// Worker threads; default: RAYON_NUM_THREADS (a whole number; 0: one per CPU), else one
+    /// per CPU. The results are the same for any number.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
     pub threads: Option<u16>,
 }
@@ -304,6 +304,25 @@ fn write_plots(
     })
 }
 
+/// The thread count `RAYON_NUM_THREADS` asks for (`value`): none when unset, empty or 0 (one
+/// per CPU, as rayon reads it); anything but a whole number up to 65535 is refused, where
+/// rayon would ignore it without a word.
+fn rayon_threads(value: Option<std::ffi::OsString>) -> Result<Option<u16>, SweepError> {
+    let Some(value) = value else {
+        return Ok(None);
+    };
+    let text = value.to_string_lossy();
+    match text.trim().parse::<u16>() {
+        Ok(0) => Ok(None),
+        Ok(n) => Ok(Some(n)),
+        Err(_) if text.trim().is_empty() => Ok(None),
+        Err(_) => Err(SweepError::Usage(format!(
+            "RAYON_NUM_THREADS = {text:?}: expected a whole number of worker threads, 1 to \
+             65535 (0 or unset: one per CPU); unset it or give --threads N"
+        ))),
+    }
+}
+
 /// Reads a file named on the command line: too large is bad input, unreadable an I/O error.
 fn read_scenario(path: &Path) -> Result<Vec<u8>, SweepError> {
     parse::read_scenario_file(path).map_err(|e| {
@@ -400,7 +419,11 @@ pub fn sweep(args: SweepArgs, stop: &AtomicBool) -> Result<String, SweepError> {
             bar.phase("sweep", runs, "runs");
             plan.run(stop, &|done| bar.update(done))
         };
-        match args.threads {
+        let threads = match args.threads {
+            Some(n) => Some(n),
+            None => rayon_threads(std::env::var_os("RAYON_NUM_THREADS"))?,
+        };
+        match threads {
             Some(n) => rayon::ThreadPoolBuilder::new()
                 .num_threads(usize::from(n))
                 .build()

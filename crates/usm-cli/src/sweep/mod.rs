@@ -104,12 +104,24 @@ impl std::str::FromStr for Shard {
 }
 
 /// The part a Slurm array task runs, from its environment (`var` reads a variable): none
-/// without `SLURM_ARRAY_TASK_COUNT`; else `K = SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN`
+/// without `SLURM_ARRAY_TASK_COUNT` (an error if `SLURM_ARRAY_TASK_ID` or `_MIN` is set
+/// without it); else `K = SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN`
 /// (MIN 0 when unset) and `N = SLURM_ARRAY_TASK_COUNT`. A value that is not a whole number,
 /// or a K outside `0..N` (an array with gaps or a step), is an error naming the variables.
 pub fn shard_from_env(var: impl Fn(&str) -> Option<String>) -> Result<Option<Shard>, String> {
     let Some(count) = var("SLURM_ARRAY_TASK_COUNT") else {
-        return Ok(None);
+        // The rest of an array's environment without its size: every task would run the
+        // whole sweep.
+        return match ["SLURM_ARRAY_TASK_ID", "SLURM_ARRAY_TASK_MIN"]
+            .into_iter()
+            .find_map(|name| var(name).map(|v| (name, v)))
+        {
+            Some((name, value)) => Err(format!(
+                "{name} = {value:?} is set, but SLURM_ARRAY_TASK_COUNT is not, so the number \
+                 of parts is unknown: give --shard K/N (K the task's part, N the array's size)"
+            )),
+            None => Ok(None),
+        };
     };
     let number = |name: &str, value: Option<String>| -> Result<u64, String> {
         let value = value.ok_or_else(|| {
@@ -1082,8 +1094,9 @@ mod tests {
         }
     }
 
-    /// The Slurm array's environment: K = ID - MIN, N = COUNT; none without COUNT; a value that
-    /// is not a whole number, a missing ID or a K outside 0..N is an error naming the variable.
+    /// The Slurm array's environment: K = ID - MIN, N = COUNT; none without any of them; a value
+    /// that is not a whole number, a missing ID, an ID or MIN without COUNT or a K outside 0..N
+    /// is an error naming the variable.
     #[test]
     fn the_slurm_environment_gives_the_part() {
         let env = |pairs: &'static [(&'static str, &'static str)]| {
@@ -1114,6 +1127,14 @@ mod tests {
             (
                 &[("SLURM_ARRAY_TASK_COUNT", "4")][..],
                 "SLURM_ARRAY_TASK_ID is not set",
+            ),
+            (
+                &[("SLURM_ARRAY_TASK_ID", "1")][..],
+                "SLURM_ARRAY_TASK_ID = \"1\" is set, but SLURM_ARRAY_TASK_COUNT is not",
+            ),
+            (
+                &[("SLURM_ARRAY_TASK_MIN", "0")][..],
+                "SLURM_ARRAY_TASK_MIN = \"0\" is set, but SLURM_ARRAY_TASK_COUNT is not",
             ),
             (
                 &[
