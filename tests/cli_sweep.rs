@@ -1033,3 +1033,38 @@ fn an_inconsistent_environment_is_refused() {
         dir.path(),
     ));
 }
+
+/// A sweep whose every run diverges says so: not that the runs end before t_settle (they do
+/// not), and no figure or folder is drawn, in words.
+#[test]
+fn a_sweep_whose_runs_all_diverge_says_why_nothing_is_scored() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = sweep(
+        &[
+            "--samples",
+            "2",
+            "--controllers",
+            "ismc-nn",
+            "--set",
+            "controller.ismc-nn.xi1=1e7",
+            "--plot",
+            "figs",
+        ],
+        dir.path(),
+    );
+    let table = ok(&out);
+    assert!(
+        table.contains("ismc-nn diverged in 2 and failed in 0 of 2 samples"),
+        "{table}"
+    );
+    assert!(
+        table.contains("e_ss: none scored (no run ended: each diverged or failed)"),
+        "{table}"
+    );
+    assert!(!table.contains("t_settle"), "{table}");
+    assert!(
+        table.contains("figures: none (no run scored e_ss, e_rms, u_tv)"),
+        "{table}"
+    );
+    assert!(!dir.path().join("figs").exists());
+}

@@ -459,8 +459,12 @@ pub fn sweep(args: SweepArgs, stop: &AtomicBool) -> Result<String, SweepError> {
             .filter(|(metric, _)| !skipped.contains(metric))
             .map(|(_, p)| p.display().to_string())
             .collect();
-        let mut line = format!("figures: {}", names.join(", "));
-        if !skipped.is_empty() {
+        let mut line = if names.is_empty() {
+            format!("figures: none (no run scored {})", skipped.join(", "))
+        } else {
+            format!("figures: {}", names.join(", "))
+        };
+        if !skipped.is_empty() && !names.is_empty() {
             line.push_str(&format!(
                 " (none for {}: no run scored it)",
                 skipped.join(", ")

@@ -240,7 +240,12 @@ impl Summary {
                 )
             })
             .collect();
-        if self.controllers.iter().all(|c| c.e_ss.is_none()) {
+        if self.controllers.iter().all(|c| c.ended == 0) {
+            text.push_str(
+                "e_ss: none scored (no run ended: each diverged or failed), so no sample has a \
+                 winner\n",
+            );
+        } else if self.controllers.iter().all(|c| c.e_ss.is_none()) {
             text.push_str(
                 "e_ss: none scored (the runs end before `metrics.t_settle`), so no sample has \
                  a winner\n",
