@@ -298,3 +298,42 @@ fn bad_input_is_refused_with_what_would_be_right() {
         &["plant.friction.beta1", "-1"],
     );
 }
+
+/// Numbers far from 1 keep their digits and the table its width: eight nodes fit eq. (2) to
+/// an RMS error below 1e-4 mm/s^2 (the table printed 0.0000), and a velocity scale or range
+/// of 1e300 mm/s is written in exponent form (it was written out in 301 digits).
+#[test]
+fn the_table_prints_small_and_huge_numbers_in_exponent_form() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = usm(
+        &["fit", "--nodes", "8", "--vs", "0.4235", "--json"],
+        dir.path(),
+    );
+    let j = json_stdout(&out);
+    let rms = j["rms_error"].as_f64().expect("rms_error");
+    assert!(rms > 0.0 && rms < 1e-4, "{rms}");
+    let out = usm(&["fit", "--nodes", "8", "--vs", "0.4235"], dir.path());
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let t = text(&out.stdout);
+    let row = t
+        .lines()
+        .find(|l| l.starts_with("rms error"))
+        .expect("rms row");
+    let shown: f64 = row
+        .split_whitespace()
+        .nth(2)
+        .expect("a cell")
+        .parse()
+        .expect("a number");
+    assert!((shown - rms).abs() <= 1e-3 * rms, "{row} against {rms}");
+    for args in [
+        &["fit", "--vs", "1e300"][..],
+        &["fit", "--range", "0,1e300"][..],
+    ] {
+        let out = usm(args, dir.path());
+        assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+        let t = text(&out.stdout);
+        assert!(t.lines().all(|l| l.len() < 120), "{args:?}:\n{t}");
+        assert!(t.contains("1.000e300"), "{args:?}:\n{t}");
+    }
+}

@@ -847,7 +847,7 @@ pub fn run(args: &FitArgs) -> Result<FitOutcome, FitError> {
                 vmin: r.vmin,
                 vmax: r.vmax,
             },
-            format!("v uniform in [{}, {}] mm/s", r.vmin, r.vmax),
+            format!("v uniform in [{}, {}] mm/s", sig(r.vmin), sig(r.vmax)),
         ),
         (None, None) => (
             Domain::Sine,
@@ -918,9 +918,15 @@ pub fn run(args: &FitArgs) -> Result<FitOutcome, FitError> {
     })
 }
 
-/// A number as the fit's table prints it.
+/// A number as the fit's table prints it: 4 decimals from 0.01 to 1e7 (and 0), else in
+/// exponent form with 4 significant digits (a fit's error of 3e-5 is not 0.0000, a v_s of
+/// 1e300 not 301 digits).
 fn num(x: f64) -> String {
-    format!("{x:.4}")
+    if x == 0.0 || !x.is_finite() || (1e-2..1e7).contains(&x.abs()) {
+        format!("{x:.4}")
+    } else {
+        format!("{x:.3e}")
+    }
 }
 
 /// A number to 4 significant digits (exponent form outside 1e-4 to 1e7).
