@@ -193,6 +193,18 @@ fn a_pid_trace_has_no_network_figures_and_says_which_it_left_out() {
         !dir.path().join("only").exists(),
         "the new folder is removed again"
     );
+    assert!(
+        !stderr.contains("created the folder"),
+        "a folder removed again is not reported as created: {stderr}"
+    );
+    // written, the new folder is reported
+    let out = usm(&["plot", "p.mcap", "-o", "made"], dir.path());
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stderr).contains("note: created the folder made for the figures"),
+        "{}",
+        text(&out.stderr)
+    );
 }
 
 #[test]

@@ -174,22 +174,26 @@ impl PlotDir {
             code: 1,
             message: format!("cannot create the folder {}: {e}", self.dir.display()),
         })?;
-        note(&format!(
-            "note: created the folder {} for the figures",
-            self.dir.display()
-        ));
         Ok(true)
     }
 
-    /// Writes with `write` into the folder, created if new and removed again if `write` fails.
+    /// Writes with `write` into the folder, created if new (and said so once the figures are
+    /// written) and removed again if `write` fails.
     fn write<T>(&self, write: impl FnOnce() -> Result<T, PlotError>) -> Result<T, Failure> {
         let created = self.create()?;
-        write().map_err(|e| {
+        let written = write().map_err(|e| {
             if created {
                 let _ = std::fs::remove_dir(&self.dir);
             }
             plot_failure(e)
-        })
+        })?;
+        if created {
+            note(&format!(
+                "note: created the folder {} for the figures",
+                self.dir.display()
+            ));
+        }
+        Ok(written)
     }
 
     /// The figures of a run (`run --plot`), their files named on stderr.
