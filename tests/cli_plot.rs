@@ -738,3 +738,40 @@ fn sweep_plot_draws_each_metrics_distribution_per_controller() {
     assert!(out.stdout.is_empty());
     assert!(text(&out.stderr).contains("missing/figs"));
 }
+
+/// Ctrl-C (SIGINT) after a run while its trace is read back for `run --plot` (a 5 s run:
+/// 50 000 samples, read in about a second): exit 130 and no figure nor folder for them (the
+/// signal was ignored and the figures drawn, exit 0); the trace, complete, stays.
+#[test]
+fn ctrl_c_while_the_figures_are_prepared_writes_none() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let scenario = MINIMAL_SCENARIO.replace("duration = 0.01", "duration = 5.0");
+    std::fs::write(dir.path().join("s.toml"), scenario).expect("write");
+    let child = std::process::Command::new(support::BIN)
+        .args(["run", "s.toml", "-o", "r.mcap", "--plot", "figs"])
+        .current_dir(dir.path())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    // Until the trace has its final name: the run is over and its figures are being prepared.
+    let started = std::time::Instant::now();
+    while !dir.path().join("r.mcap").exists() {
+        assert!(started.elapsed().as_secs() < 60, "the run did not end");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let killed = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill runs");
+    assert!(killed.success());
+    let out = child.wait_with_output().expect("waits");
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    assert!(
+        err.contains("interrupted before the figures were drawn"),
+        "{err}"
+    );
+    assert!(!dir.path().join("figs").exists());
+    assert_eq!(sorted_names(dir.path()), ["r.mcap", "s.toml"]);
+}

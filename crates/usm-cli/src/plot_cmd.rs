@@ -27,6 +27,18 @@ pub(crate) fn parse_size(text: &str) -> Result<(u32, u32), String> {
     Ok((w, h))
 }
 
+/// A signal caught while the trace was read (for a large trace, most of the time a plot
+/// takes): nothing is drawn, and the program exits with the signal's status.
+fn stopped() -> Result<(), Failure> {
+    if super::STOP.load(std::sync::atomic::Ordering::SeqCst) {
+        return Err(Failure {
+            code: super::signal_status(),
+            message: "interrupted before the figures were drawn: none was written".to_owned(),
+        });
+    }
+    Ok(())
+}
+
 fn plot_failure(err: PlotError) -> Failure {
     Failure {
         code: if err.is_usage() { 2 } else { 1 },
@@ -180,6 +192,7 @@ impl PlotDir {
     /// Writes with `write` into the folder, created if new (and said so once the figures are
     /// written) and removed again if `write` fails.
     fn write<T>(&self, write: impl FnOnce() -> Result<T, PlotError>) -> Result<T, Failure> {
+        stopped()?;
         let created = self.create()?;
         let written = write().map_err(|e| {
             if created {
