@@ -885,8 +885,9 @@ fn a_controller_whose_model_follows_the_varied_plant_is_warned_of() {
     assert!(!text(&out.stderr).contains("model` is not set"));
 }
 
-/// A setting varied by two --vary flags is refused (neither silently wins), and so is a
-/// variation of `controller.kind`, which the sweep's controller list overrides in every run.
+/// A setting varied by two --vary flags is refused (neither silently wins), and so are
+/// variations that change no run: of `controller.kind`, which the sweep's controller list
+/// overrides in every run, and of the `[sweep]` section itself.
 #[test]
 fn a_setting_varied_twice_or_the_controller_kind_is_refused() {
     let dir = tempfile::tempdir().expect("temp dir");
@@ -921,6 +922,17 @@ fn a_setting_varied_twice_or_the_controller_kind_is_refused() {
     let err = text(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("choose the controllers there"), "{err}");
+    // [sweep] is left out of every sample's scenario: varying it would change nothing
+    let out = sweep(
+        &["--samples", "2", "--vary", "sweep.samples=[1, 2]"],
+        dir.path(),
+    );
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--vary sweep.samples=[1, 2]: `[sweep]` describes the sweep"),
+        "{err}"
+    );
     // in the file's [sweep.vary] too
     let paper = std::fs::read_to_string(configs().join("paper.toml")).expect("paper");
     std::fs::write(

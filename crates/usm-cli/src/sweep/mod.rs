@@ -390,6 +390,13 @@ impl Plan {
                      controllers there instead of varying the kind"
                 )));
             }
+            if key == "sweep" || key.starts_with("sweep.") || key.starts_with("sweep[") {
+                return Err(SweepError::Usage(format!(
+                    "{where_}: `[sweep]` describes the sweep and is not part of a sample's \
+                     scenario, so varying it changes nothing; give its settings as flags \
+                     (--samples, --seed, --controllers, --grid, --vary)"
+                )));
+            }
             let dist: Dist = text
                 .parse()
                 .map_err(|e| SweepError::Usage(format!("{where_}: {e}")))?;
