@@ -775,3 +775,27 @@ fn ctrl_c_while_the_figures_are_prepared_writes_none() {
     assert!(!dir.path().join("figs").exists());
     assert_eq!(sorted_names(dir.path()), ["r.mcap", "s.toml"]);
 }
+
+/// A trace cut short (a copy interrupted) is refused by `plot` and `fit --from` as cut short
+/// or damaged, with exit 2 and nothing written.
+#[test]
+fn a_trace_cut_short_is_named_so() {
+    let (dir, out) = run_in(MINIMAL_SCENARIO, &["-o", "s.mcap"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let d = dir.path();
+    let bytes = std::fs::read(d.join("s.mcap")).expect("trace");
+    std::fs::write(d.join("cut.mcap"), &bytes[..bytes.len() / 2]).expect("write");
+    for args in [
+        &["plot", "cut.mcap", "-o", "figs"][..],
+        &["fit", "--from", "cut.mcap"][..],
+    ] {
+        let out = usm(args, d);
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains("cut.mcap is not a readable MCAP file: it starts as an MCAP file but is cut short or damaged"),
+            "{args:?}: {err}"
+        );
+    }
+    assert!(!d.join("figs").exists());
+}

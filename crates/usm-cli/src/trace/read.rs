@@ -161,7 +161,20 @@ impl BytesError {
 
 /// Reads a trace from the bytes of an MCAP file.
 fn parse_trace(bytes: &[u8]) -> Result<TraceFile, BytesError> {
-    let mcap_err = |e: mcap::McapError| BytesError::NotMcap(e.to_string());
+    // A file that starts as MCAP but does not read as one was cut short or altered: say so
+    // in words before the reader's own.
+    let damaged = bytes.starts_with(mcap::MAGIC);
+    let mcap_err = |e: mcap::McapError| {
+        BytesError::NotMcap(if damaged {
+            format!(
+                "it starts as an MCAP file but is cut short or damaged (a run writes its trace \
+                 whole or not at all, so the file was truncated or changed since; run the \
+                 scenario again): {e}"
+            )
+        } else {
+            e.to_string()
+        })
+    };
     // The scenario is a metadata record outside the chunks, where a linear scan finds it.
     let mut scenario = None;
     for record in mcap::read::LinearReader::new(bytes).map_err(mcap_err)? {
@@ -214,6 +227,18 @@ mod tests {
     fn text_that_is_not_mcap_is_named_so() {
         let err = parse_trace(b"not an mcap file at all").expect_err("refused");
         assert!(matches!(err, BytesError::NotMcap(_)), "{err:?}");
+    }
+
+    /// A trace cut short is named as such, not only by the MCAP reader's words.
+    #[test]
+    fn a_trace_cut_short_is_named_so() {
+        let mut bytes = mcap::MAGIC.to_vec();
+        bytes.extend_from_slice(&[0x01, 0xff, 0xff, 0xff, 0x7f, 0, 0, 0, 0]);
+        let err = parse_trace(&bytes).expect_err("refused");
+        let BytesError::NotMcap(message) = err else {
+            panic!("{err:?}")
+        };
+        assert!(message.starts_with("it starts as an MCAP file but is cut short or damaged"));
     }
 
     #[test]
