@@ -362,3 +362,31 @@ fn slurm_array_of_shards_merges_to_the_unsharded_sweep() {
         );
     }
 }
+
+/// The script refuses sweep flags it sets itself, before anything runs and without a cluster
+/// (run directly, as a task of an array of two): `--shard` would make every task run the same
+/// part (merge then finds parts given twice), `--csv` write every task's file to one name.
+#[test]
+fn the_script_refuses_the_flags_it_sets_for_each_task() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let script = support::root().join("deploy/slurm/sweep.sbatch");
+    for flag in [&["--shard", "0/2"][..], &["--shard=1/2"][..], &["--csv", "x.csv"][..]] {
+        let out = Command::new("bash")
+            .arg(&script)
+            .args(["s.toml", "out"])
+            .args(flag)
+            .env("SLURM_ARRAY_TASK_ID", "0")
+            .env("SLURM_ARRAY_TASK_COUNT", "2")
+            .current_dir(dir.path())
+            .output()
+            .expect("bash runs");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{flag:?}: {err}");
+        let name = flag[0].split('=').next().unwrap_or_default();
+        assert!(
+            err.contains(&format!("the sweep flags include {name}, which the script sets")),
+            "{flag:?}: {err}"
+        );
+        assert!(support::files_in(dir.path()).is_empty(), "{flag:?}");
+    }
+}

@@ -46,6 +46,15 @@ fi
 scenario=$1
 outdir=$2
 shift 2
+# The script names each task's part and file itself: a --shard among the flags would make
+# every task run that one part, a --csv would write every task's file to one name.
+for arg in "$@"; do
+    case $arg in
+    --shard | --shard=* | --csv | --csv=*)
+        die "the sweep flags include ${arg%%=*}, which the script sets for each task (its part from the array, OUTDIR/shard-K.csv): leave it out" 2
+        ;;
+    esac
+done
 
 if [[ -z ${SLURM_ARRAY_TASK_ID:-} || -z ${SLURM_ARRAY_TASK_COUNT:-} ]]; then
     die "not a task of a job array (SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT are unset): submit with sbatch --array=0-(N-1) for N shards" 2
