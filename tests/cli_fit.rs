@@ -251,6 +251,20 @@ fn bad_input_is_refused_with_what_would_be_right() {
         &["--range", "VMIN < VMAX"],
     );
     refused(&["fit", "--range", "2"], d, 2, &["--range", "VMIN,VMAX"]);
+    // a range narrower than f64 resolves its panels (it ran out of memory), or wider than
+    // f64 holds (its width overflowed, and the fit came out as 0 with an RMS error of 0)
+    refused(
+        &["fit", "--range", "0,1e-320"],
+        d,
+        2,
+        &["--range", "at least 1e-6 mm/s wide"],
+    );
+    refused(
+        &["fit", "--range", "-1e308,1e308"],
+        d,
+        2,
+        &["--range", "within +/-1e6 mm/s"],
+    );
     refused(
         &["fit", "--set", "plant.a1=1"],
         d,
@@ -300,8 +314,8 @@ fn bad_input_is_refused_with_what_would_be_right() {
 }
 
 /// Numbers far from 1 keep their digits and the table its width: eight nodes fit eq. (2) to
-/// an RMS error below 1e-4 mm/s^2 (the table printed 0.0000), and a velocity scale or range
-/// of 1e300 mm/s is written in exponent form (it was written out in 301 digits).
+/// an RMS error below 1e-4 mm/s^2 (the table printed 0.0000), and a velocity scale of
+/// 1e300 mm/s is written in exponent form (it was written out in 301 digits).
 #[test]
 fn the_table_prints_small_and_huge_numbers_in_exponent_form() {
     let dir = tempfile::tempdir().expect("temp dir");
@@ -326,14 +340,9 @@ fn the_table_prints_small_and_huge_numbers_in_exponent_form() {
         .parse()
         .expect("a number");
     assert!((shown - rms).abs() <= 1e-3 * rms, "{row} against {rms}");
-    for args in [
-        &["fit", "--vs", "1e300"][..],
-        &["fit", "--range", "0,1e300"][..],
-    ] {
-        let out = usm(args, dir.path());
-        assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
-        let t = text(&out.stdout);
-        assert!(t.lines().all(|l| l.len() < 120), "{args:?}:\n{t}");
-        assert!(t.contains("1.000e300"), "{args:?}:\n{t}");
-    }
+    let out = usm(&["fit", "--vs", "1e300"], dir.path());
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let t = text(&out.stdout);
+    assert!(t.lines().all(|l| l.len() < 120), "{t}");
+    assert!(t.contains("1.000e300"), "{t}");
 }

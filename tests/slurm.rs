@@ -370,7 +370,11 @@ fn slurm_array_of_shards_merges_to_the_unsharded_sweep() {
 fn the_script_refuses_the_flags_it_sets_for_each_task() {
     let dir = tempfile::tempdir().expect("temp dir");
     let script = support::root().join("deploy/slurm/sweep.sbatch");
-    for flag in [&["--shard", "0/2"][..], &["--shard=1/2"][..], &["--csv", "x.csv"][..]] {
+    for flag in [
+        &["--shard", "0/2"][..],
+        &["--shard=1/2"][..],
+        &["--csv", "x.csv"][..],
+    ] {
         let out = Command::new("bash")
             .arg(&script)
             .args(["s.toml", "out"])
@@ -384,7 +388,9 @@ fn the_script_refuses_the_flags_it_sets_for_each_task() {
         assert_eq!(out.status.code(), Some(2), "{flag:?}: {err}");
         let name = flag[0].split('=').next().unwrap_or_default();
         assert!(
-            err.contains(&format!("the sweep flags include {name}, which the script sets")),
+            err.contains(&format!(
+                "the sweep flags include {name}, which the script sets"
+            )),
             "{flag:?}: {err}"
         );
         assert!(support::files_in(dir.path()).is_empty(), "{flag:?}");

@@ -33,6 +33,37 @@ pub const PAPER_WEIGHTS: [f64; 3] = [2.0, -2.68, 2.05];
 /// The velocity scale (mm/s) of the paper's network, eq. (3): 1.
 pub const PAPER_VS: f64 = 1.0;
 
+/// The largest speed a `--range` may reach (mm/s): 1 km/s, far beyond any ultrasonic motor;
+/// the basis of eq. (3) is flat there at any sensible `v_s`.
+pub const RANGE_MAX_SPEED: f64 = 1e6;
+
+/// The narrowest `--range` (mm/s): 1 nm/s. Narrower ones leave the quadrature's panels
+/// (1e-7 of the range next to each end) below what `f64` resolves.
+pub const RANGE_MIN_WIDTH: f64 = 1e-6;
+
+/// Why `vmin`, `vmax` (mm/s) are not a range to fit over, if they are not.
+fn range_problem(vmin: f64, vmax: f64) -> Option<String> {
+    if !(vmin.is_finite() && vmax.is_finite()) {
+        Some(format!(
+            "found {vmin},{vmax}: two finite velocities are expected"
+        ))
+    } else if vmin >= vmax {
+        Some(format!("found VMIN = {vmin} >= VMAX = {vmax}"))
+    } else if vmin.abs().max(vmax.abs()) > RANGE_MAX_SPEED {
+        Some(format!(
+            "found {vmin},{vmax}: each bound must lie within +/-{RANGE_MAX_SPEED:e} mm/s"
+        ))
+    } else if vmax - vmin < RANGE_MIN_WIDTH {
+        Some(format!(
+            "found {vmin},{vmax}, {:e} mm/s wide: the range must be at least \
+             {RANGE_MIN_WIDTH:e} mm/s wide",
+            vmax - vmin
+        ))
+    } else {
+        None
+    }
+}
+
 /// Gauss-Legendre points per panel.
 const POINTS: usize = 8;
 
@@ -108,9 +139,10 @@ impl Quadrature {
             }
             Domain::Range { vmin, vmax } => {
                 let (vmin, vmax) = (*vmin, *vmax);
-                if !(vmin.is_finite() && vmax.is_finite() && vmin < vmax) {
+                if let Some(problem) = range_problem(vmin, vmax) {
                     return Err(FitError::usage(format!(
-                        "--range {vmin},{vmax}: expected VMIN,VMAX with VMIN < VMAX, finite (mm/s)"
+                        "--range {vmin},{vmax}: {problem}; expected VMIN,VMAX in mm/s with \
+                         VMIN < VMAX"
                     )));
                 }
                 let mut ends = vec![vmin];
@@ -579,8 +611,8 @@ impl std::str::FromStr for VelocityRange {
             (Ok(a), Ok(b)) if a.is_finite() && b.is_finite() => (a, b),
             _ => return Err(format!("found {s}, {expected}")),
         };
-        if vmin >= vmax {
-            return Err(format!("found VMIN = {vmin} >= VMAX = {vmax}, {expected}"));
+        if let Some(problem) = range_problem(vmin, vmax) {
+            return Err(format!("{problem}, {expected}"));
         }
         Ok(Self { vmin, vmax })
     }
