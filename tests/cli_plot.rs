@@ -193,6 +193,18 @@ fn a_pid_trace_has_no_network_figures_and_says_which_it_left_out() {
         !dir.path().join("only").exists(),
         "the new folder is removed again"
     );
+    assert!(
+        !stderr.contains("created the folder"),
+        "a folder removed again is not reported as created: {stderr}"
+    );
+    // written, the new folder is reported
+    let out = usm(&["plot", "p.mcap", "-o", "made"], dir.path());
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stderr).contains("note: created the folder made for the figures"),
+        "{}",
+        text(&out.stderr)
+    );
 }
 
 #[test]
@@ -772,4 +784,64 @@ fn run_and_compare_draw_png_on_request() {
         "{}",
         text(&out.stderr)
     );
+
+/// Ctrl-C (SIGINT) after a run while its trace is read back for `run --plot` (a 5 s run:
+/// 50 000 samples, read in about a second): exit 130 and no figure nor folder for them (the
+/// signal was ignored and the figures drawn, exit 0); the trace, complete, stays.
+#[test]
+fn ctrl_c_while_the_figures_are_prepared_writes_none() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let scenario = MINIMAL_SCENARIO.replace("duration = 0.01", "duration = 5.0");
+    std::fs::write(dir.path().join("s.toml"), scenario).expect("write");
+    let child = std::process::Command::new(support::BIN)
+        .args(["run", "s.toml", "-o", "r.mcap", "--plot", "figs"])
+        .current_dir(dir.path())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    // Until the trace has its final name: the run is over and its figures are being prepared.
+    let started = std::time::Instant::now();
+    while !dir.path().join("r.mcap").exists() {
+        assert!(started.elapsed().as_secs() < 60, "the run did not end");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let killed = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill runs");
+    assert!(killed.success());
+    let out = child.wait_with_output().expect("waits");
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    assert!(
+        err.contains("interrupted before the figures were drawn"),
+        "{err}"
+    );
+    assert!(!dir.path().join("figs").exists());
+    assert_eq!(sorted_names(dir.path()), ["r.mcap", "s.toml"]);
+}
+
+/// A trace cut short (a copy interrupted) is refused by `plot` and `fit --from` as cut short
+/// or damaged, with exit 2 and nothing written.
+#[test]
+fn a_trace_cut_short_is_named_so() {
+    let (dir, out) = run_in(MINIMAL_SCENARIO, &["-o", "s.mcap"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let d = dir.path();
+    let bytes = std::fs::read(d.join("s.mcap")).expect("trace");
+    std::fs::write(d.join("cut.mcap"), &bytes[..bytes.len() / 2]).expect("write");
+    for args in [
+        &["plot", "cut.mcap", "-o", "figs"][..],
+        &["fit", "--from", "cut.mcap"][..],
+    ] {
+        let out = usm(args, d);
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains("cut.mcap is not a readable MCAP file: it starts as an MCAP file but is cut short or damaged"),
+            "{args:?}: {err}"
+        );
+    }
+    assert!(!d.join("figs").exists());
 }

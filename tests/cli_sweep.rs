@@ -518,7 +518,7 @@ fn the_sweep_section_is_read_and_overridden() {
 }
 
 /// merge refuses shards of different sweeps, a missing part, a part given twice, a file cut
-/// short and a whole sweep's file, naming the files and their samples; it writes nothing then.
+/// short, a row with a cell too many and a whole sweep's file, naming the files and their samples; it writes nothing then.
 #[test]
 fn merge_refuses_what_does_not_make_one_sweep() {
     let dir = tempfile::tempdir().expect("temp dir");
@@ -566,6 +566,12 @@ fn merge_refuses_what_does_not_make_one_sweep() {
         .map(|l| format!("{l}\n"))
         .collect();
     std::fs::write(d.join("short.csv"), short_rows).expect("write");
+    // a cell added to the last row: as many rows, each starting with its sample
+    std::fs::write(
+        d.join("wide.csv"),
+        format!("{},1.0\n", full.trim_end_matches('\n')),
+    )
+    .expect("write");
     for (files, says) in [
         (
             vec!["a0.csv", "b1.csv", "a2.csv"],
@@ -600,6 +606,12 @@ fn merge_refuses_what_does_not_make_one_sweep() {
         (
             vec!["whole.csv"],
             vec!["whole.csv: the file of a whole sweep, not of a shard"],
+        ),
+        (
+            vec!["a0.csv", "a1.csv", "wide.csv"],
+            vec![
+                "wide.csv (shard 2/3, samples 2..4): the row of sample 3 has 12 cells where the header has 11",
+            ],
         ),
     ] {
         let mut args = vec!["merge"];
@@ -871,4 +883,200 @@ fn a_controller_whose_model_follows_the_varied_plant_is_warned_of() {
     );
     ok(&out);
     assert!(!text(&out.stderr).contains("model` is not set"));
+}
+
+/// A setting varied by two --vary flags is refused (neither silently wins), and so are
+/// variations that change no run: of `controller.kind`, which the sweep's controller list
+/// overrides in every run, and of the `[sweep]` section itself.
+#[test]
+fn a_setting_varied_twice_or_the_controller_kind_is_refused() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = sweep(
+        &[
+            "--samples",
+            "2",
+            "--vary",
+            "plant.b0=uniform(1, 2)",
+            "--vary",
+            "plant.b0=uniform(3, 4)",
+            "--csv",
+            "twice.csv",
+        ],
+        dir.path(),
+    );
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--vary plant.b0=uniform(3, 4): `plant.b0` is already varied by --vary plant.b0=uniform(1, 2)"),
+        "{err}"
+    );
+    let out = sweep(
+        &[
+            "--samples",
+            "2",
+            "--vary",
+            "controller.kind=[\"pid\", \"ismc\"]",
+        ],
+        dir.path(),
+    );
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("choose the controllers there"), "{err}");
+    // [sweep] is left out of every sample's scenario: varying it would change nothing
+    let out = sweep(
+        &["--samples", "2", "--vary", "sweep.samples=[1, 2]"],
+        dir.path(),
+    );
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--vary sweep.samples=[1, 2]: `[sweep]` describes the sweep"),
+        "{err}"
+    );
+    // in the file's [sweep.vary] too
+    let paper = std::fs::read_to_string(configs().join("paper.toml")).expect("paper");
+    std::fs::write(
+        dir.path().join("k.toml"),
+        format!(
+            "{paper}\n[sweep]\nsamples = 2\n[sweep.vary]\n\"controller.kind\" = \"[\\\"pid\\\"]\"\n"
+        ),
+    )
+    .expect("write");
+    let out = usm(&["sweep", "k.toml"], dir.path());
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("controller.kind"), "{err}");
+    assert!(!dir.path().join("twice.csv").exists());
+}
+
+/// `--csv` and `--plot` naming one path is refused before anything runs (the figures' folder
+/// would otherwise be written and the CSV file then fail on it), and an output path that
+/// cannot take the CSV file is named as a CSV file, by its flag.
+#[test]
+fn csv_outputs_that_cannot_be_written_are_refused_up_front() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    let out = sweep(&["--samples", "2", "--csv", "same", "--plot", "same"], d);
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--csv same and --plot same: the same path"),
+        "{err}"
+    );
+    assert!(
+        support::files_in(d).is_empty(),
+        "{:?}",
+        support::files_in(d)
+    );
+    // a folder where the CSV file should go
+    std::fs::create_dir(d.join("folder")).expect("mkdir");
+    let out = sweep(&["--samples", "2", "--csv", "folder"], d);
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("--csv folder: cannot write the CSV file there: it is a folder"),
+        "{err}"
+    );
+    assert!(!err.contains("trace"), "{err}");
+    ok(&sweep(
+        &["--samples", "2", "--shard", "0/1", "--csv", "p.csv"],
+        d,
+    ));
+    let out = usm(&["merge", "p.csv", "-o", "folder"], d);
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("merge -o folder: cannot write the CSV file there: it is a folder"),
+        "{err}"
+    );
+    assert!(!err.contains("trace"), "{err}");
+}
+
+/// `usm-cli sweep <paper.toml> SHORT --samples 2 ARGS...` in `dir` with the environment `env`.
+fn sweep_env(env: &[(&str, &str)], args: &[&str], dir: &Path) -> Output {
+    let paper = paper();
+    Command::new(BIN)
+        .args(["sweep", &paper, "--samples", "2"])
+        .args(SHORT)
+        .args(args)
+        .envs(env.iter().copied())
+        .current_dir(dir)
+        .output()
+        .expect("runs")
+}
+
+/// An environment that cannot be read as asked is refused (exit 2) where it was ignored: a
+/// Slurm array task's ID without the array's size (each task would run the whole sweep), and
+/// a RAYON_NUM_THREADS that is not a number. RAYON_NUM_THREADS=0 is rayon's "one per CPU".
+#[test]
+fn an_inconsistent_environment_is_refused() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    for (env, says) in [
+        (
+            &[("SLURM_ARRAY_TASK_ID", "1")][..],
+            "SLURM_ARRAY_TASK_ID = \"1\" is set, but SLURM_ARRAY_TASK_COUNT is not",
+        ),
+        (
+            &[("RAYON_NUM_THREADS", "garbage")][..],
+            "RAYON_NUM_THREADS = \"garbage\": expected a whole number of worker threads",
+        ),
+        (
+            &[("RAYON_NUM_THREADS", "-2")][..],
+            "RAYON_NUM_THREADS = \"-2\"",
+        ),
+    ] {
+        let out = sweep_env(env, &["--csv", "e.csv"], dir.path());
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{env:?}: {err}");
+        assert!(err.contains(says), "{env:?}: {err}");
+        assert!(support::files_in(dir.path()).is_empty());
+    }
+    // --threads decides when given; 0 is one per CPU
+    ok(&sweep_env(
+        &[("RAYON_NUM_THREADS", "garbage")],
+        &["--threads", "1"],
+        dir.path(),
+    ));
+    ok(&sweep_env(&[("RAYON_NUM_THREADS", "0")], &[], dir.path()));
+    // with --shard, the array's environment is not read
+    ok(&sweep_env(
+        &[("SLURM_ARRAY_TASK_ID", "1")],
+        &["--shard", "0/2"],
+        dir.path(),
+    ));
+}
+
+/// A sweep whose every run diverges says so: not that the runs end before t_settle (they do
+/// not), and no figure or folder is drawn, in words.
+#[test]
+fn a_sweep_whose_runs_all_diverge_says_why_nothing_is_scored() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = sweep(
+        &[
+            "--samples",
+            "2",
+            "--controllers",
+            "ismc-nn",
+            "--set",
+            "controller.ismc-nn.xi1=1e7",
+            "--plot",
+            "figs",
+        ],
+        dir.path(),
+    );
+    let table = ok(&out);
+    assert!(
+        table.contains("ismc-nn diverged in 2 and failed in 0 of 2 samples"),
+        "{table}"
+    );
+    assert!(
+        table.contains("e_ss: none scored (no run ended: each diverged or failed)"),
+        "{table}"
+    );
+    assert!(!table.contains("t_settle"), "{table}");
+    assert!(
+        table.contains("figures: none (no run scored e_ss, e_rms, u_tv)"),
+        "{table}"
+    );
+    assert!(!dir.path().join("figs").exists());
 }

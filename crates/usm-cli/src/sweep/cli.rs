@@ -58,8 +58,8 @@ pub struct SweepArgs {
     /// `DIR/<scenario>-sweep-<metric>.svg` (a new folder is created when its parent exists).
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
-    /// Worker threads; default: RAYON_NUM_THREADS, else one per CPU. The results are the same
-    /// for any number.
+    /// Worker threads; default: RAYON_NUM_THREADS (a whole number; 0: one per CPU), else one
+    /// per CPU. The results are the same for any number.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
     pub threads: Option<u16>,
 }
@@ -180,6 +180,35 @@ fn same_file(a: &Path, b: &Path) -> bool {
     }
 }
 
+/// Whether `a` and `b` name the same place: the same existing file or folder, or the same
+/// absolute path (for names that do not exist yet).
+fn same_path(a: &Path, b: &Path) -> bool {
+    let absolute = |p: &Path| {
+        std::path::absolute(p)
+            .map(|p| p.components().collect::<PathBuf>())
+            .ok()
+    };
+    same_file(a, b) || matches!((absolute(a), absolute(b)), (Some(x), Some(y)) if x == y)
+}
+
+/// A CSV output (`flag` names it) that cannot be created, in the words of a CSV file rather
+/// than of a trace.
+fn output_error(flag: &str, e: crate::trace::TraceError) -> SweepError {
+    match e {
+        crate::trace::TraceError::Target { path, reason } => SweepError::Io(format!(
+            "{flag} {path}: cannot write the CSV file there: {}",
+            reason
+                .replace(
+                    "a trace is written to a regular file or a new name (it was left as it is; \
+                     `--csv -` writes the CSV to stdout)",
+                    "the CSV is written to a regular file or a new name (it was left as it is)",
+                )
+                .replace("trace.mcap", "sweep.csv")
+        )),
+        other => SweepError::Io(other.to_string()),
+    }
+}
+
 /// The folder of `sweep --plot`, checked before anything runs: an existing folder, or a new
 /// name in an existing one. Returns the figures' paths, in [`super::SweepResult::distributions`]'
 /// order, and whether the folder is to be created.
@@ -275,6 +304,25 @@ fn write_plots(
     })
 }
 
+/// The thread count `RAYON_NUM_THREADS` asks for (`value`): none when unset, empty or 0 (one
+/// per CPU, as rayon reads it); anything but a whole number up to 65535 is refused, where
+/// rayon would ignore it without a word.
+fn rayon_threads(value: Option<std::ffi::OsString>) -> Result<Option<u16>, SweepError> {
+    let Some(value) = value else {
+        return Ok(None);
+    };
+    let text = value.to_string_lossy();
+    match text.trim().parse::<u16>() {
+        Ok(0) => Ok(None),
+        Ok(n) => Ok(Some(n)),
+        Err(_) if text.trim().is_empty() => Ok(None),
+        Err(_) => Err(SweepError::Usage(format!(
+            "RAYON_NUM_THREADS = {text:?}: expected a whole number of worker threads, 1 to \
+             65535 (0 or unset: one per CPU); unset it or give --threads N"
+        ))),
+    }
+}
+
 /// Reads a file named on the command line: too large is bad input, unreadable an I/O error.
 fn read_scenario(path: &Path) -> Result<Vec<u8>, SweepError> {
     parse::read_scenario_file(path).map_err(|e| {
@@ -323,10 +371,22 @@ pub fn sweep(args: SweepArgs, stop: &AtomicBool) -> Result<String, SweepError> {
                 path.display()
             )));
         }
-        Some(path) => Some((
-            path.clone(),
-            WholeFile::create(path).map_err(|e| SweepError::Io(e.to_string()))?,
-        )),
+        Some(path) => {
+            if let Some(dir) = &args.plot
+                && same_path(path, dir)
+            {
+                return Err(SweepError::Usage(format!(
+                    "--csv {} and --plot {}: the same path, for a file and a folder; give the \
+                     CSV file another name (or put it inside the folder)",
+                    path.display(),
+                    dir.display()
+                )));
+            }
+            Some((
+                path.clone(),
+                WholeFile::create(path).map_err(|e| output_error("--csv", e))?,
+            ))
+        }
         None => None,
     };
     let plots = match &args.plot {
@@ -359,7 +419,11 @@ pub fn sweep(args: SweepArgs, stop: &AtomicBool) -> Result<String, SweepError> {
             bar.phase("sweep", runs, "runs");
             plan.run(stop, &|done| bar.update(done))
         };
-        match args.threads {
+        let threads = match args.threads {
+            Some(n) => Some(n),
+            None => rayon_threads(std::env::var_os("RAYON_NUM_THREADS"))?,
+        };
+        match threads {
             Some(n) => rayon::ThreadPoolBuilder::new()
                 .num_threads(usize::from(n))
                 .build()
@@ -395,8 +459,12 @@ pub fn sweep(args: SweepArgs, stop: &AtomicBool) -> Result<String, SweepError> {
             .filter(|(metric, _)| !skipped.contains(metric))
             .map(|(_, p)| p.display().to_string())
             .collect();
-        let mut line = format!("figures: {}", names.join(", "));
-        if !skipped.is_empty() {
+        let mut line = if names.is_empty() {
+            format!("figures: none (no run scored {})", skipped.join(", "))
+        } else {
+            format!("figures: {}", names.join(", "))
+        };
+        if !skipped.is_empty() && !names.is_empty() {
             line.push_str(&format!(
                 " (none for {}: no run scored it)",
                 skipped.join(", ")
@@ -433,7 +501,7 @@ pub fn merge(args: MergeArgs) -> Result<String, SweepError> {
         files.push((path.display().to_string(), text));
     }
     let merged = super::merge::merge(&files)?;
-    let out = WholeFile::create(&args.output).map_err(|e| SweepError::Io(e.to_string()))?;
+    let out = WholeFile::create(&args.output).map_err(|e| output_error("merge -o", e))?;
     out.write(merged.as_bytes())
         .map_err(|e| SweepError::Io(e.to_string()))?;
     Ok(format!(
