@@ -73,6 +73,9 @@ fn paper_records() -> Vec<StepRecord> {
                     .then(|| Weights::new(&weights))
                     .flatten(),
                 f_nn: opt("f_nn"),
+                lambda_min: opt("lambda_min"),
+                gate: opt("gate"),
+                zeta: opt("zeta"),
                 faults: Faults(get("faults") as u8),
             }
         })

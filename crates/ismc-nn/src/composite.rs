@@ -140,34 +140,51 @@ pub enum CompositeForm<T> {
 }
 
 /// Settings of the composite adaptation law (see [`crate::composite`] for the equations), as a
-/// user writes them.
+/// user writes them. Read from a table, every key left out takes
+/// [`CompositeConfig::recommended`]'s value (an empty table is the recommended law).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[cfg_attr(
+    feature = "schema",
+    schemars(
+        bound = "T: Real + schemars::JsonSchema + serde::Serialize",
+        default = "CompositeConfig::<T>::recommended"
+    )
+)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+#[cfg_attr(
+    feature = "serde",
+    serde(
+        deny_unknown_fields,
+        default = "CompositeConfig::recommended",
+        bound(
+            serialize = "T: Real + serde::Serialize",
+            deserialize = "T: Real + serde::Deserialize<'de>"
+        )
+    )
+)]
 pub struct CompositeConfig<T> {
     /// Forgetting rate `l` of the regressor memory (1/s), >= 0: `Q` and `r` weigh the data
     /// `e^(-l (t - s))`, so they remember about the last `1 / l` seconds. 0: never forget.
+    /// Default 0.5 1/s.
     pub forgetting: T,
     /// Cutoff `f` of the low-pass on the residual and the regressor (Hz), > 0 and below the
-    /// Nyquist frequency `1 / (2 Ts)`: `a = exp(-2 pi f Ts)`.
+    /// Nyquist frequency `1 / (2 Ts)`: `a = exp(-2 pi f Ts)`. Default 50 Hz.
     pub filter_hz: T,
     /// Gain `kappa` of the data term (s), >= 0, with `Ts kappa max(L) <= 1`: excited directions
-    /// of `W` converge at about `L_i kappa` (1/s) in the Newton form.
+    /// of `W` converge at about `L_i kappa` (1/s) in the Newton form. Default 0.5 s.
     pub kappa: T,
-    /// Excitation threshold on `lambda_min(Q)` (s), > 0: the gate opens fully at it.
+    /// Excitation threshold on `lambda_min(Q)` (s), > 0: the gate opens fully at it. Default
+    /// 1e-4 s.
     pub gate_threshold: T,
     /// Shape of the gate. Default: ramp.
-    #[cfg_attr(feature = "serde", serde(default))]
     pub gate: GateShape,
     /// Floor of `tr Q` in the metric (s), > 0: keeps `M` bounded when the memory is nearly
-    /// empty (at start, or after a long rest with forgetting).
+    /// empty (at start, or after a long rest with forgetting). Default 1e-3 s.
     pub trace_floor: T,
-    /// Gradient or Newton form of the metric. Default: gradient.
-    #[cfg_attr(feature = "serde", serde(default))]
+    /// Gradient or Newton form of the metric. Default: Newton with `delta = 1e-3`.
     pub form: CompositeForm<T>,
     /// Which signals form the residual. Default: the feedback velocity.
-    #[cfg_attr(feature = "serde", serde(default))]
     pub residual: ResidualSource,
 }
 

@@ -506,7 +506,11 @@ pub fn analyze<const N: usize>(
     };
     let (ts, model, plant_source, law, velocity) = match kind {
         ControllerKind::IsmcNn | ControllerKind::Ismc => {
-            let mut config = s.controller.ismc_nn.ok_or_else(|| missing("ismc-nn"))?;
+            let mut config = s
+                .controller
+                .ismc_nn
+                .map(|c| c.config)
+                .ok_or_else(|| missing("ismc-nn"))?;
             if kind == ControllerKind::Ismc {
                 config = config.without_network();
             }

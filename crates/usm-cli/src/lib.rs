@@ -1,6 +1,7 @@
 //! Scenario files, the runner, metrics and traces behind the `usm-cli` binary.
 
 pub mod analysis;
+pub mod composite_section;
 pub mod fit;
 pub mod metrics;
 pub mod parse;

@@ -9,7 +9,7 @@
 use std::fmt;
 use std::marker::PhantomData;
 
-use ismc_nn::{IsmcNnConfig, NominalModel, PidConfig};
+use ismc_nn::{CompositeConfig, IsmcNnConfig, NominalModel, PidConfig};
 use serde::de::value::{MapAccessDeserializer, SeqDeserializer};
 use serde::de::{self, DeserializeSeed, Deserializer, IntoDeserializer, MapAccess, Visitor};
 use usm_plant::serde_tagged::missing_keys_message;
@@ -25,6 +25,9 @@ pub enum PresetValue {
 
 /// The key that names a preset.
 pub const PRESET_KEY: &str = "preset";
+
+/// The key of `[controller.ismc-nn]`'s composite law (see [`crate::composite_section`]).
+pub const COMPOSITE_KEY: &str = "composite";
 
 /// The presets' names: `"paper"`, the settings of the paper's scenario.
 pub const PRESET_NAMES: &[&str] = &["paper"];
@@ -105,16 +108,21 @@ const PID_SECTION: Section = Section {
     fill: paper_pid,
 };
 
-/// Reads `[controller.ismc-nn]` with its preset, if it names one.
+/// Reads `[controller.ismc-nn]` with its preset, if it names one, and its `composite` table
+/// (see [`crate::composite_section`]).
 pub fn ismc_nn<'de, D: Deserializer<'de>, const N: usize>(
     deserializer: D,
-) -> Result<Option<IsmcNnConfig<f64, N>>, D::Error> {
-    deserializer
-        .deserialize_map(SectionVisitor::<IsmcNnConfig<f64, N>> {
-            section: ISMC_NN_SECTION,
-            out: PhantomData,
-        })
-        .map(Some)
+) -> Result<Option<crate::composite_section::IsmcNnSection<N>>, D::Error> {
+    let mut composite = None;
+    let config = deserializer.deserialize_map(SectionVisitor::<IsmcNnConfig<f64, N>> {
+        section: ISMC_NN_SECTION,
+        composite: Some(&mut composite),
+        out: PhantomData,
+    })?;
+    Ok(Some(crate::composite_section::IsmcNnSection {
+        config,
+        composite,
+    }))
 }
 
 /// Reads `[controller.pid]` with its preset, if it names one.
@@ -122,18 +130,21 @@ pub fn pid<'de, D: Deserializer<'de>>(deserializer: D) -> Result<Option<PidConfi
     deserializer
         .deserialize_map(SectionVisitor::<PidConfig<f64>> {
             section: PID_SECTION,
+            composite: None,
             out: PhantomData,
         })
         .map(Some)
 }
 
 /// Reads a section's table into `T` through [`WithPreset`].
-struct SectionVisitor<T> {
+struct SectionVisitor<'c, T> {
     section: Section,
+    /// Where the section's `composite` table goes, for a section that has one.
+    composite: Option<&'c mut Option<CompositeConfig<f64>>>,
     out: PhantomData<T>,
 }
 
-impl<'de, T: de::Deserialize<'de>> Visitor<'de> for SectionVisitor<T> {
+impl<'de, T: de::Deserialize<'de>> Visitor<'de> for SectionVisitor<'_, T> {
     type Value = T;
 
     fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -144,6 +155,7 @@ impl<'de, T: de::Deserialize<'de>> Visitor<'de> for SectionVisitor<T> {
         T::deserialize(MapAccessDeserializer::new(WithPreset {
             inner: map,
             section: self.section,
+            composite: self.composite,
             seen: Vec::new(),
             preset: None,
             extra: None,
@@ -155,9 +167,11 @@ impl<'de, T: de::Deserialize<'de>> Visitor<'de> for SectionVisitor<T> {
 /// The section's own keys and values, read by the file's own reader (so that every error is
 /// the one it gives without a preset, at the key's path), with `preset` taken out and, once the
 /// section's keys are exhausted, the preset's settings for the keys it did not give.
-struct WithPreset<A> {
+struct WithPreset<'c, A> {
     inner: A,
     section: Section,
+    /// Where the `composite` table goes, for a section that has one (taken out like `preset`).
+    composite: Option<&'c mut Option<CompositeConfig<f64>>>,
     /// The keys the section gave.
     seen: Vec<String>,
     /// The preset named, if any.
@@ -168,7 +182,7 @@ struct WithPreset<A> {
     pending: Option<PresetValue>,
 }
 
-impl<'de, A: MapAccess<'de>> MapAccess<'de> for WithPreset<A> {
+impl<'de, A: MapAccess<'de>> MapAccess<'de> for WithPreset<'_, A> {
     type Error = A::Error;
 
     fn next_key_seed<K: DeserializeSeed<'de>>(
@@ -180,10 +194,22 @@ impl<'de, A: MapAccess<'de>> MapAccess<'de> for WithPreset<A> {
                 let Some(key) = self.inner.next_key::<String>()? else {
                     break;
                 };
+                if key == COMPOSITE_KEY
+                    && let Some(slot) = self.composite.as_deref_mut()
+                {
+                    if slot.is_some() {
+                        return Err(de::Error::custom(format_args!(
+                            "at `{COMPOSITE_KEY}`: the key is given twice"
+                        )));
+                    }
+                    *slot = Some(self.inner.next_value()?);
+                    continue;
+                }
                 if key != PRESET_KEY {
+                    let composite = self.composite.is_some();
                     let read = seed
                         .deserialize(key.as_str().into_deserializer())
-                        .map_err(|e: A::Error| unknown_key(&key, e))?;
+                        .map_err(|e: A::Error| unknown_key(&key, e, composite))?;
                     self.seen.push(key);
                     return Ok(Some(read));
                 }
@@ -241,16 +267,17 @@ impl<'de, A: MapAccess<'de>> MapAccess<'de> for WithPreset<A> {
 }
 
 /// An unknown key's error, at the key (so that the message is located at it, not at the
-/// section) and with `preset` among the keys expected.
-fn unknown_key<E: de::Error>(key: &str, e: E) -> E {
+/// section) and with `preset` (and `composite`, for a section that has it) among the keys
+/// expected.
+fn unknown_key<E: de::Error>(key: &str, e: E, composite: bool) -> E {
     let message = e.to_string();
     if !message.starts_with("unknown field `") {
         return e;
     }
-    let preset = if message.contains(", expected ") {
-        format!(", `{PRESET_KEY}`")
-    } else {
-        String::new()
+    let preset = match (message.contains(", expected "), composite) {
+        (true, true) => format!(", `{COMPOSITE_KEY}`, `{PRESET_KEY}`"),
+        (true, false) => format!(", `{PRESET_KEY}`"),
+        (false, _) => String::new(),
     };
     E::custom(format_args!("at `{key}`: {message}{preset}"))
 }
@@ -261,7 +288,8 @@ fn unknown_key<E: de::Error>(key: &str, e: E) -> E {
 pub fn ismc_nn_schema<const N: usize>(
     generator: &mut schemars::SchemaGenerator,
 ) -> schemars::Schema {
-    let schema = <IsmcNnConfig<f64, N> as schemars::JsonSchema>::json_schema(generator);
+    let mut schema = <IsmcNnConfig<f64, N> as schemars::JsonSchema>::json_schema(generator);
+    crate::composite_section::add_to_schema(&mut schema, generator);
     with_preset(
         schema,
         ISMC_NN_REQUIRED,

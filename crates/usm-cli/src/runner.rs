@@ -189,6 +189,7 @@ fn controller_error(source: &Source, section: &str, err: ismc_nn::ConfigError) -
     // sub-tables.
     let key = match (section, err.parameter) {
         ("controller.ismc-nn", "a1" | "a0" | "b0") => format!("model.{}", err.parameter),
+        ("controller.ismc-nn.composite", "delta") => "form.newton.delta".to_owned(),
         ("controller.pid", "a1" | "a0" | "b0") => format!("feedforward.{}", err.parameter),
         (_, "cutoff_hz") => "velocity.estimated.cutoff_hz".to_owned(),
         (_, p) => p.to_owned(),
@@ -311,7 +312,8 @@ fn every_within(samples: u64, max: u64) -> u64 {
 
 /// The numbers one trace record of `kind` holds: t, the reference's x, v, a, the plant's x and
 /// v, the measured x, e, u, u_cmd, the friction and the disturbance; the velocity estimate when
-/// the controller estimates one; ISMC's sigma1, theta and km; ISMC-NN's N weights and F_NN.
+/// the controller estimates one; ISMC's sigma1, theta and km; ISMC-NN's N weights and F_NN,
+/// and with the composite law its lambda_min, gate and zeta.
 fn record_numbers<const N: usize>(scenario: &Scenario<N>, kind: ControllerKind) -> u64 {
     let estimated = |velocity: Option<&ismc_nn::VelocitySource<f64>>| {
         u64::from(matches!(
@@ -322,7 +324,13 @@ fn record_numbers<const N: usize>(scenario: &Scenario<N>, kind: ControllerKind) 
     let ismc = scenario.controller.ismc_nn.as_ref().map(|c| &c.velocity);
     let pid = scenario.controller.pid.as_ref().map(|c| &c.velocity);
     12 + match kind {
-        ControllerKind::IsmcNn => estimated(ismc) + 3 + N as u64 + 1,
+        ControllerKind::IsmcNn => {
+            let composite = scenario
+                .controller
+                .ismc_nn
+                .is_some_and(|c| c.composite.is_some());
+            estimated(ismc) + 3 + N as u64 + 1 + 3 * u64::from(composite)
+        }
         ControllerKind::Ismc => estimated(ismc) + 3,
         ControllerKind::Pid => estimated(pid),
     }
@@ -386,6 +394,8 @@ fn check_trace_size<const N: usize>(
 /// A built controller of any kind.
 enum Built<const N: usize> {
     IsmcNn(ismc_nn::IsmcNn<f64, N>),
+    /// ISMC-NN with the composite law of `[controller.ismc-nn.composite]`.
+    Composite(ismc_nn::CompositeIsmcNn<f64, N>),
     Pid(ismc_nn::Pid<f64>),
 }
 
@@ -484,10 +494,11 @@ fn build<const N: usize>(
     };
     let (controller, ts) = match kind {
         ControllerKind::IsmcNn | ControllerKind::Ismc => {
-            let mut config = scenario
+            let section = scenario
                 .controller
                 .ismc_nn
                 .ok_or_else(|| missing("ismc-nn"))?;
+            let mut config = section.config;
             if kind == ControllerKind::Ismc {
                 config = config.without_network();
             }
@@ -495,7 +506,15 @@ fn build<const N: usize>(
                 .build()
                 .map_err(|e| controller_error(source, "controller.ismc-nn", e))?;
             check_velocity(source, scenario, "controller.ismc-nn", &config.velocity)?;
-            (Built::IsmcNn(built), config.ts)
+            // the composite law, for ISMC-NN only (ISMC's weights never move)
+            let built = match section.composite {
+                Some(composite) if kind == ControllerKind::IsmcNn => Built::Composite(
+                    crate::composite_section::build(&config, &composite)
+                        .map_err(|e| controller_error(source, "controller.ismc-nn.composite", e))?,
+                ),
+                _ => Built::IsmcNn(built),
+            };
+            (built, config.ts)
         }
         ControllerKind::Pid => {
             let config = scenario.controller.pid.ok_or_else(|| missing("pid"))?;
@@ -899,6 +918,7 @@ impl<const N: usize> Specialised for Loop<'_, N> {
     fn call<F: Friction>(mut self, mut sim: Simulator<F>) -> Self::Output {
         let metrics = match self.controller {
             Built::IsmcNn(c) => self.drive(&mut sim, c)?,
+            Built::Composite(c) => self.drive(&mut sim, c)?,
             Built::Pid(c) => self.drive(&mut sim, c)?,
         };
         Ok((metrics, self.records))
@@ -944,6 +964,14 @@ impl<const N: usize> Loop<'_, N> {
         controller: &C,
     ) -> Result<Metrics, RunError> {
         let mut state = controller.initial_state();
+        // The composite law's values: absent without the law; with it, missing at a sample
+        // where it computed none (the first, a fault), so that a CSV keeps their columns.
+        let composite = matches!(self.controller, Built::Composite(_));
+        let composite_value = move |x: Option<f64>, missing: bool| match x {
+            _ if !composite => Reported::Absent,
+            Some(x) if !missing => Reported::Value(x),
+            _ => Reported::Missing,
+        };
         let mut last_w: Option<Vec<f64>> = None;
         let mut last_km = None;
         for k in 0..self.samples {
@@ -1037,6 +1065,9 @@ impl<const N: usize> Loop<'_, N> {
                     km: out.km(),
                     w: out.weights().and_then(Weights::new),
                     f_nn: Reported::new(out.f_nn(), missing),
+                    lambda_min: composite_value(out.lambda_min(), missing),
+                    gate: composite_value(out.gate(), missing),
+                    zeta: composite_value(out.prediction_error(), missing),
                     faults,
                 };
                 trace.push(time_ns(k, self.ts), record)?;

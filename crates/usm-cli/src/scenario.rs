@@ -5,7 +5,7 @@
 //! and defaulted in one place. The scenario is generic over the network's node count `N`, which
 //! the file fixes by the length of `controller.ismc-nn.l`.
 
-use ismc_nn::{IsmcNnConfig, PidConfig};
+use ismc_nn::PidConfig;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -83,6 +83,7 @@ pub struct ControllerSection<const N: usize> {
     /// `ts` is the loop's. `k1, k2, xi1, xi2, l, gamma` are required, or
     /// `preset = "paper"` fills the paper's gains of section IV-B
     /// (see [`crate::preset::paper_ismc_nn`]); a key the section gives wins over the preset's.
+    /// Its `composite` table turns on the composite law (see [`crate::composite_section`]).
     #[schemars(schema_with = "crate::preset::ismc_nn_schema::<N>")]
     #[serde(
         rename = "ismc-nn",
@@ -90,7 +91,7 @@ pub struct ControllerSection<const N: usize> {
         skip_serializing_if = "Option::is_none",
         deserialize_with = "crate::preset::ismc_nn"
     )]
-    pub ismc_nn: Option<IsmcNnConfig<f64, N>>,
+    pub ismc_nn: Option<crate::composite_section::IsmcNnSection<N>>,
     /// Settings of the PID baseline. `kp, ki, kd, derivative_setpoint_weight` are required, or
     /// `preset = "paper"` fills the pole-placement PID of `configs/paper-pid.toml` (see
     /// [`crate::preset::paper_pid`]); a key the section gives wins over the preset's.

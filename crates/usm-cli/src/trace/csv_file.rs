@@ -70,6 +70,9 @@ struct Columns {
     km: bool,
     w: Option<usize>,
     f_nn: bool,
+    lambda_min: bool,
+    gate: bool,
+    zeta: bool,
 }
 
 impl Columns {
@@ -81,6 +84,9 @@ impl Columns {
             km: record.km.is_some(),
             w: record.w.map(|w| w.as_slice().len()),
             f_nn: !record.f_nn.is_absent(),
+            lambda_min: !record.lambda_min.is_absent(),
+            gate: !record.gate.is_absent(),
+            zeta: !record.zeta.is_absent(),
         }
     }
 
@@ -93,6 +99,9 @@ impl Columns {
                 "theta" => self.theta,
                 "km" => self.km,
                 "f_nn" => self.f_nn,
+                "lambda_min" => self.lambda_min,
+                "gate" => self.gate,
+                "zeta" => self.zeta,
                 "w" => {
                     for i in 0..self.w.unwrap_or(0) {
                         names.push(format!("w{i}"));
@@ -170,8 +179,15 @@ impl CsvTrace {
                     row.value(w.get(i).copied())?;
                 }
             }
-            if columns.f_nn {
-                row.value(r.f_nn.value())?;
+            for (present, x) in [
+                (columns.f_nn, r.f_nn),
+                (columns.lambda_min, r.lambda_min),
+                (columns.gate, r.gate),
+                (columns.zeta, r.zeta),
+            ] {
+                if present {
+                    row.value(x.value())?;
+                }
             }
             writeln!(row.out, ",{}", r.faults.0)
         })();

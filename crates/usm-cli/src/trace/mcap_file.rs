@@ -187,6 +187,9 @@ pub fn encode_step(record: &StepRecord, out: &mut Vec<u8>) -> Result<(), TraceEr
         json.out.push(b']');
     }
     json.reported(b",\"f_nn\":", r.f_nn);
+    json.reported(b",\"lambda_min\":", r.lambda_min);
+    json.reported(b",\"gate\":", r.gate);
+    json.reported(b",\"zeta\":", r.zeta);
     if !r.faults.is_empty() {
         json.out.extend_from_slice(b",\"faults\":");
         // An integer below 256: at most three digits.

@@ -95,6 +95,17 @@ pub struct StepRecord {
     /// Network output `F_NN = W.Phi` of eq. (19) (mm/s^2).
     #[serde(skip_serializing_if = "Reported::is_absent")]
     pub f_nn: Reported,
+    /// The composite law's `lambda_min(Q)` (s: `Q` integrates `phi_f phi_f^T` over time), how
+    /// well the data excite every direction of `W`; absent when the law is off.
+    #[serde(skip_serializing_if = "Reported::is_absent")]
+    pub lambda_min: Reported,
+    /// The composite law's excitation gate `g`, in [0, 1]; absent when the law is off.
+    #[serde(skip_serializing_if = "Reported::is_absent")]
+    pub gate: Reported,
+    /// The composite law's prediction error `|zeta| = |Q W - r|` (mm/s: mm/s^2 times s);
+    /// absent when the law is off.
+    #[serde(skip_serializing_if = "Reported::is_absent")]
+    pub zeta: Reported,
     /// The faults at this sample; omitted when there are none.
     #[serde(skip_serializing_if = "Faults::is_empty")]
     pub faults: Faults,
@@ -240,7 +251,7 @@ impl Serialize for Weights {
 }
 
 /// The field names of [`StepRecord`], in order (`w` stands for the array).
-pub const STEP_FIELDS: [&str; 19] = [
+pub const STEP_FIELDS: [&str; 22] = [
     "t",
     "x_ref",
     "v_ref",
@@ -259,6 +270,9 @@ pub const STEP_FIELDS: [&str; 19] = [
     "km",
     "w",
     "f_nn",
+    "lambda_min",
+    "gate",
+    "zeta",
     "faults",
 ];
 
@@ -292,6 +306,12 @@ pub fn step_schema() -> serde_json::Value {
             "w": { "type": "array", "items": { "type": "number" },
                    "description": "network weights W (mm/s^2)" },
             "f_nn": nullable("network output W.Phi (mm/s^2); null: not computed"),
+            "lambda_min": nullable("composite law: smallest eigenvalue of the regressor \
+                memory Q (s), omitted when the law is off; null: not computed at this sample"),
+            "gate": nullable("composite law: excitation gate, 0 to 1 (dimensionless), omitted \
+                when the law is off; null: not computed at this sample"),
+            "zeta": nullable("composite law: norm of the prediction error Q W - r (mm/s), \
+                omitted when the law is off; null: not computed at this sample"),
             "faults": { "type": "integer", "minimum": 1, "maximum": 255,
                         "description": "faults at this sample, bits (omitted when none): \
                             1 encoder stuck, 2 spike, 4 measurement NaN, 8 measurement missing, \
@@ -505,6 +525,9 @@ mod tests {
             km: Some(0.01),
             w: Weights::new(w),
             f_nn: Reported::Value(1.5),
+            lambda_min: Reported::Absent,
+            gate: Reported::Absent,
+            zeta: Reported::Absent,
             faults: Faults::default(),
         }
     }
@@ -611,6 +634,15 @@ mod tests {
             r.theta = reported(2, pick(6));
             r.km = some(3, pick(7));
             r.f_nn = reported(4, pick(8));
+            // the composite law's values: absent, a value or missing, by k's base-3 digits
+            let ternary = |digit: u32, x: f64| match k / 3_usize.pow(digit) % 3 {
+                0 => Reported::Absent,
+                1 => Reported::Value(x),
+                _ => Reported::Missing,
+            };
+            r.lambda_min = ternary(1, pick(10));
+            r.gate = ternary(2, pick(11));
+            r.zeta = ternary(3, pick(12));
             r.x_meas = (k % 5 != 0).then(|| pick(9));
             if k >> 5 & 1 == 1 {
                 r.w = None;

@@ -50,6 +50,12 @@ pub struct TraceStep {
     pub w: Option<Vec<f64>>,
     /// Network output `F_NN = W.Phi` of eq. (19) (mm/s^2).
     pub f_nn: Option<f64>,
+    /// The composite law's `lambda_min(Q)` (s), when the law is on.
+    pub lambda_min: Option<f64>,
+    /// The composite law's excitation gate, in [0, 1], when the law is on.
+    pub gate: Option<f64>,
+    /// The composite law's prediction error `|Q W - r|` (mm/s), when the law is on.
+    pub zeta: Option<f64>,
 }
 
 /// A trace read back.

@@ -1,0 +1,100 @@
+//! `[controller.ismc-nn.composite]`: the composite adaptation law of [`ismc_nn::composite`]
+//! (docs/design.md §9) as a setting of the ISMC-NN section.
+//!
+//! ```toml
+//! [controller.ismc-nn]
+//! preset = "paper"
+//! v_s = 0.19
+//!
+//! [controller.ismc-nn.composite]   # absent: eq. (20) alone, the paper's law
+//! kappa = 0.5                      # every key left out takes CompositeConfig::recommended()'s
+//! ```
+//!
+//! The settings stay beside [`IsmcNnConfig`] rather than in it, so that the controller the
+//! firmware builds ([`ismc_nn::IsmcNn`]) keeps its size and its code. Without the table a run
+//! builds [`ismc_nn::IsmcNn`] exactly as before; with it, `kind = "ismc-nn"` builds
+//! [`ismc_nn::CompositeIsmcNn`]. The ISMC baseline (`kind = "ismc"`, `L = 0`) ignores the
+//! table: its weights never move, so the law has nothing to act on, and `compare` can run both
+//! on one file.
+
+use std::ops::{Deref, DerefMut};
+
+use ismc_nn::{CompositeConfig, CompositeIsmcNn, ConfigError, IsmcNnConfig};
+use serde::Serialize;
+
+use crate::preset::COMPOSITE_KEY;
+
+/// `[controller.ismc-nn]` as a scenario holds it: the controller's settings and, if the file
+/// gives one, its `composite` table. It dereferences to the settings.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct IsmcNnSection<const N: usize> {
+    /// The ISMC-NN settings (every key of the section but `composite`).
+    #[serde(flatten)]
+    pub config: IsmcNnConfig<f64, N>,
+    /// The composite law's settings; `None` (no `composite` table): eq. (20) alone.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub composite: Option<CompositeConfig<f64>>,
+}
+
+impl<const N: usize> IsmcNnSection<N> {
+    /// The section without a composite law.
+    pub fn new(config: IsmcNnConfig<f64, N>) -> Self {
+        Self {
+            config,
+            composite: None,
+        }
+    }
+}
+
+impl<const N: usize> From<IsmcNnConfig<f64, N>> for IsmcNnSection<N> {
+    fn from(config: IsmcNnConfig<f64, N>) -> Self {
+        Self::new(config)
+    }
+}
+
+impl<const N: usize> Deref for IsmcNnSection<N> {
+    type Target = IsmcNnConfig<f64, N>;
+
+    fn deref(&self) -> &IsmcNnConfig<f64, N> {
+        &self.config
+    }
+}
+
+impl<const N: usize> DerefMut for IsmcNnSection<N> {
+    fn deref_mut(&mut self) -> &mut IsmcNnConfig<f64, N> {
+        &mut self.config
+    }
+}
+
+/// The composite controller for `config` (already validated) with the law `composite`.
+///
+/// # Errors
+/// The first [`ConfigError`] of the composite settings, named as in the table (`kappa`,
+/// `forgetting`, ..., `delta` for `form.newton.delta`).
+pub fn build<const N: usize>(
+    config: &IsmcNnConfig<f64, N>,
+    composite: &CompositeConfig<f64>,
+) -> Result<CompositeIsmcNn<f64, N>, ConfigError> {
+    composite.build(config)?;
+    CompositeIsmcNn::new(config, Some(composite))
+}
+
+/// Adds the `composite` key to the JSON Schema of `[controller.ismc-nn]`.
+pub fn add_to_schema(schema: &mut schemars::Schema, generator: &mut schemars::SchemaGenerator) {
+    let mut composite = generator.subschema_for::<CompositeConfig<f64>>();
+    composite.insert(
+        "description".to_owned(),
+        serde_json::Value::String(
+            "The composite adaptation law (docs/design.md §9): a prediction-error term added to \
+             eq. (20) so that the weights converge to the friction curve where the motion \
+             excites them. Every key left out takes the recommended value (`composite = {}` is \
+             the recommended law). Default none (eq. (20) alone, the paper's law). Only \
+             kind = \"ismc-nn\" uses it; the ISMC baseline (L = 0) ignores it."
+                .to_owned(),
+        ),
+    );
+    let object = schema.ensure_object();
+    if let Some(serde_json::Value::Object(properties)) = object.get_mut("properties") {
+        properties.insert(COMPOSITE_KEY.to_owned(), composite.to_value());
+    }
+}
