@@ -192,7 +192,7 @@ fn an_unknown_preset_is_refused_by_its_key() {
 }
 
 /// An unknown key in a section read with presets is named at its own line, and the keys
-/// expected include `preset`.
+/// expected include `composite` and `preset`.
 #[test]
 fn an_unknown_key_beside_a_preset_is_located_at_its_line() {
     let scenario = PRESETS.replacen("preset = \"paper\"\n", "preset = \"paper\"\nk3 = 1.0\n", 1);
@@ -201,7 +201,7 @@ fn an_unknown_key_beside_a_preset_is_located_at_its_line() {
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(
         err.contains("p.toml:6:6: `controller.ismc-nn.k3`: unknown key, expected one of: ts, k1")
-            && err.trim_end().ends_with(", fault, preset"),
+            && err.trim_end().ends_with(", fault, composite, preset"),
         "{err}"
     );
 }
