@@ -56,7 +56,7 @@ fn an_empty_composite_table_is_the_recommended_law() {
     let plain = usm(
         &[
             "check",
-            configs().join("paper.toml").to_str().unwrap(),
+            configs().join("paper.toml").to_str().expect("UTF-8 path"),
             "--json",
         ],
         dir.path(),
@@ -138,8 +138,8 @@ fn bad_composite_settings_are_named() {
         &file,
         paper.replace("km0 = 0.0 ", "composite = 3\nkm0 = 0.0 "),
     )
-    .unwrap();
-    let out = usm(&["check", file.to_str().unwrap()], dir.path());
+    .expect("write the scenario");
+    let out = usm(&["check", file.to_str().expect("UTF-8 path")], dir.path());
     let err = text(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("controller.ismc-nn.composite"), "{err}");
@@ -162,7 +162,13 @@ fn bad_composite_settings_are_named() {
 /// The CSV trace of `file` (written into `dir`), with `args`.
 fn csv_trace(dir: &Path, file: &str, out: &str, args: &[&str]) -> String {
     let csv = dir.join(out);
-    let mut all = vec!["run", file, "--no-trace", "--csv", csv.to_str().unwrap()];
+    let mut all = vec![
+        "run",
+        file,
+        "--no-trace",
+        "--csv",
+        csv.to_str().expect("UTF-8 path"),
+    ];
     all.extend_from_slice(args);
     let run = usm(&all, dir);
     assert_eq!(run.status.code(), Some(0), "{}", text(&run.stderr));
@@ -185,10 +191,10 @@ fn the_law_off_or_at_zero_gain_changes_nothing_else() {
     let a = csv_trace(d, &plain, "a.csv", &ismc);
     let b = csv_trace(d, &with, "b.csv", &ismc);
     assert_eq!(a, b, "ISMC with and without the composite table");
-    assert!(!a.lines().next().unwrap().contains("gate"));
+    assert!(!a.lines().next().expect("a header").contains("gate"));
     // ISMC-NN without the table: no composite columns
     let paper = csv_trace(d, &plain, "paper.csv", &short);
-    let header: Vec<&str> = paper.lines().next().unwrap().split(',').collect();
+    let header: Vec<&str> = paper.lines().next().expect("a header").split(',').collect();
     assert!(
         !header
             .iter()
@@ -198,7 +204,7 @@ fn the_law_off_or_at_zero_gain_changes_nothing_else() {
     // ISMC-NN with kappa = 0: the same columns and bytes, plus the law's three before `faults`
     let composite = csv_trace(d, &with, "zero.csv", &short);
     let mut rows = composite.lines();
-    let zero_header: Vec<&str> = rows.next().unwrap().split(',').collect();
+    let zero_header: Vec<&str> = rows.next().expect("a header").split(',').collect();
     let n = header.len();
     assert_eq!(zero_header.len(), n + 3);
     assert_eq!(&zero_header[n - 1..n + 2], ["lambda_min", "gate", "zeta"]);
@@ -242,18 +248,21 @@ fn learned_and_floor(steps: &[serde_json::Value], v_s: f64) -> (f64, f64) {
         let s = if v == 0.0 { 0.0 } else { v.signum() };
         [s, s * q, s * q * q]
     };
-    let w: Vec<f64> = steps.last().unwrap()["w"]
+    let w: Vec<f64> = steps.last().expect("a step")["w"]
         .as_array()
         .expect("weights")
         .iter()
-        .map(|x| x.as_f64().unwrap())
+        .map(|x| x.as_f64().expect("a weight"))
         .collect();
     let mut ata = [[0.0; 3]; 3];
     let mut atb = [0.0; 3];
     let mut learned = 0.0;
     let mut bb = 0.0;
     for s in steps {
-        let (v, f) = (s["v"].as_f64().unwrap(), s["friction"].as_f64().unwrap());
+        let (v, f) = (
+            s["v"].as_f64().expect("v"),
+            s["friction"].as_f64().expect("friction"),
+        );
         let r = row(v);
         let fitted: f64 = (0..3).map(|i| w[i] * r[i]).sum();
         learned += (f - fitted).powi(2);
@@ -270,8 +279,9 @@ fn learned_and_floor(steps: &[serde_json::Value], v_s: f64) -> (f64, f64) {
     for col in 0..3 {
         for r in col + 1..3 {
             let m = a[r][col] / a[col][col];
-            for c in col..3 {
-                a[r][c] -= m * a[col][c];
+            let pivot = a[col];
+            for (c, p) in pivot.iter().enumerate().skip(col) {
+                a[r][c] -= m * p;
             }
             b[r] -= m * b[col];
         }
@@ -284,7 +294,10 @@ fn learned_and_floor(steps: &[serde_json::Value], v_s: f64) -> (f64, f64) {
     let floor: f64 = steps
         .iter()
         .map(|s| {
-            let (v, f) = (s["v"].as_f64().unwrap(), s["friction"].as_f64().unwrap());
+            let (v, f) = (
+                s["v"].as_f64().expect("v"),
+                s["friction"].as_f64().expect("friction"),
+            );
             let r = row(v);
             (f - (0..3).map(|i| x[i] * r[i]).sum::<f64>()).powi(2)
         })
@@ -297,7 +310,10 @@ fn learned_and_floor(steps: &[serde_json::Value], v_s: f64) -> (f64, f64) {
 /// The MCAP trace's step records of `file` run in `dir`.
 fn steps_of(dir: &Path, file: &str, out: &str) -> Vec<serde_json::Value> {
     let mcap = dir.join(out);
-    let run = usm(&["run", file, "-o", mcap.to_str().unwrap()], dir);
+    let run = usm(
+        &["run", file, "-o", mcap.to_str().expect("UTF-8 path")],
+        dir,
+    );
     assert_eq!(run.status.code(), Some(0), "{}", text(&run.stderr));
     mcap_messages(&std::fs::read(&mcap).expect("trace"), "/usm/step")
 }
@@ -311,11 +327,11 @@ fn the_composite_law_learns_the_friction_curve_the_paper_law_does_not() {
     let dir = tempfile::tempdir().expect("temp dir");
     let d = dir.path();
     let shipped = configs().join("composite.toml");
-    let composite = steps_of(d, shipped.to_str().unwrap(), "composite.mcap");
+    let composite = steps_of(d, shipped.to_str().expect("UTF-8 path"), "composite.mcap");
     assert_eq!(composite.len(), 50_001);
     // the first sample has no residual yet: null; then values
     assert!(composite[0]["lambda_min"].is_null(), "{}", composite[0]);
-    let last = composite.last().unwrap();
+    let last = composite.last().expect("a step");
     let lambda = last["lambda_min"].as_f64().expect("lambda_min");
     let gate = last["gate"].as_f64().expect("gate");
     let zeta = last["zeta"].as_f64().expect("zeta");

@@ -131,8 +131,8 @@ fn pole_placement_gives_a_triple_pole() {
     assert!(c.build().is_ok());
 }
 
-/// The composite law's settings as a table: the recommended ones spelled out, the defaults of
-/// `gate`, `form` and `residual`, and an unknown key rejected with its name.
+/// The composite law's settings as a table: the recommended ones spelled out, every key left
+/// out taking the recommended value, and an unknown key rejected with its name.
 #[test]
 fn composite_settings_from_toml() {
     use ismc_nn::{CompositeConfig, CompositeForm, GateShape, ResidualSource};
@@ -165,6 +165,13 @@ fn composite_settings_from_toml() {
             ResidualSource::Position
         )
     );
+    // a key left out takes the recommended value: an empty table is the recommended law
+    let cc: CompositeConfig<f64> = toml::from_str("").expect("an empty table");
+    assert_eq!(cc, CompositeConfig::recommended());
+    let cc: CompositeConfig<f64> = toml::from_str("kappa = 2.0").expect("one key");
+    assert_eq!(cc.kappa, 2.0);
+    assert_eq!(cc.form, CompositeForm::Newton { delta: 1e-3 });
+    assert_eq!(cc.forgetting, 0.5);
     let err = toml::from_str::<CompositeConfig<f64>>("forgeting = 1.0").expect_err("a typo");
     assert!(err.to_string().contains("forgeting"), "{err}");
 }
