@@ -784,6 +784,7 @@ fn run_and_compare_draw_png_on_request() {
         "{}",
         text(&out.stderr)
     );
+}
 
 /// Ctrl-C (SIGINT) after a run while its trace is read back for `run --plot` (a 5 s run:
 /// 50 000 samples, read in about a second): exit 130 and no figure nor folder for them (the
