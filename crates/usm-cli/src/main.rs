@@ -29,7 +29,7 @@ use usm_cli::parse::{self, Format, Override, ScenarioError, Source, WithScenario
 use usm_cli::report;
 use usm_cli::runner::{self, RunError, RunOutcome, TraceTargets};
 use usm_cli::scenario::{ControllerKind, Scenario};
-use usm_cli::trace::{STDOUT, TraceError};
+use usm_cli::trace::{FolderProblem, STDOUT, TraceError};
 
 mod plot_cmd;
 
@@ -1075,9 +1075,9 @@ impl TraceFolders {
     fn check_paths(&self, targets: &[TraceTargets], scenario: &Path) -> Result<(), Failure> {
         for (flag, folder) in [("-o", &self.mcap), ("--csv", &self.csv)] {
             let Some(folder) = folder else { continue };
-            match std::fs::metadata(folder) {
-                Ok(meta) if meta.is_dir() => {}
-                Ok(_) => {
+            match usm_cli::trace::output_folder(folder) {
+                Ok(_) => {}
+                Err(FolderProblem::NotAFolder) => {
                     return Err(Failure {
                         code: 1,
                         message: format!(
@@ -1088,23 +1088,17 @@ impl TraceFolders {
                         ),
                     });
                 }
-                Err(_) => {
-                    let parent = match folder.parent() {
-                        Some(p) if !p.as_os_str().is_empty() => p,
-                        _ => Path::new("."),
-                    };
-                    if !parent.is_dir() {
-                        return Err(Failure {
-                            code: 1,
-                            message: format!(
-                                "compare {flag} {}: neither it nor the folder {} it would be \
-                                 created in exists; create that first, or give an existing \
-                                 folder",
-                                folder.display(),
-                                parent.display()
-                            ),
-                        });
-                    }
+                Err(FolderProblem::NoParent(parent)) => {
+                    return Err(Failure {
+                        code: 1,
+                        message: format!(
+                            "compare {flag} {}: neither it nor the folder {} it would be \
+                             created in exists; create that first, or give an existing \
+                             folder",
+                            folder.display(),
+                            parent.display()
+                        ),
+                    });
                 }
             }
         }

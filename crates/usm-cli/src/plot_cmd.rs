@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use usm_cli::plot::{self, Figure, ImageFormat, PlotError};
 use usm_cli::runner::RunOutcome;
+use usm_cli::trace::FolderProblem;
 use usm_cli::trace::read::{ReadTraceError, TraceFile, read_trace};
 
 use super::{Failure, emit, note};
@@ -82,9 +83,9 @@ pub(crate) struct PlotDir {
 impl PlotDir {
     /// Checks `dir`, given to `flag` (e.g. "run --plot").
     pub(crate) fn new(dir: &Path, flag: &str, format: ImageFormat) -> Result<Self, Failure> {
-        match std::fs::metadata(dir) {
-            Ok(meta) if meta.is_dir() => {}
-            Ok(_) => {
+        match usm_cli::trace::output_folder(dir) {
+            Ok(_) => {}
+            Err(FolderProblem::NotAFolder) => {
                 return Err(Failure {
                     code: 1,
                     message: format!(
@@ -94,22 +95,16 @@ impl PlotDir {
                     ),
                 });
             }
-            Err(_) => {
-                let parent = match dir.parent() {
-                    Some(p) if !p.as_os_str().is_empty() => p,
-                    _ => Path::new("."),
-                };
-                if !parent.is_dir() {
-                    return Err(Failure {
-                        code: 1,
-                        message: format!(
-                            "{flag} {}: neither it nor the folder {} it would be created in \
-                             exists; create that first, or give an existing folder",
-                            dir.display(),
-                            parent.display()
-                        ),
-                    });
-                }
+            Err(FolderProblem::NoParent(parent)) => {
+                return Err(Failure {
+                    code: 1,
+                    message: format!(
+                        "{flag} {}: neither it nor the folder {} it would be created in \
+                         exists; create that first, or give an existing folder",
+                        dir.display(),
+                        parent.display()
+                    ),
+                });
             }
         }
         Ok(Self {

@@ -213,28 +213,21 @@ fn output_error(flag: &str, e: crate::trace::TraceError) -> SweepError {
 /// name in an existing one. Returns the figures' paths, in [`super::SweepResult::distributions`]'
 /// order, and whether the folder is to be created.
 fn plot_paths(dir: &Path, stem: &str) -> Result<(Vec<PathBuf>, bool), SweepError> {
-    let create = match std::fs::metadata(dir) {
-        Ok(meta) if meta.is_dir() => false,
-        Ok(_) => {
+    let create = match crate::trace::output_folder(dir) {
+        Ok(create) => create,
+        Err(crate::trace::FolderProblem::NotAFolder) => {
             return Err(SweepError::Io(format!(
                 "--plot {}: it is not a folder; the figures are written into a folder (an \
                  existing one, or a new one in an existing folder)",
                 dir.display()
             )));
         }
-        Err(_) => {
-            let parent = match dir.parent() {
-                Some(p) if !p.as_os_str().is_empty() => p,
-                _ => Path::new("."),
-            };
-            if !parent.is_dir() {
-                return Err(SweepError::Io(format!(
-                    "--plot {}: neither it nor the folder {} it would be created in exists",
-                    dir.display(),
-                    parent.display()
-                )));
-            }
-            true
+        Err(crate::trace::FolderProblem::NoParent(parent)) => {
+            return Err(SweepError::Io(format!(
+                "--plot {}: neither it nor the folder {} it would be created in exists",
+                dir.display(),
+                parent.display()
+            )));
         }
     };
     let paths: Vec<PathBuf> = ["e_ss", "e_rms", "u_tv"]

@@ -23,7 +23,7 @@ mod writer;
 
 pub use csv_file::{CsvTrace, STDOUT};
 pub use mcap_file::{McapTrace, encode_step};
-pub use pending::final_path;
+pub use pending::{FolderProblem, final_path, output_folder};
 pub use whole::WholeFile;
 pub use writer::{CompletedTrace, TraceWriter, Written, commit_together};
 

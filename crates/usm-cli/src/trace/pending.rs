@@ -216,6 +216,36 @@ fn resolve(given: &Path) -> Result<Target, TraceError> {
     })
 }
 
+/// Why a folder given for output files cannot take them.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum FolderProblem {
+    /// It exists and is not a folder.
+    NotAFolder,
+    /// It does not exist, nor does the folder it would be created in (that folder).
+    NoParent(PathBuf),
+}
+
+/// Checks, before anything runs, a folder that outputs are written into (`compare -o`,
+/// `--plot DIR`): an existing folder (`Ok(false)`), or a new name in an existing folder, to be
+/// created (`Ok(true)`).
+pub fn output_folder(dir: &Path) -> Result<bool, FolderProblem> {
+    match std::fs::metadata(dir) {
+        Ok(meta) if meta.is_dir() => Ok(false),
+        Ok(_) => Err(FolderProblem::NotAFolder),
+        Err(_) => {
+            let parent = match dir.parent() {
+                Some(p) if !p.as_os_str().is_empty() => p,
+                _ => Path::new("."),
+            };
+            if parent.is_dir() {
+                Ok(true)
+            } else {
+                Err(FolderProblem::NoParent(parent.to_owned()))
+            }
+        }
+    }
+}
+
 /// The file a trace written at `path` goes to: `path` with its symbolic links followed (as far
 /// as they lead; `path` itself when they cannot be followed).
 pub fn final_path(path: &Path) -> PathBuf {
@@ -354,6 +384,23 @@ pub(super) fn commit_all(files: Vec<PendingFile>) -> Result<Vec<PathBuf>, TraceE
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// An output folder: existing (kept), new in an existing folder (to create), a file, or a
+    /// name whose folder is missing (named).
+    #[test]
+    fn an_output_folder_exists_or_is_a_new_name_in_one() {
+        let dir = tempfile::tempdir().expect("a temporary folder");
+        let file = dir.path().join("f");
+        std::fs::write(&file, b"x").expect("written");
+        assert_eq!(output_folder(dir.path()), Ok(false));
+        assert_eq!(output_folder(&dir.path().join("new")), Ok(true));
+        assert_eq!(output_folder(&file), Err(FolderProblem::NotAFolder));
+        let missing = dir.path().join("missing");
+        assert_eq!(
+            output_folder(&missing.join("new")),
+            Err(FolderProblem::NoParent(missing))
+        );
+    }
 
     /// When the second of two renames fails, the first file, new, is removed again: neither
     /// trace appears. A first file that replaced an existing one stays (it cannot be restored).
