@@ -365,7 +365,7 @@ fn messages_name_the_key_and_speak_plainly() {
             "[reference]",
             &[
                 "`reference.kind`: missing",
-                "one of: sine, multi-sine, triangle, point-to-point, csv",
+                "one of: sine, multi-sine, triangle, point-to-point, staircase, csv",
             ],
         ),
     ];

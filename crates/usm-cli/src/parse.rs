@@ -365,15 +365,15 @@ fn prepare_json(
     Ok((text, l, regenerated, positional))
 }
 
-/// The keys whose value is a list of numbers: the per-node vectors of `[controller.ismc-nn]`.
-/// Every other list in a scenario holds tables (fault intervals, sine components, disturbance
-/// terms).
-const NUMBER_LISTS: [&str; 3] = ["l", "lambda", "w0"];
+/// The keys whose value is a list of numbers: the per-node vectors of `[controller.ismc-nn]`
+/// and a staircase reference's `speeds`. Every other list in a scenario holds tables (fault
+/// intervals, sine components, disturbance terms).
+const NUMBER_LISTS: [&str; 4] = ["l", "lambda", "w0", "speeds"];
 
 /// What a list where settings by name are expected is told.
 const LISTED_SETTINGS: &str = "found a list of values where settings go by name: expected a \
-    table (such as { a1 = 202.0, a0 = 248.4 }) or a list of tables; only `l`, `lambda` and \
-    `w0` take a list of numbers";
+    table (such as { a1 = 202.0, a0 = 248.4 }) or a list of tables; only `l`, `lambda`, `w0` \
+    and a staircase's `speeds` take a list of numbers";
 
 /// The key path of the first list in `table` (at `prefix`) that holds values other than tables
 /// at a key that takes no list of numbers (a table of settings given by position, which the

@@ -8,6 +8,7 @@ mod csv;
 mod p2p;
 mod ramp;
 mod sine;
+mod staircase;
 mod triangle;
 
 use std::path::Path;
@@ -16,6 +17,7 @@ pub use csv::{CsvParams, CsvTrajectory, MAX_CSV_BYTES, MAX_CSV_SAMPLES};
 pub use p2p::{PointToPoint, PointToPointParams};
 pub use ramp::RampIn;
 pub use sine::{MultiSine, MultiSineParams, Sine, SineComponent, SineParams};
+pub use staircase::{MAX_STAIRCASE_SPEEDS, Staircase, StaircaseParams};
 pub use triangle::{SmoothTriangle, TriangleParams};
 
 use crate::error::ConfigError;
@@ -42,7 +44,7 @@ pub trait Reference {
 ///
 /// ```toml
 /// [reference]
-/// kind = "sine"        # or "multi-sine", "triangle", "point-to-point", "csv"
+/// kind = "sine"        # or "multi-sine", "triangle", "point-to-point", "staircase", "csv"
 /// amplitude = 1.0
 /// frequency = 1.0
 /// ramp_in = 0.0
@@ -62,6 +64,8 @@ pub enum ReferenceConfig {
     Triangle(TriangleParams),
     /// See [`PointToPoint`] (`kind = "point-to-point"`).
     PointToPoint(PointToPointParams),
+    /// See [`Staircase`] (`kind = "staircase"`).
+    Staircase(StaircaseParams),
     /// See [`CsvTrajectory`] (`kind = "csv"`).
     Csv(CsvParams),
 }
@@ -71,13 +75,21 @@ pub enum ReferenceConfig {
 #[cfg(feature = "serde")]
 impl<'de> serde::Deserialize<'de> for ReferenceConfig {
     fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
-        const VARIANTS: &[&str] = &["sine", "multi-sine", "triangle", "point-to-point", "csv"];
+        const VARIANTS: &[&str] = &[
+            "sine",
+            "multi-sine",
+            "triangle",
+            "point-to-point",
+            "staircase",
+            "csv",
+        ];
         crate::serde_tagged::deserialize_tagged(deserializer, "kind", VARIANTS, |name, body| {
             Ok(match name {
                 "sine" => Self::Sine(body.settings()?),
                 "multi-sine" => Self::MultiSine(body.settings()?),
                 "triangle" => Self::Triangle(body.settings()?),
                 "point-to-point" => Self::PointToPoint(body.settings()?),
+                "staircase" => Self::Staircase(body.settings()?),
                 "csv" => Self::Csv(body.settings()?),
                 _ => return Err(body.unknown(VARIANTS)),
             })
@@ -118,6 +130,11 @@ impl schemars::JsonSchema for ReferenceConfig {
                     "point-to-point",
                     "A time-optimal move from `start` to `target` within velocity, acceleration and jerk bounds.",
                 ),
+                SchemaVariant::with::<StaircaseParams>(
+                    generator,
+                    "staircase",
+                    "Round trips at each of `speeds` in turn: a move out at that constant speed for `cruise` s, a hold, the move back, a hold; jerk-limited transitions.",
+                ),
                 SchemaVariant::with::<CsvParams>(
                     generator,
                     "csv",
@@ -149,6 +166,7 @@ impl ReferenceConfig {
             Self::MultiSine(p) => (Shape::MultiSine(p.build()?), p.ramp_in),
             Self::Triangle(p) => (Shape::Triangle(p.build()?), p.ramp_in),
             Self::PointToPoint(p) => (Shape::PointToPoint(Box::new(p.build()?)), p.ramp_in),
+            Self::Staircase(p) => (Shape::Staircase(p.build()?), p.ramp_in),
             Self::Csv(p) => (Shape::Csv(p.build_with_base(base)?), p.ramp_in),
         };
         Trajectory::new(shape, ramp_in)
@@ -166,6 +184,8 @@ pub enum Shape {
     Triangle(SmoothTriangle),
     /// See [`PointToPoint`] (boxed: it carries its seven segments).
     PointToPoint(Box<PointToPoint>),
+    /// See [`Staircase`].
+    Staircase(Staircase),
     /// See [`CsvTrajectory`].
     Csv(CsvTrajectory),
 }
@@ -177,6 +197,7 @@ impl Reference for Shape {
             Self::MultiSine(r) => r.sample(t),
             Self::Triangle(r) => r.sample(t),
             Self::PointToPoint(r) => r.sample(t),
+            Self::Staircase(r) => r.sample(t),
             Self::Csv(r) => r.sample(t),
         }
     }

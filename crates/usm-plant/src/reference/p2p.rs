@@ -189,6 +189,11 @@ impl PointToPoint {
         }
     }
 
+    /// Time the move begins (s).
+    pub fn t_start(&self) -> f64 {
+        self.t_start
+    }
+
     /// Time the move ends (s).
     pub fn t_end(&self) -> f64 {
         self.t_end
