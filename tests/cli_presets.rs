@@ -462,6 +462,11 @@ const BOUNDS: &[(&str, f64, &str)] = &[
         "as paper.toml, with the composite law learning the friction curve (2.2e-7 mm)",
     ),
     (
+        "composite-staircase.toml",
+        1e-4,
+        "as paper.toml, on the staircase of constant-speed moves (9.0e-7 mm)",
+    ),
+    (
         "paper-pid.toml",
         1e-4,
         "as paper.toml; the PID has no friction model, and keeps 6.5e-5 mm",
