@@ -1007,10 +1007,12 @@ pub fn chart(o: &FitOutcome) -> crate::plot::Chart {
         lines.push(series("paper's W = [2, -2.68, 2.05]".to_owned(), paper));
     }
     if let (Some(learned), Some((controller, _))) = (&r.learned_network, &o.learned) {
-        lines.push(series(
-            format!("learned by {controller} (final W)"),
-            learned,
-        ));
+        // the time of the trace's last sample, at which the run had learned this W
+        let at = r.times.as_ref().and_then(|t| t.last()).map_or_else(
+            || "final W".to_owned(),
+            |t| format!("W at t = {} s", sig(*t)),
+        );
+        lines.push(series(format!("learned by {controller} ({at})"), learned));
     }
     Chart {
         title: format!("{}: friction and the network", o.friction_source),
