@@ -604,11 +604,10 @@ fn the_committed_figures_are_those_the_documented_command_draws() {
     assert!(out.status.success(), "{}", text(&out.stderr));
     let names = sorted_names(&out_dir);
     assert_eq!(names.len(), 7, "{names:?}");
-    assert_eq!(
-        sorted_names(&committed),
-        names,
-        "docs/figures holds exactly these"
-    );
+    // the composite law's figures (composite-*) are kept current by cli_composite_weights.rs
+    let mut paper_figures = sorted_names(&committed);
+    paper_figures.retain(|n| !n.starts_with("composite-"));
+    assert_eq!(paper_figures, names, "docs/figures holds exactly these");
     for name in &names {
         let fresh = std::fs::read(out_dir.join(name)).expect("fresh");
         let old = std::fs::read(committed.join(name)).expect("committed");
