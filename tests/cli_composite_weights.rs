@@ -290,6 +290,18 @@ fn staircase_speeds_errors_name_the_element() {
     );
     let out = usm(&["check", scenario, "--set", "reference.speeds[3]=0.3"], d);
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    // a JSON scenario likewise: the resolved file with one element made negative
+    let mut doc = json_stdout(&ok);
+    doc["reference"]["speeds"][5] = serde_json::json!(-0.5);
+    let file = d.join("bad.json");
+    std::fs::write(&file, doc.to_string()).expect("write");
+    let out = usm(&["check", file.to_str().expect("UTF-8")], d);
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("`reference.speeds[5]`") && err.contains("found -0.5"),
+        "{err}"
+    );
 }
 
 /// The README's figures of the learned curve (docs/figures/composite-*.svg), redrawn by the
