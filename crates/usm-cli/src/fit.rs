@@ -27,6 +27,9 @@ use crate::parse::{self, Format, Override, Source, WithScenario};
 use crate::scenario::{MAX_NODES, Scenario};
 use crate::trace::read::{ReadTraceError, TraceFile, read_trace};
 
+pub mod measure;
+use measure::{RangeMeasure, WorstRatio};
+
 /// The weights the paper prints for Fig. 4: `W = [2, -2.68, 2.05]` (mm/s^2), 3 nodes.
 pub const PAPER_WEIGHTS: [f64; 3] = [2.0, -2.68, 2.05];
 
@@ -675,6 +678,12 @@ pub struct FitArgs {
     pub range: Option<VelocityRange>,
     /// A trace whose velocities are fitted over, and whose learned W is compared.
     pub from: Option<PathBuf>,
+    /// `--at T` (s): score the W of the trace's sample at or before `T`, over the samples up
+    /// to it; default the trace's last sample. Needs `from`.
+    pub at: Option<f64>,
+    /// `--after T0` (s): the worst ratio learned / floor on the range measure over every
+    /// sample from `T0` on (up to `at`, if given). Needs `from`.
+    pub after: Option<f64>,
 }
 
 /// A fit: the least-squares network, the others compared, and the curves.
@@ -698,6 +707,13 @@ pub struct FitOutcome {
     pub learned: Option<(String, Network)>,
     /// Rows of the least-squares system (quadrature nodes or samples).
     pub rows: usize,
+    /// With `--at`: the time asked (s) and that of the sample scored (s).
+    pub at: Option<(f64, f64)>,
+    /// With `--from`: the learned W and the floor on the range measure, over `|v|` uniform in
+    /// `[0, vmax]` (`None` if the run never moved).
+    pub range: Option<RangeMeasure>,
+    /// With `--after`: the worst sample on the range measure.
+    pub worst: Option<WorstRatio>,
     /// The curves, for a plot.
     #[serde(skip)]
     pub report: FitReport,
@@ -739,9 +755,51 @@ struct FromTrace {
     controller: String,
     learned: Vec<f64>,
     vs: f64,
+    /// W at each of the samples `t`, `v` (`None` where the trace has none).
+    w: Vec<Option<Vec<f64>>>,
+    /// The time of the sample scored (s).
+    t_scored: f64,
 }
 
-fn read_from(path: &Path) -> Result<FromTrace, FitError> {
+/// A time in seconds, for `--at` and `--after`: a finite number.
+pub fn parse_time(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(t) if t.is_finite() => Ok(t),
+        _ => Err(format!(
+            "found {s}, expected a time of the traced run in s, e.g. 1.5"
+        )),
+    }
+}
+
+/// The samples of `steps` at or before `at` (s), if given, refused when `at` lies outside
+/// the trace's times.
+fn samples_up_to<'a>(
+    steps: &'a [crate::trace::read::TraceStep],
+    at: Option<f64>,
+    shown: &std::path::Display<'_>,
+) -> Result<&'a [crate::trace::read::TraceStep], FitError> {
+    let Some(at) = at else {
+        return Ok(steps);
+    };
+    let (first, last) = match (steps.first(), steps.last()) {
+        (Some(a), Some(b)) => (a.t, b.t),
+        _ => {
+            return Err(FitError::usage(format!(
+                "--from {shown}: the trace holds no samples, so --at {at} has nothing to score"
+            )));
+        }
+    };
+    if !(first..=last).contains(&at) {
+        return Err(FitError::usage(format!(
+            "--at {at}: the trace {shown} runs from t = {first} s to t = {last} s: expected a \
+             time in that span"
+        )));
+    }
+    let n = steps.partition_point(|s| s.t <= at);
+    Ok(&steps[..n])
+}
+
+fn read_from(path: &Path, at: Option<f64>) -> Result<FromTrace, FitError> {
     let trace: TraceFile = read_trace(path).map_err(|e| FitError {
         code: match e {
             ReadTraceError::Io { .. } => 1,
@@ -762,11 +820,28 @@ fn read_from(path: &Path) -> Result<FromTrace, FitError> {
             "--from {shown}: the trace's `plant.friction` cannot be read: {e}"
         ))
     })?;
-    let learned = trace
-        .steps
+    let steps = samples_up_to(&trace.steps, at, &shown)?;
+    if let (Some(at), Some(s)) = (at, steps.last()) {
+        if !s
+            .w
+            .as_ref()
+            .is_some_and(|w| w.iter().all(|x| x.is_finite()))
+        {
+            return Err(FitError::usage(format!(
+                "--at {at}: the trace's sample at t = {} s has no finite network weights W \
+                 (its controller is {controller}): expected the trace of an ismc-nn run",
+                s.t
+            )));
+        }
+    }
+    let (learned, t_scored) = steps
         .iter()
         .rev()
-        .find_map(|s| s.w.clone().filter(|w| w.iter().all(|x| x.is_finite())))
+        .find_map(|s| {
+            s.w.clone()
+                .filter(|w| w.iter().all(|x| x.is_finite()))
+                .map(|w| (w, s.t))
+        })
         .ok_or_else(|| {
             FitError::usage(format!(
                 "--from {shown}: the trace holds no network weights W (its controller is \
@@ -794,12 +869,16 @@ fn read_from(path: &Path) -> Result<FromTrace, FitError> {
             )));
         }
     };
-    let (t, v): (Vec<f64>, Vec<f64>) = trace
-        .steps
+    let (t, v): (Vec<f64>, Vec<f64>) = steps
         .iter()
         .filter(|s| s.t.is_finite() && s.v.is_finite())
         .map(|s| (s.t, s.v))
         .unzip();
+    let w = steps
+        .iter()
+        .filter(|s| s.t.is_finite() && s.v.is_finite())
+        .map(|s| s.w.clone())
+        .collect();
     Ok(FromTrace {
         friction,
         t,
@@ -807,12 +886,36 @@ fn read_from(path: &Path) -> Result<FromTrace, FitError> {
         controller,
         learned,
         vs,
+        w,
+        t_scored,
     })
 }
 
 /// `usm-cli fit`: reads what `args` names, fits, and compares.
 pub fn run(args: &FitArgs) -> Result<FitOutcome, FitError> {
-    let from = args.from.as_deref().map(read_from).transpose()?;
+    if args.from.is_none() {
+        for (flag, value) in [("--at", args.at), ("--after", args.after)] {
+            if let Some(t) = value {
+                return Err(FitError::usage(format!(
+                    "{flag} {t} picks a time of a traced run, and no trace is given: expected \
+                     fit --from TRACE.mcap {flag} {t}"
+                )));
+            }
+        }
+    }
+    if let (Some(at), Some(after)) = (args.at, args.after) {
+        if after > at {
+            return Err(FitError::usage(format!(
+                "--after {after} is later than --at {at}: the worst sample is sought from \
+                 --after up to --at, so expected --after <= --at"
+            )));
+        }
+    }
+    let from = args
+        .from
+        .as_deref()
+        .map(|p| read_from(p, args.at))
+        .transpose()?;
     let scenario = args
         .scenario
         .as_deref()
@@ -936,6 +1039,29 @@ pub fn run(args: &FitArgs) -> Result<FitOutcome, FitError> {
         paper_network: Some(curve(&paper)?),
         learned_network: learned.as_ref().map(|(_, n)| curve(n)).transpose()?,
     };
+    let range = match (&from, &learned) {
+        (Some(tr), Some((_, n))) => measure::range_measure(
+            &f,
+            &n.weights,
+            n.vs,
+            nodes,
+            fit.vs,
+            tr.v.iter().fold(0.0, |m: f64, v| m.max(v.abs())),
+        )?,
+        _ => None,
+    };
+    let worst = match (&from, args.after) {
+        (Some(tr), Some(after)) => Some(measure::worst_ratio(
+            &f,
+            &tr.t,
+            &tr.v,
+            &tr.w,
+            tr.vs,
+            (nodes, fit.vs),
+            after,
+        )?),
+        _ => None,
+    };
     Ok(FitOutcome {
         friction_source,
         friction,
@@ -946,6 +1072,12 @@ pub fn run(args: &FitArgs) -> Result<FitOutcome, FitError> {
         paper_negated: direction < 0.0,
         learned,
         rows: q.v.len(),
+        at: match (&from, args.at) {
+            (Some(tr), Some(at)) => Some((at, tr.t_scored)),
+            _ => None,
+        },
+        range,
+        worst,
         report,
     })
 }
@@ -1110,11 +1242,55 @@ pub fn text(o: &FitOutcome) -> String {
             num(n.errors.rms_error)
         ));
     }
+    if let Some((asked, t)) = o.at {
+        s.push_str(&format!(
+            "(the weights W of the sample at t = {} s, --at {}, over the samples up to it)\n",
+            sig(t),
+            sig(asked)
+        ));
+    }
+    if let Some(r) = &o.range {
+        s.push_str(&format!(
+            "\nover |v| uniform in [0, {}] mm/s (the largest speed visited), the floor is {} \
+             mm/s^2 RMS\nand the learned curve {} mm/s^2 RMS: {} x the floor (the range \
+             measure)\n",
+            sig(r.vmax),
+            num(r.floor.errors.rms_error),
+            num(r.learned.rms_error),
+            ratio_text(r.ratio)
+        ));
+    }
+    if let Some(w) = &o.worst {
+        s.push_str(&format!(
+            "from t = {} s to {} s ({} samples), the learned curve is at worst {} x the floor\n\
+             (range measure), at t = {} s: {} mm/s^2 RMS against {} over [0, {}] mm/s\n",
+            sig(w.after),
+            sig(w.until),
+            w.samples,
+            ratio_text(w.ratio),
+            sig(w.t),
+            num(w.learned_rms_error),
+            num(w.floor_rms_error),
+            sig(w.vmax)
+        ));
+    }
     s
 }
 
+/// A ratio to 4 decimals, `inf` for a floor of 0.
+fn ratio_text(r: f64) -> String {
+    if r.is_finite() {
+        format!("{r:.4}")
+    } else {
+        "inf".to_owned()
+    }
+}
+
 /// The fit's report as JSON: `weights`, `vs`, `max_error`, `rms_error` of the least-squares
-/// network, then `nodes`, `friction`, `domain`, `rows`, `vs_search`, `paper` and `learned`.
+/// network, then `nodes`, `friction`, `domain`, `rows`, `vs_search`, `paper` and `learned`;
+/// with `--from`, `at` (`--at`'s time and the sample's, s), `range` (the range measure:
+/// `vmax`, the `floor` network, the `learned` errors, their `ratio`) and `after` (`--after`'s
+/// worst sample, [`WorstRatio`]).
 pub fn json(o: &FitOutcome) -> serde_json::Value {
     serde_json::json!({
         "weights": o.fit.weights,
@@ -1141,6 +1317,22 @@ pub fn json(o: &FitOutcome) -> serde_json::Value {
             "max_error": n.errors.max_error,
             "rms_error": n.errors.rms_error,
         })),
+        "at": o.at.map(|(asked, t)| serde_json::json!({ "asked": asked, "t": t })),
+        "range": o.range.as_ref().map(|r| serde_json::json!({
+            "vmax": r.vmax,
+            "floor": {
+                "weights": r.floor.weights,
+                "vs": r.floor.vs,
+                "max_error": r.floor.errors.max_error,
+                "rms_error": r.floor.errors.rms_error,
+            },
+            "learned": {
+                "max_error": r.learned.max_error,
+                "rms_error": r.learned.rms_error,
+            },
+            "ratio": r.ratio,
+        })),
+        "after": o.worst,
     })
 }
 

@@ -168,7 +168,7 @@ enum Command {
     /// Least-squares weights of the jump-basis network, eq. (3)-(5), for a friction model
     /// (Fig. 4), beside the paper's W = [2, -2.68, 2.05].
     #[command(
-        after_help = "The friction: eq. (2) with the paper's parameters and sign, or the [plant.friction] of\nSCENARIO (or of the trace). Over v = sin(2 pi t) mm/s, t in [0, 1] s, a range, or the\nvelocities of a run. --vs auto searches v_s from 1e-3 to 1e2 times the largest speed.\n\nExamples:\n  usm-cli fit\n  usm-cli fit --nodes 4 --vs auto --json\n  usm-cli fit configs/karnopp.toml --range -2,2\n  usm-cli fit --from paper.mcap"
+        after_help = "The friction: eq. (2) with the paper's parameters and sign, or the [plant.friction] of\nSCENARIO (or of the trace). Over v = sin(2 pi t) mm/s, t in [0, 1] s, a range, or the\nvelocities of a run. --vs auto searches v_s from 1e-3 to 1e2 times the largest speed.\n\nExamples:\n  usm-cli fit\n  usm-cli fit --nodes 4 --vs auto --json\n  usm-cli fit configs/karnopp.toml --range -2,2\n  usm-cli fit --from paper.mcap\n  usm-cli fit --from composite.mcap --at 5 --after 1\n\nWith --from, two measures of the learned curve: the RMS error over the run's samples\n(time-weighted, `rms error`), and the range measure, the RMS error over |v| uniform in\n[0, vmax], vmax the largest |v| visited up to --at, each beside its least-squares floor\n(the range's is that of --range 0,VMAX). The range measure weighs each speed alike; the\nclaims of composite learning are stated on it (docs/design.md §9)."
     )]
     Fit {
         /// A scenario whose [plant.friction] is fitted (.toml or .json); its network's node
@@ -193,6 +193,14 @@ enum Command {
         /// weights W it learned.
         #[arg(long, value_name = "TRACE.mcap")]
         from: Option<PathBuf>,
+        /// With --from: score the weights W the run had at time T (s, the sample at or before
+        /// it), over the velocities visited up to T.
+        #[arg(long, value_name = "T", value_parser = usm_cli::fit::parse_time, allow_hyphen_values = true)]
+        at: Option<f64>,
+        /// With --from: the worst ratio learned / floor on the range measure over every sample
+        /// from T0 (s) on (up to --at).
+        #[arg(long, value_name = "T0", value_parser = usm_cli::fit::parse_time, allow_hyphen_values = true)]
+        after: Option<f64>,
         /// Print the fit as JSON on stdout, for scripts.
         #[arg(long)]
         json: bool,
@@ -365,6 +373,8 @@ fn execute(command: Command, stop: &AtomicBool) -> Result<(), Failure> {
             vs,
             range,
             from,
+            at,
+            after,
             json,
             plot,
             set,
@@ -376,6 +386,8 @@ fn execute(command: Command, stop: &AtomicBool) -> Result<(), Failure> {
                 vs: *vs,
                 range: *range,
                 from: from.clone(),
+                at: *at,
+                after: *after,
             };
             // The figure's path and format are checked before the fit is computed.
             if let Some(path) = plot {
