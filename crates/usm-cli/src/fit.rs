@@ -821,18 +821,17 @@ fn read_from(path: &Path, at: Option<f64>) -> Result<FromTrace, FitError> {
         ))
     })?;
     let steps = samples_up_to(&trace.steps, at, &shown)?;
-    if let (Some(at), Some(s)) = (at, steps.last()) {
-        if !s
+    if let (Some(at), Some(s)) = (at, steps.last())
+        && !s
             .w
             .as_ref()
             .is_some_and(|w| w.iter().all(|x| x.is_finite()))
-        {
-            return Err(FitError::usage(format!(
-                "--at {at}: the trace's sample at t = {} s has no finite network weights W \
-                 (its controller is {controller}): expected the trace of an ismc-nn run",
-                s.t
-            )));
-        }
+    {
+        return Err(FitError::usage(format!(
+            "--at {at}: the trace's sample at t = {} s has no finite network weights W (its \
+             controller is {controller}): expected the trace of an ismc-nn run",
+            s.t
+        )));
     }
     let (learned, t_scored) = steps
         .iter()
@@ -903,13 +902,13 @@ pub fn run(args: &FitArgs) -> Result<FitOutcome, FitError> {
             }
         }
     }
-    if let (Some(at), Some(after)) = (args.at, args.after) {
-        if after > at {
-            return Err(FitError::usage(format!(
-                "--after {after} is later than --at {at}: the worst sample is sought from \
-                 --after up to --at, so expected --after <= --at"
-            )));
-        }
+    if let (Some(at), Some(after)) = (args.at, args.after)
+        && after > at
+    {
+        return Err(FitError::usage(format!(
+            "--after {after} is later than --at {at}: the worst sample is sought from --after \
+             up to --at, so expected --after <= --at"
+        )));
     }
     let from = args
         .from
