@@ -459,7 +459,7 @@ const BOUNDS: &[(&str, f64, &str)] = &[
     (
         "composite.toml",
         1e-4,
-        "as paper.toml, with the composite law learning the friction curve (2.2e-7 mm)",
+        "as paper.toml, with the composite law learning the friction curve (1.7e-7 mm)",
     ),
     (
         "paper-pid.toml",

@@ -172,7 +172,7 @@ pub struct CompositeConfig<T> {
     /// Nyquist frequency `1 / (2 Ts)`: `a = exp(-2 pi f Ts)`. Default 50 Hz.
     pub filter_hz: T,
     /// Gain `kappa` of the data term (s), >= 0, with `Ts kappa max(L) <= 1`: excited directions
-    /// of `W` converge at about `L_i kappa` (1/s) in the Newton form. Default 0.5 s.
+    /// of `W` converge at about `L_i kappa` (1/s) in the Newton form. Default 2 s.
     pub kappa: T,
     /// Excitation threshold on `lambda_min(Q)` (s), > 0: the gate opens fully at it. Default
     /// 1e-4 s.
@@ -190,8 +190,8 @@ pub struct CompositeConfig<T> {
 
 impl<T: Real> CompositeConfig<T> {
     /// Settings that suit the paper's scenario (`Ts = 1e-4` s, `L = diag(100, 200, 200)`): a
-    /// memory of about 2 s (`forgetting = 0.5` 1/s), a 50 Hz filter, `kappa = 0.5` s (excited
-    /// directions converge at 50 to 100 1/s), the gate fully open at `lambda_min(Q) = 1e-4` s,
+    /// memory of about 2 s (`forgetting = 0.5` 1/s), a 50 Hz filter, `kappa = 2` s (excited
+    /// directions converge at 200 to 400 1/s), the gate fully open at `lambda_min(Q) = 1e-4` s,
     /// `trace_floor = 1e-3` s, the Newton form with `delta = 1e-3`, the feedback velocity.
     ///
     /// Eq. (20)'s own term keeps moving `W` with `theta`; the data term pulls it back, so the
@@ -201,7 +201,7 @@ impl<T: Real> CompositeConfig<T> {
         Self {
             forgetting: c(0.5),
             filter_hz: c(50.0),
-            kappa: c(0.5),
+            kappa: c(2.0),
             gate_threshold: c(1e-4),
             gate: GateShape::Ramp,
             trace_floor: c(1e-3),

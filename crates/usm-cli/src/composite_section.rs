@@ -7,7 +7,7 @@
 //! v_s = 0.19
 //!
 //! [controller.ismc-nn.composite]   # absent: eq. (20) alone, the paper's law
-//! kappa = 0.5                      # every key left out takes CompositeConfig::recommended()'s
+//! kappa = 2.0                      # every key left out takes CompositeConfig::recommended()'s
 //! ```
 //!
 //! The settings stay beside [`IsmcNnConfig`] rather than in it, so that the controller the
