@@ -319,8 +319,9 @@ fn steps_of(dir: &Path, file: &str, out: &str) -> Vec<serde_json::Value> {
 }
 
 /// configs/composite.toml as shipped (5 s of the paper's sine, W(0) = 0, v_s = 0.19): its
-/// trace carries lambda_min, gate and zeta, and the curve it learns is within 1.15 times the
-/// least-squares floor over the velocities visited, where the paper's law on the same
+/// trace carries lambda_min, gate and zeta, and the curve it learns is within 1.10 times the
+/// least-squares floor over the velocities visited (time-weighted; the range measure's claims
+/// are in tests/cli_composite_claims.rs), where the paper's law on the same
 /// scenario stays above 3 times it.
 #[test]
 fn the_composite_law_learns_the_friction_curve_the_paper_law_does_not() {
@@ -352,7 +353,7 @@ fn the_composite_law_learns_the_friction_curve_the_paper_law_does_not() {
          ({paper_floor:.4}) mm/s^2"
     );
     assert!(
-        learned <= 1.15 * floor,
+        learned <= 1.10 * floor,
         "composite {learned} vs floor {floor}"
     );
     assert!(

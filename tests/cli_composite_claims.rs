@@ -447,6 +447,28 @@ fn at_scores_the_sample_at_or_before_the_time() {
     }
     // the time-weighted floor is over the samples up to 2 s: 2001 rows
     assert_eq!(fit["rows"], 2001);
+    // the text report says the same, and --after's worst up to --at
+    let mcap = d.join("at.mcap");
+    let args = [
+        "fit",
+        "--from",
+        mcap.to_str().expect("UTF-8 path"),
+        "--at",
+        "2.0005",
+    ];
+    let out = usm(&[&args[..], &["--after", "1"]].concat(), d);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let report = text(&out.stdout);
+    let (worst, when, n) = worst_from(&upto, 1.0, 0.19, 1.0);
+    for line in [
+        format!("{:.4} x the floor (the range measure)", learned / floor),
+        format!("from t = 1.000 s to 2.000 s ({n} samples)"),
+        format!("at worst {worst:.4} x the floor"),
+        format!("at t = {when:.3} s"),
+        "(the weights W of the sample at t = 2.000 s, --at 2.0005,".to_owned(),
+    ] {
+        assert!(report.contains(&line), "{line}: {report}");
+    }
 }
 
 /// The reference `1 - cos(2 pi t)` mm for 3 s (starting and ending at rest), then held at 0

@@ -563,7 +563,7 @@ pub struct FitReport {
     /// The paper's network (W = [2, -2.68, 2.05], v_s = 1, with the friction's sign) (mm/s^2);
     /// `None` when it is not compared.
     pub paper_network: Option<Vec<f64>>,
-    /// The network a traced run learned (its final W) (mm/s^2), for `--from`.
+    /// The network a traced run learned (its final W, or W at `--at`) (mm/s^2), for `--from`.
     pub learned_network: Option<Vec<f64>>,
 }
 
@@ -1139,7 +1139,10 @@ pub fn chart(o: &FitOutcome) -> crate::plot::Chart {
     }
     if let (Some(learned), Some((controller, _))) = (&r.learned_network, &o.learned) {
         lines.push(series(
-            format!("learned by {controller} (final W)"),
+            match o.at {
+                Some((_, t)) => format!("learned by {controller} (W at t = {} s)", sig(t)),
+                None => format!("learned by {controller} (final W)"),
+            },
             learned,
         ));
     }
@@ -1243,9 +1246,8 @@ pub fn text(o: &FitOutcome) -> String {
     }
     if let Some((asked, t)) = o.at {
         s.push_str(&format!(
-            "(the weights W of the sample at t = {} s, --at {}, over the samples up to it)\n",
+            "(the weights W of the sample at t = {} s, --at {asked}, over the samples up to it)\n",
             sig(t),
-            sig(asked)
         ));
     }
     if let Some(r) = &o.range {
