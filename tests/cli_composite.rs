@@ -35,7 +35,7 @@ fn scenario_with(dir: &Path, name: &str, composite: Option<&str>, extra: &[&str]
 }
 
 /// `composite = {}` is the recommended law: `check` prints each setting resolved, with the
-/// values CompositeConfig::recommended() documents (0.5 1/s, 50 Hz, 0.5 s, 1e-4 s, ramp,
+/// values CompositeConfig::recommended() documents (0.5 1/s, 500 Hz, 2 s, 1e-4 s, ramp,
 /// 1e-3 s, Newton with delta = 1e-3, the measured velocity); a key given wins.
 #[test]
 fn an_empty_composite_table_is_the_recommended_law() {
@@ -45,7 +45,7 @@ fn an_empty_composite_table_is_the_recommended_law() {
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
     let c = &json_stdout(&out)["controller"]["ismc-nn"]["composite"];
     assert_eq!(c["forgetting"], 0.5, "{c}");
-    assert_eq!(c["filter_hz"], 50.0, "{c}");
+    assert_eq!(c["filter_hz"], 500.0, "{c}");
     assert_eq!(c["kappa"], 0.25, "{c}");
     assert_eq!(c["gate_threshold"], 1e-4, "{c}");
     assert_eq!(c["gate"], "ramp", "{c}");

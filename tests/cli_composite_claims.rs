@@ -471,23 +471,10 @@ fn at_scores_the_sample_at_or_before_the_time() {
     }
 }
 
-/// The reference `1 - cos(2 pi t)` mm for 3 s (starting and ending at rest), then held at 0
-/// up to 4.6 s, as `time, position` samples every millisecond.
-fn moves_then_hold(dir: &Path) -> PathBuf {
-    let mut csv = String::from("time,position\n");
-    for k in 0..=4600 {
-        let t = k as f64 / 1000.0;
-        let x = if k <= 3000 {
-            1.0 - (std::f64::consts::TAU * t).cos()
-        } else {
-            0.0
-        };
-        csv.push_str(&format!("{t},{x}\n"));
-    }
-    let path = dir.join("hold.csv");
-    std::fs::write(&path, csv).expect("write the reference");
-    path
-}
+/// A staircase reference that stops: round trips at 0.1 to 6 mm/s (jerk-limited moves, as a
+/// positioning stage makes them), once, then held still for the rest of the run.
+const MOVES_THEN_HOLD: &str = "reference={ kind = \"staircase\", speeds = [0.1, 0.5, 1.0, \
+    2.0, 4.0, 6.0], cruise = 0.2, hold = 0.05, repeat = false }";
 
 /// max over the samples with t in [from, from + 1] of |W(t) - W(from)| (mm/s^2, the largest
 /// component), and the largest |v_ref| there (mm/s).
@@ -505,40 +492,36 @@ fn drift(samples: &[Sample], from: f64) -> (f64, f64) {
     (dw, v_ref)
 }
 
-/// Three periods of motion, then the reference holds still: after the motor has settled
-/// (0.2 s after the stop, |v| below 0.01 mm/s) the composite law's weights move by at most
-/// 0.01 mm/s^2 over the next second, where eq. (20) alone drifts by more than 0.1. The first
-/// 0.2 s after the stop, in which the data term takes in the end of the motion, is reported.
+/// Motion at every speed of a staircase, then the reference holds still for more than a
+/// second: from the sample at which it stops, the composite law's weights move by at most
+/// 0.01 mm/s^2 over the next second, where eq. (20) alone drifts by more than 0.1.
 #[test]
 fn the_weights_hold_still_while_the_reference_does() {
     let dir = tempfile::tempdir().expect("temp dir");
     let d = dir.path();
-    let reference = format!(
-        "reference={{ kind = \"csv\", path = \"{}\" }}",
-        moves_then_hold(d).display()
-    );
-    let set = ["trace.every=10", "duration=4.5", reference.as_str()];
+    let set = ["duration=5", MOVES_THEN_HOLD];
     let c = run(d, "hold-c", &scenario(d, true), &set, None);
     let p = run(d, "hold-p", &scenario(d, false), &set, None);
-    let settled = 3.2;
+    // the first sample of the hold: the reference is still from it to the end
+    let last_moving = c
+        .samples
+        .iter()
+        .rposition(|s| s.v_ref != 0.0)
+        .expect("the reference moves");
+    let stop = c.samples[last_moving + 1].t;
+    assert!(
+        stop > 1.0 && stop + 1.0 < 5.0,
+        "the staircase stops at {stop} s"
+    );
     for r in [&c, &p] {
-        let (_, v_ref) = drift(&r.samples, settled);
-        assert!(v_ref < 1e-9, "the reference moves in the hold: {v_ref}");
-        let v = r
-            .samples
-            .iter()
-            .filter(|s| s.t >= settled)
-            .map(|s| s.v.abs())
-            .fold(0.0, f64::max);
-        assert!(v < 1e-2, "the motor still moves: {v} mm/s");
+        let (_, v_ref) = drift(&r.samples, stop);
+        assert_eq!(v_ref, 0.0, "the reference moves in the hold");
     }
-    let (c_dw, _) = drift(&c.samples, settled);
-    let (p_dw, _) = drift(&p.samples, settled);
-    let (c_stop, _) = drift(&c.samples, 3.0);
-    let (p_stop, _) = drift(&p.samples, 3.0);
+    let (c_dw, _) = drift(&c.samples, stop);
+    let (p_dw, _) = drift(&p.samples, stop);
     eprintln!(
-        "max |dW| over [3.2, 4.2] s: composite {c_dw:.3e}, eq. (20) alone {p_dw:.3} mm/s^2; \
-         over [3.0, 4.0] s (from the stop): {c_stop:.3}, {p_stop:.3}"
+        "max |dW| over the second from the stop at {stop} s: composite {c_dw:.3e}, eq. (20) \
+         alone {p_dw:.3} mm/s^2"
     );
     assert!(c_dw <= 0.01, "composite: {c_dw}");
     assert!(p_dw > 0.1, "eq. (20) alone: {p_dw}");

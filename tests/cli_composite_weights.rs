@@ -183,11 +183,10 @@ fn fifty_seconds_of_the_sine(dir: &Path) -> (Vec<serde_json::Value>, Vec<f64>) {
 }
 
 /// configs/composite.toml for 50 s: the weights settle (they move by less than 0.01 over the
-/// last 25 s) and the curve they make is within 1.10 times the least-squares floor, but they
-/// settle away from the best fit's weights along the directions the sine hardly excites (see
-/// the next test).
+/// last 25 s), within 0.25 of the best fit's weights, on a curve within 1.10 times the
+/// least-squares floor.
 #[test]
-fn on_the_50_s_sine_the_weights_settle() {
+fn on_the_50_s_sine_the_weights_settle_near_the_best_fit() {
     let dir = tempfile::tempdir().expect("temp dir");
     let (steps, best) = fifty_seconds_of_the_sine(dir.path());
     let w = final_w(&steps);
@@ -200,28 +199,13 @@ fn on_the_50_s_sine_the_weights_settle() {
         fit["rms_error"].as_f64().expect("rms"),
         fit["learned"]["rms_error"].as_f64().expect("rms"),
     );
+    let off = max_distance(&w, &best);
     eprintln!(
-        "sine, 50 s: W = {w:?}, best fit {best:?}, largest difference {:.4}; RMS error {learned:.4} \
-         against the floor {floor:.4} mm/s^2",
-        max_distance(&w, &best)
+        "sine, 50 s: W = {w:?}, best fit {best:?}, largest difference {off:.4}; RMS error \
+         {learned:.4} against the floor {floor:.4} mm/s^2"
     );
     assert!(learned <= 1.10 * floor, "{learned} vs {floor}");
-}
-
-/// The weights within 0.25 of the best fit on the 50 s sine. With configs/composite.toml's
-/// settings they settle at about [2.272, -3.964, 3.174] against the best fit's
-/// [2.108, -3.350, 2.728] (0.16, 0.61, 0.45 off), so this runs only when asked
-/// (`cargo test -p usm-cli --test cli_composite_weights -- --ignored`).
-#[test]
-#[ignore = "configs/composite.toml's weights settle 0.61 from the best fit on the 50 s sine"]
-fn on_the_50_s_sine_the_weights_are_within_0_25_of_the_best_fit() {
-    let dir = tempfile::tempdir().expect("temp dir");
-    let (steps, best) = fifty_seconds_of_the_sine(dir.path());
-    let w = final_w(&steps);
-    assert!(
-        max_distance(&w, &best) <= 0.25,
-        "W {w:?} vs the best fit {best:?}"
-    );
+    assert!(off <= 0.25, "W {w:?} vs the best fit {best:?}");
 }
 
 /// A staircase's `speeds` are read as a list of numbers; a bad element is refused with exit 2,

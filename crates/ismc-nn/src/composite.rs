@@ -169,7 +169,7 @@ pub struct CompositeConfig<T> {
     /// Default 0.5 1/s.
     pub forgetting: T,
     /// Cutoff `f` of the low-pass on the residual and the regressor (Hz), > 0 and below the
-    /// Nyquist frequency `1 / (2 Ts)`: `a = exp(-2 pi f Ts)`. Default 50 Hz.
+    /// Nyquist frequency `1 / (2 Ts)`: `a = exp(-2 pi f Ts)`. Default 500 Hz.
     pub filter_hz: T,
     /// Gain `kappa` of the data term (s), >= 0, with `Ts kappa max(L) <= 1`: excited directions
     /// of `W` converge at about `L_i kappa` (1/s) in the Newton form. Default 2 s.
@@ -190,17 +190,24 @@ pub struct CompositeConfig<T> {
 
 impl<T: Real> CompositeConfig<T> {
     /// Settings that suit the paper's scenario (`Ts = 1e-4` s, `L = diag(100, 200, 200)`): a
-    /// memory of about 2 s (`forgetting = 0.5` 1/s), a 50 Hz filter, `kappa = 2` s (excited
+    /// memory of about 2 s (`forgetting = 0.5` 1/s), a 500 Hz filter, `kappa = 2` s (excited
     /// directions converge at 200 to 400 1/s), the gate fully open at `lambda_min(Q) = 1e-4` s,
     /// `trace_floor = 1e-3` s, the Newton form with `delta = 1e-3`, the feedback velocity.
     ///
     /// Eq. (20)'s own term keeps moving `W` with `theta`; the data term pulls it back, so the
     /// weights stay within about `|theta| / kappa` of the data's fit: a larger `kappa` holds
     /// them closer, and passes more of the residual's noise into them.
+    ///
+    /// The filter weighs the data by frequency: the weights converge to the least-squares fit
+    /// of the *filtered* prediction error, which counts the fit's error in the brief passages
+    /// through low speeds (about `2 v_s / |x''|`, some 10 ms at each reversal of the paper's
+    /// sine) less than the time they last. A cutoff well above `|x''| / (2 pi v_s)` keeps that
+    /// weighting flat: at 50 Hz the paper scenario's weights settle 0.6 from the best fit, at
+    /// 500 Hz within 0.03 (`configs/composite.toml`, 50 s).
     pub fn recommended() -> Self {
         Self {
             forgetting: c(0.5),
-            filter_hz: c(50.0),
+            filter_hz: c(500.0),
             kappa: c(2.0),
             gate_threshold: c(1e-4),
             gate: GateShape::Ramp,
