@@ -193,7 +193,10 @@ fn filter_is_exact_on_a_constant_input() {
 /// `w^2 mu Ts^3 / (4 (1 - e^(-w Ts)))`. With w = 2 pi 50, mu = 20, Ts = 1e-4: 1.6e-5.
 #[test]
 fn filter_follows_the_continuous_one_on_an_exponential_input() {
-    let law = law(&CompositeConfig::recommended());
+    let law = law(&CompositeConfig {
+        filter_hz: 50.0,
+        ..CompositeConfig::recommended()
+    });
     let w = 2.0 * std::f64::consts::PI * 50.0;
     let mu = 20.0;
     let bound = w * w * mu * TS.powi(3) / (4.0 * (1.0 - (-w * TS).exp()));
@@ -228,7 +231,10 @@ fn filter_follows_the_continuous_one_on_an_exponential_input() {
 /// and `r_k = Q_k W*` (the residual is `W*.phi` exactly); `zeta = Q_k (W - W*)`.
 #[test]
 fn memory_is_the_closed_form_sum_for_a_constant_regressor() {
-    let law = law(&CompositeConfig::recommended());
+    let law = law(&CompositeConfig {
+        filter_hz: 50.0,
+        ..CompositeConfig::recommended()
+    });
     let (a, d) = (law.pole(), law.decay());
     assert!((a - (-2.0 * std::f64::consts::PI * 50.0 * TS).exp()).abs() < 1e-16);
     assert!((d - (-0.5 * TS).exp()).abs() < 1e-16);
