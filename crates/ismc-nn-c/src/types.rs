@@ -1,0 +1,630 @@
+//! The C types: status codes, flags, settings, outputs, and the opaque controller storage.
+
+use core::fmt::Write;
+
+use ismc_nn::{
+    FaultAction, FrictionVelocity, IsmcNn, IsmcNnConfig, IsmcNnOutput, IsmcNnState, NominalModel,
+    SVector, SurfaceGains, VelocitySource,
+};
+
+use crate::message::MessageBuf;
+
+/// What an entry point returns. Every function of this library returns one, and never panics.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum IsmcNnStatus {
+    /// Done.
+    Ok = 0,
+    /// A pointer argument is NULL (the only one that may be NULL is `init`'s `message`).
+    NullPointer = 1,
+    /// A pointer argument is not aligned for its type (the controller storage: to
+    /// `ISMC_NN3_ALIGN` / `ISMC_NN5_ALIGN` bytes; the structs: to 4 bytes).
+    Misaligned = 2,
+    /// The controller storage does not hold a controller: `init` has not succeeded on it (a
+    /// zeroed `static` gives this), or it holds one of the other node count.
+    NotInitialised = 3,
+    /// The settings cannot make a working controller; `init`'s message names the parameter, its
+    /// value and what would be right. The storage is left as it was.
+    BadSettings = 4,
+    /// An input of `step` was NaN or infinite: the output holds the safe `u` of the fault
+    /// action (apply it), the flag `ISMC_NN_FLAG_FAULT_INPUT` is set, and the controller's state
+    /// did not move but for its count of missed samples.
+    NonFiniteInput = 5,
+    /// A value computed in `step` was not finite (e.g. with absurd gains): as
+    /// `ISMC_NN_STATUS_NON_FINITE_INPUT`, with the flag `ISMC_NN_FLAG_FAULT_NUMERIC`.
+    NumericFault = 6,
+}
+
+impl IsmcNnStatus {
+    /// What the status means, as a NUL-terminated static string.
+    pub(crate) fn text(self) -> &'static [u8] {
+        match self {
+            IsmcNnStatus::Ok => b"ok\0",
+            IsmcNnStatus::NullPointer => b"a pointer argument is NULL\0",
+            IsmcNnStatus::Misaligned => b"a pointer argument is not aligned for its type\0",
+            IsmcNnStatus::NotInitialised => {
+                b"the controller storage holds no controller: call init first\0"
+            }
+            IsmcNnStatus::BadSettings => b"the settings cannot make a working controller\0",
+            IsmcNnStatus::NonFiniteInput => {
+                b"an input was NaN or infinite: u is the safe output\0"
+            }
+            IsmcNnStatus::NumericFault => {
+                b"a computed value was not finite: u is the safe output\0"
+            }
+        }
+    }
+}
+
+/// Flag of the outputs' `flags`: the unlimited `u` was above `u_max` and was lowered to it.
+pub const ISMC_NN_FLAG_SATURATED_HIGH: u32 = 1 << 0;
+/// Flag: the unlimited `u` was below `u_min` and was raised to it.
+pub const ISMC_NN_FLAG_SATURATED_LOW: u32 = 1 << 1;
+/// Flag: anti-windup held the error integral (it would have pushed `u` further into the limit).
+pub const ISMC_NN_FLAG_INTEGRAL_HELD: u32 = 1 << 2;
+/// Flag: anti-windup held `W` and `km` (adapting would have pushed `u` further into the limit).
+pub const ISMC_NN_FLAG_ADAPTATION_HELD: u32 = 1 << 3;
+/// Flag: `|theta|` was inside the dead zone: `W` and `km` were not adapted.
+pub const ISMC_NN_FLAG_DEAD_ZONE: u32 = 1 << 4;
+/// Flag: `|x_d'|` was below `rest_velocity`: `W` and `km` were not adapted.
+pub const ISMC_NN_FLAG_AT_REST: u32 = 1 << 5;
+/// Flag: an input was NaN or infinite: `u` is the safe output.
+pub const ISMC_NN_FLAG_FAULT_INPUT: u32 = 1 << 6;
+/// Flag: a computed value was not finite: `u` is the safe output.
+pub const ISMC_NN_FLAG_FAULT_NUMERIC: u32 = 1 << 7;
+
+/// Value of the settings' `velocity`: the velocity is measured (`step`'s `v`), as in the paper.
+pub const ISMC_NN_VELOCITY_MEASURED: u32 = 0;
+/// Value of the settings' `velocity`: the velocity is estimated from position by a filtered
+/// differentiator of cutoff `cutoff_hz`; `step`'s `v` is ignored.
+pub const ISMC_NN_VELOCITY_ESTIMATED: u32 = 1;
+/// Value of the settings' `friction_velocity`: the friction compensation and eq. (20) use the
+/// feedback velocity, as in the paper.
+pub const ISMC_NN_FRICTION_FEEDBACK: u32 = 0;
+/// Value of the settings' `friction_velocity`: they use the reference velocity `x_d'`.
+pub const ISMC_NN_FRICTION_REFERENCE: u32 = 1;
+/// Value of the settings' `fault`: on a fault, output `u = 0` (clamped into the limits).
+pub const ISMC_NN_FAULT_ZERO: u32 = 0;
+/// Value of the settings' `fault`: on a fault, hold the last good `u`.
+pub const ISMC_NN_FAULT_HOLD: u32 = 1;
+
+/// Bytes of the storage of a 3-node controller, `IsmcNn3`.
+pub const ISMC_NN3_SIZE: usize = 324;
+/// Alignment (bytes) of the storage of a 3-node controller.
+pub const ISMC_NN3_ALIGN: usize = 4;
+/// Bytes of the storage of a 5-node controller, `IsmcNn5`.
+pub const ISMC_NN5_SIZE: usize = 372;
+/// Alignment (bytes) of the storage of a 5-node controller.
+pub const ISMC_NN5_ALIGN: usize = 4;
+/// `ISMC_NN3_SIZE / 4`: the 32-bit words of `IsmcNn3`.
+pub const ISMC_NN3_WORDS: usize = 81;
+/// `ISMC_NN5_SIZE / 4`: the 32-bit words of `IsmcNn5`.
+pub const ISMC_NN5_WORDS: usize = 93;
+
+/// The storage of a 3-node controller: opaque, `ISMC_NN3_SIZE` bytes aligned to
+/// `ISMC_NN3_ALIGN`. Declare one (a `static` is zeroed, which reads as not initialised) and
+/// pass its address to `ismc_nn3_init`; nothing else may write to it. One controller per
+/// storage, stepped from one context at a time.
+#[repr(C)]
+pub struct IsmcNn3 {
+    /// Opaque: only the library reads or writes it.
+    pub opaque: [u32; ISMC_NN3_WORDS],
+}
+
+/// The storage of a 5-node controller: opaque, `ISMC_NN5_SIZE` bytes aligned to
+/// `ISMC_NN5_ALIGN`, as `IsmcNn3`.
+#[repr(C)]
+pub struct IsmcNn5 {
+    /// Opaque: only the library reads or writes it.
+    pub opaque: [u32; ISMC_NN5_WORDS],
+}
+
+/// What the storage holds after a successful init: a marker, the built controller, its state.
+#[repr(C)]
+pub(crate) struct Inner<const N: usize> {
+    /// `magic` of `N` once init has succeeded.
+    pub(crate) magic: u32,
+    pub(crate) controller: IsmcNn<f32, N>,
+    pub(crate) state: IsmcNnState<f32, N>,
+}
+
+/// The marker of an initialised storage of `N` nodes: "ISM" and the node count.
+pub(crate) const fn magic(n: usize) -> u32 {
+    0x4953_4d00 | (n as u32 & 0xff)
+}
+
+// The storage holds the controller exactly, on every target this is built for: the header's
+// constants are checked at compile time.
+const _: () = {
+    assert!(core::mem::size_of::<Inner<3>>() == ISMC_NN3_SIZE);
+    assert!(core::mem::align_of::<Inner<3>>() == ISMC_NN3_ALIGN);
+    assert!(core::mem::size_of::<IsmcNn3>() == ISMC_NN3_SIZE);
+    assert!(core::mem::align_of::<IsmcNn3>() >= ISMC_NN3_ALIGN);
+    assert!(core::mem::size_of::<Inner<5>>() == ISMC_NN5_SIZE);
+    assert!(core::mem::align_of::<Inner<5>>() == ISMC_NN5_ALIGN);
+    assert!(core::mem::size_of::<IsmcNn5>() == ISMC_NN5_SIZE);
+    assert!(core::mem::align_of::<IsmcNn5>() >= ISMC_NN5_ALIGN);
+};
+
+/// Settings of a 3-node controller: the fields of `IsmcNnConfig` in the same units, the
+/// options as a `has_*` switch (0 off, 1 on) beside the value, the choices as the
+/// `ISMC_NN_VELOCITY_*`, `ISMC_NN_FRICTION_*`, `ISMC_NN_FAULT_*` values.
+/// `ismc_nn3_default_settings` fills in the paper's (IV-B); `ismc_nn3_init` validates them.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IsmcNn3Settings {
+    /// Sample time `Ts` (s), > 0. Default 1e-4.
+    pub ts: f32,
+    /// `k1` of eq. (8) (dimensionless), > 0. Paper: 10.
+    pub k1: f32,
+    /// `k2` of eq. (8) (1/s), > 0. Paper: 2000.
+    pub k2: f32,
+    /// `xi1` of eq. (12) (1/s), > 0. Paper: 800.
+    pub xi1: f32,
+    /// `xi2` of eq. (22) (1/s), > 0. Paper: 700.
+    pub xi2: f32,
+    /// The nominal model's velocity coefficient `a1` of eq. (1) (1/s). Eq. (26): 202.
+    pub a1: f32,
+    /// The nominal model's position coefficient `a0` (1/s^2). Eq. (26): 248.4.
+    pub a0: f32,
+    /// The nominal model's input gain `b0` (mm/(V s^2)), non-zero. Eq. (26): 4940.
+    pub b0: f32,
+    /// Velocity scale `v_s` of the jump basis, eq. (3) (mm/s), > 0. Default 1.
+    pub v_s: f32,
+    /// Adaptation rates `L = diag(l)` of eq. (20) (1/s^2), each >= 0. Paper: 100, 200, 200.
+    pub l: [f32; 3],
+    /// Leakage `Lambda = diag(lambda)` of eq. (25) (1/s), each >= 0, `ts * lambda <= 1`.
+    /// Default 0.
+    pub lambda: [f32; 3],
+    /// Adaptation rate `gamma` of the robust gain, eq. (21) (1/s^2), > 0. Paper: 0.1.
+    pub gamma: f32,
+    /// Initial weights `W(0)` (mm/s^2). Default 0.
+    pub w0: [f32; 3],
+    /// Initial robust gain `km(0)` (mm/s^2), >= 0. Default 0.
+    pub km0: f32,
+    /// 1: `km` is projected onto `[0, km_max]`; 0: unbounded (eq. (21)). Default 0.
+    pub has_km_max: u8,
+    /// Upper bound of `km` (mm/s^2), > 0, when `has_km_max` is 1.
+    pub km_max: f32,
+    /// Leakage of `km` (1/s), >= 0, `ts * km_leak <= 1`. Default 0.
+    pub km_leak: f32,
+    /// 1: the robust term uses `sat(theta / boundary_layer)`; 0: `sign(theta)`. Default 0.
+    pub has_boundary_layer: u8,
+    /// Boundary layer width `phi` (mm/s), > 0, when `has_boundary_layer` is 1.
+    pub boundary_layer: f32,
+    /// Adaptation dead zone on `|theta|` (mm/s), >= 0. Default 0.
+    pub dead_zone: f32,
+    /// No adaptation while `|x_d'|` is below this (mm/s), >= 0. Default 0.
+    pub rest_velocity: f32,
+    /// 1: `u` is limited below by `u_min`; 0: no lower limit. Default 0.
+    pub has_u_min: u8,
+    /// Lower output limit (V), when `has_u_min` is 1.
+    pub u_min: f32,
+    /// 1: `u` is limited above by `u_max`; 0: no upper limit. Default 0.
+    pub has_u_max: u8,
+    /// Upper output limit (V), > `u_min`, when `has_u_max` is 1.
+    pub u_max: f32,
+    /// `ISMC_NN_VELOCITY_MEASURED` (default) or `ISMC_NN_VELOCITY_ESTIMATED`.
+    pub velocity: u32,
+    /// Cutoff of the velocity estimator's low-pass (Hz), in (0, 1/(2 ts)), when `velocity` is
+    /// `ISMC_NN_VELOCITY_ESTIMATED`.
+    pub cutoff_hz: f32,
+    /// `ISMC_NN_FRICTION_FEEDBACK` (default) or `ISMC_NN_FRICTION_REFERENCE`.
+    pub friction_velocity: u32,
+    /// `ISMC_NN_FAULT_ZERO` (default) or `ISMC_NN_FAULT_HOLD`.
+    pub fault: u32,
+}
+
+/// Settings of a 5-node controller: as `IsmcNn3Settings` with 5 entries in `l`, `lambda`,
+/// `w0`. `ismc_nn5_default_settings` fills in the paper's with `L = diag(100, 200, 200, 200,
+/// 200)` (the two added nodes at the rate of the other higher ones).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IsmcNn5Settings {
+    /// Sample time `Ts` (s), > 0. Default 1e-4.
+    pub ts: f32,
+    /// `k1` of eq. (8) (dimensionless), > 0. Paper: 10.
+    pub k1: f32,
+    /// `k2` of eq. (8) (1/s), > 0. Paper: 2000.
+    pub k2: f32,
+    /// `xi1` of eq. (12) (1/s), > 0. Paper: 800.
+    pub xi1: f32,
+    /// `xi2` of eq. (22) (1/s), > 0. Paper: 700.
+    pub xi2: f32,
+    /// The nominal model's velocity coefficient `a1` of eq. (1) (1/s). Eq. (26): 202.
+    pub a1: f32,
+    /// The nominal model's position coefficient `a0` (1/s^2). Eq. (26): 248.4.
+    pub a0: f32,
+    /// The nominal model's input gain `b0` (mm/(V s^2)), non-zero. Eq. (26): 4940.
+    pub b0: f32,
+    /// Velocity scale `v_s` of the jump basis, eq. (3) (mm/s), > 0. Default 1.
+    pub v_s: f32,
+    /// Adaptation rates `L = diag(l)` of eq. (20) (1/s^2), each >= 0. Default 100, 200, 200,
+    /// 200, 200.
+    pub l: [f32; 5],
+    /// Leakage `Lambda = diag(lambda)` of eq. (25) (1/s), each >= 0, `ts * lambda <= 1`.
+    /// Default 0.
+    pub lambda: [f32; 5],
+    /// Adaptation rate `gamma` of the robust gain, eq. (21) (1/s^2), > 0. Paper: 0.1.
+    pub gamma: f32,
+    /// Initial weights `W(0)` (mm/s^2). Default 0.
+    pub w0: [f32; 5],
+    /// Initial robust gain `km(0)` (mm/s^2), >= 0. Default 0.
+    pub km0: f32,
+    /// 1: `km` is projected onto `[0, km_max]`; 0: unbounded (eq. (21)). Default 0.
+    pub has_km_max: u8,
+    /// Upper bound of `km` (mm/s^2), > 0, when `has_km_max` is 1.
+    pub km_max: f32,
+    /// Leakage of `km` (1/s), >= 0, `ts * km_leak <= 1`. Default 0.
+    pub km_leak: f32,
+    /// 1: the robust term uses `sat(theta / boundary_layer)`; 0: `sign(theta)`. Default 0.
+    pub has_boundary_layer: u8,
+    /// Boundary layer width `phi` (mm/s), > 0, when `has_boundary_layer` is 1.
+    pub boundary_layer: f32,
+    /// Adaptation dead zone on `|theta|` (mm/s), >= 0. Default 0.
+    pub dead_zone: f32,
+    /// No adaptation while `|x_d'|` is below this (mm/s), >= 0. Default 0.
+    pub rest_velocity: f32,
+    /// 1: `u` is limited below by `u_min`; 0: no lower limit. Default 0.
+    pub has_u_min: u8,
+    /// Lower output limit (V), when `has_u_min` is 1.
+    pub u_min: f32,
+    /// 1: `u` is limited above by `u_max`; 0: no upper limit. Default 0.
+    pub has_u_max: u8,
+    /// Upper output limit (V), > `u_min`, when `has_u_max` is 1.
+    pub u_max: f32,
+    /// `ISMC_NN_VELOCITY_MEASURED` (default) or `ISMC_NN_VELOCITY_ESTIMATED`.
+    pub velocity: u32,
+    /// Cutoff of the velocity estimator's low-pass (Hz), in (0, 1/(2 ts)), when `velocity` is
+    /// `ISMC_NN_VELOCITY_ESTIMATED`.
+    pub cutoff_hz: f32,
+    /// `ISMC_NN_FRICTION_FEEDBACK` (default) or `ISMC_NN_FRICTION_REFERENCE`.
+    pub friction_velocity: u32,
+    /// `ISMC_NN_FAULT_ZERO` (default) or `ISMC_NN_FAULT_HOLD`.
+    pub fault: u32,
+}
+
+/// One step of a 3-node controller: `u` and what it was made of at this sample (the
+/// `IsmcNnOutput` of crate `ismc-nn`). On a fault `u` is the safe output, the terms, `e`,
+/// `e_dot`, `v`, the sliding variables and `f_nn` are 0, and `w`, `km` are the unchanged state.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct IsmcNn3Output {
+    /// The control to apply over `[t_k, t_k + Ts)` (V), inside the limits. Always finite.
+    pub u: f32,
+    /// The law's `u` before the limits (V), eq. (22).
+    pub u_unlimited: f32,
+    /// Model term of eq. (22), `(a1 x' + a0 x + x_d'') / b0` (V).
+    pub u_model: f32,
+    /// Network term, `-W.Phi sign(v) / b0` (V): the friction compensation.
+    pub u_nn: f32,
+    /// Robust term, `-km sign(theta) / b0` (V).
+    pub u_robust: f32,
+    /// Surface term, `-(sigma1 + k2 e' - sigma2d' + xi2 theta) / (b0 k1)` (V).
+    pub u_surface: f32,
+    /// Tracking error `e = x - x_d` of eq. (7) (mm).
+    pub e: f32,
+    /// Its rate `e' = v - x_d'` (mm/s).
+    pub e_dot: f32,
+    /// The feedback velocity used, measured or estimated (mm/s).
+    pub v: f32,
+    /// The integral sliding variable `sigma1` of eq. (8) (mm).
+    pub sigma1: f32,
+    /// `sigma2 = sigma1'` of eq. (10) (mm/s).
+    pub sigma2: f32,
+    /// The backstepping error `theta = sigma2 - sigma2d` (mm/s).
+    pub theta: f32,
+    /// The robust gain `km_k` used (mm/s^2).
+    pub km: f32,
+    /// The weights `W_k` used (mm/s^2).
+    pub w: [f32; 3],
+    /// The network output `F_NN = W_k . Phi` of eq. (19) (mm/s^2), without sign.
+    pub f_nn: f32,
+    /// What happened: `ISMC_NN_FLAG_*` bits.
+    pub flags: u32,
+}
+
+/// One step of a 5-node controller: as `IsmcNn3Output` with 5 weights.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct IsmcNn5Output {
+    /// The control to apply over `[t_k, t_k + Ts)` (V), inside the limits. Always finite.
+    pub u: f32,
+    /// The law's `u` before the limits (V), eq. (22).
+    pub u_unlimited: f32,
+    /// Model term of eq. (22), `(a1 x' + a0 x + x_d'') / b0` (V).
+    pub u_model: f32,
+    /// Network term, `-W.Phi sign(v) / b0` (V): the friction compensation.
+    pub u_nn: f32,
+    /// Robust term, `-km sign(theta) / b0` (V).
+    pub u_robust: f32,
+    /// Surface term, `-(sigma1 + k2 e' - sigma2d' + xi2 theta) / (b0 k1)` (V).
+    pub u_surface: f32,
+    /// Tracking error `e = x - x_d` of eq. (7) (mm).
+    pub e: f32,
+    /// Its rate `e' = v - x_d'` (mm/s).
+    pub e_dot: f32,
+    /// The feedback velocity used, measured or estimated (mm/s).
+    pub v: f32,
+    /// The integral sliding variable `sigma1` of eq. (8) (mm).
+    pub sigma1: f32,
+    /// `sigma2 = sigma1'` of eq. (10) (mm/s).
+    pub sigma2: f32,
+    /// The backstepping error `theta = sigma2 - sigma2d` (mm/s).
+    pub theta: f32,
+    /// The robust gain `km_k` used (mm/s^2).
+    pub km: f32,
+    /// The weights `W_k` used (mm/s^2).
+    pub w: [f32; 5],
+    /// The network output `F_NN = W_k . Phi` of eq. (19) (mm/s^2), without sign.
+    pub f_nn: f32,
+    /// What happened: `ISMC_NN_FLAG_*` bits.
+    pub flags: u32,
+}
+
+/// What a 3-node controller remembers between samples (a copy, for inspection or saving the
+/// learned weights).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct IsmcNn3State {
+    /// The error integral `z` up to the last sample (mm s).
+    pub z: f32,
+    /// The error at the last sample (mm).
+    pub e_prev: f32,
+    /// The weights `W` the next step uses (mm/s^2).
+    pub w: [f32; 3],
+    /// The robust gain `km` the next step uses (mm/s^2).
+    pub km: f32,
+    /// The last good output (V).
+    pub u_prev: f32,
+    /// Faulted samples since the last good one.
+    pub missed: u32,
+    /// 1 once a sample has been taken, else 0.
+    pub started: u8,
+}
+
+/// What a 5-node controller remembers between samples: as `IsmcNn3State` with 5 weights.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct IsmcNn5State {
+    /// The error integral `z` up to the last sample (mm s).
+    pub z: f32,
+    /// The error at the last sample (mm).
+    pub e_prev: f32,
+    /// The weights `W` the next step uses (mm/s^2).
+    pub w: [f32; 5],
+    /// The robust gain `km` the next step uses (mm/s^2).
+    pub km: f32,
+    /// The last good output (V).
+    pub u_prev: f32,
+    /// Faulted samples since the last good one.
+    pub missed: u32,
+    /// 1 once a sample has been taken, else 0.
+    pub started: u8,
+}
+
+/// The settings types of both node counts, converted to and from `IsmcNnConfig`.
+pub(crate) trait Settings<const N: usize>: Sized {
+    /// The settings of `config` (whose model must be set).
+    fn from_config(config: &IsmcNnConfig<f32, N>) -> Self;
+    /// The `IsmcNnConfig` these settings say, or a message (into `message`) on a switch or
+    /// choice that is neither of its values. The numbers are validated by `build()`.
+    fn to_config(&self, message: &mut MessageBuf<'_>) -> Option<IsmcNnConfig<f32, N>>;
+}
+
+/// The output and state types of both node counts.
+pub(crate) trait Output<const N: usize> {
+    fn from_output(out: &IsmcNnOutput<f32, N>) -> Self;
+}
+
+pub(crate) trait StateView<const N: usize> {
+    fn from_state(state: &IsmcNnState<f32, N>) -> Self;
+}
+
+/// `Some(value)` when the switch is 1, `None` when it is 0, else a message naming the switch.
+fn switch(
+    name: &str,
+    on: u8,
+    value: f32,
+    message: &mut MessageBuf<'_>,
+) -> Result<Option<f32>, ()> {
+    match on {
+        0 => Ok(None),
+        1 => Ok(Some(value)),
+        _ => {
+            let _ = write!(message, "`{name}` = {on}: must be 0 (off) or 1 (on)");
+            Err(())
+        }
+    }
+}
+
+/// A choice among the named constants, or a message naming the field and its values.
+fn choice(
+    name: &str,
+    value: u32,
+    names: [&str; 2],
+    message: &mut MessageBuf<'_>,
+) -> Result<u32, ()> {
+    if value <= 1 {
+        Ok(value)
+    } else {
+        let _ = write!(
+            message,
+            "`{name}` = {value}: must be 0 ({}) or 1 ({})",
+            names[0], names[1]
+        );
+        Err(())
+    }
+}
+
+macro_rules! impl_node_count {
+    ($n:literal, $settings:ident, $output:ident, $state:ident) => {
+        impl Settings<$n> for $settings {
+            fn from_config(c: &IsmcNnConfig<f32, $n>) -> Self {
+                let model = c.model.unwrap_or(NominalModel::paper());
+                Self {
+                    ts: c.ts,
+                    k1: c.k1,
+                    k2: c.k2,
+                    xi1: c.xi1,
+                    xi2: c.xi2,
+                    a1: model.a1,
+                    a0: model.a0,
+                    b0: model.b0,
+                    v_s: c.v_s,
+                    l: c.l.into(),
+                    lambda: c.lambda.into(),
+                    gamma: c.gamma,
+                    w0: c.w0.into(),
+                    km0: c.km0,
+                    has_km_max: u8::from(c.km_max.is_some()),
+                    km_max: c.km_max.unwrap_or(0.0),
+                    km_leak: c.km_leak,
+                    has_boundary_layer: u8::from(c.boundary_layer.is_some()),
+                    boundary_layer: c.boundary_layer.unwrap_or(0.0),
+                    dead_zone: c.dead_zone,
+                    rest_velocity: c.rest_velocity,
+                    has_u_min: u8::from(c.u_min.is_some()),
+                    u_min: c.u_min.unwrap_or(0.0),
+                    has_u_max: u8::from(c.u_max.is_some()),
+                    u_max: c.u_max.unwrap_or(0.0),
+                    velocity: match c.velocity {
+                        VelocitySource::Measured => ISMC_NN_VELOCITY_MEASURED,
+                        VelocitySource::Estimated { .. } => ISMC_NN_VELOCITY_ESTIMATED,
+                    },
+                    cutoff_hz: match c.velocity {
+                        VelocitySource::Measured => 0.0,
+                        VelocitySource::Estimated { cutoff_hz } => cutoff_hz,
+                    },
+                    friction_velocity: match c.friction_velocity {
+                        FrictionVelocity::Feedback => ISMC_NN_FRICTION_FEEDBACK,
+                        FrictionVelocity::Reference => ISMC_NN_FRICTION_REFERENCE,
+                    },
+                    fault: match c.fault {
+                        FaultAction::Zero => ISMC_NN_FAULT_ZERO,
+                        FaultAction::Hold => ISMC_NN_FAULT_HOLD,
+                    },
+                }
+            }
+
+            fn to_config(&self, m: &mut MessageBuf<'_>) -> Option<IsmcNnConfig<f32, $n>> {
+                let gains = SurfaceGains {
+                    k1: self.k1,
+                    k2: self.k2,
+                    xi1: self.xi1,
+                    xi2: self.xi2,
+                };
+                let model = NominalModel {
+                    a1: self.a1,
+                    a0: self.a0,
+                    b0: self.b0,
+                };
+                let mut c = IsmcNnConfig::new(gains, model, SVector::from(self.l), self.gamma);
+                c.ts = self.ts;
+                c.v_s = self.v_s;
+                c.lambda = SVector::from(self.lambda);
+                c.w0 = SVector::from(self.w0);
+                c.km0 = self.km0;
+                c.km_max = switch("has_km_max", self.has_km_max, self.km_max, m).ok()?;
+                c.km_leak = self.km_leak;
+                c.boundary_layer =
+                    switch("has_boundary_layer", self.has_boundary_layer, self.boundary_layer, m)
+                        .ok()?;
+                c.dead_zone = self.dead_zone;
+                c.rest_velocity = self.rest_velocity;
+                c.u_min = switch("has_u_min", self.has_u_min, self.u_min, m).ok()?;
+                c.u_max = switch("has_u_max", self.has_u_max, self.u_max, m).ok()?;
+                let velocity = choice(
+                    "velocity",
+                    self.velocity,
+                    ["ISMC_NN_VELOCITY_MEASURED", "ISMC_NN_VELOCITY_ESTIMATED"],
+                    m,
+                )
+                .ok()?;
+                c.velocity = if velocity == ISMC_NN_VELOCITY_MEASURED {
+                    VelocitySource::Measured
+                } else {
+                    VelocitySource::Estimated {
+                        cutoff_hz: self.cutoff_hz,
+                    }
+                };
+                let friction = choice(
+                    "friction_velocity",
+                    self.friction_velocity,
+                    ["ISMC_NN_FRICTION_FEEDBACK", "ISMC_NN_FRICTION_REFERENCE"],
+                    m,
+                )
+                .ok()?;
+                c.friction_velocity = if friction == ISMC_NN_FRICTION_FEEDBACK {
+                    FrictionVelocity::Feedback
+                } else {
+                    FrictionVelocity::Reference
+                };
+                let fault = choice(
+                    "fault",
+                    self.fault,
+                    ["ISMC_NN_FAULT_ZERO", "ISMC_NN_FAULT_HOLD"],
+                    m,
+                )
+                .ok()?;
+                c.fault = if fault == ISMC_NN_FAULT_ZERO {
+                    FaultAction::Zero
+                } else {
+                    FaultAction::Hold
+                };
+                Some(c)
+            }
+        }
+
+        impl Output<$n> for $output {
+            fn from_output(o: &IsmcNnOutput<f32, $n>) -> Self {
+                Self {
+                    u: o.u,
+                    u_unlimited: o.u_unlimited,
+                    u_model: o.terms.model,
+                    u_nn: o.terms.nn,
+                    u_robust: o.terms.robust,
+                    u_surface: o.terms.surface,
+                    e: o.e,
+                    e_dot: o.e_dot,
+                    v: o.v,
+                    sigma1: o.sliding.sigma1,
+                    sigma2: o.sliding.sigma2,
+                    theta: o.sliding.theta,
+                    km: o.km,
+                    w: o.w.into(),
+                    f_nn: o.f_nn,
+                    flags: u32::from(o.flags.bits()),
+                }
+            }
+        }
+
+        impl StateView<$n> for $state {
+            fn from_state(s: &IsmcNnState<f32, $n>) -> Self {
+                Self {
+                    z: s.z,
+                    e_prev: s.e_prev,
+                    w: s.w.into(),
+                    km: s.km,
+                    u_prev: s.u_prev,
+                    missed: s.missed,
+                    started: u8::from(s.started),
+                }
+            }
+        }
+    };
+}
+
+impl_node_count!(3, IsmcNn3Settings, IsmcNn3Output, IsmcNn3State);
+impl_node_count!(5, IsmcNn5Settings, IsmcNn5Output, IsmcNn5State);
+
+/// The 5-node settings of `ismc_nn5_default_settings`: the paper's, `L = diag(100, 200, 200,
+/// 200, 200)`.
+pub(crate) fn five_node_defaults() -> IsmcNnConfig<f32, 5> {
+    IsmcNnConfig::new(
+        SurfaceGains::paper(),
+        NominalModel::paper(),
+        SVector::from([100.0, 200.0, 200.0, 200.0, 200.0]),
+        0.1,
+    )
+}
