@@ -168,7 +168,10 @@ unsafe fn reset<St, const N: usize>(storage: *mut St) -> IsmcNnStatus {
 
 /// # Safety
 /// As the entry points' documentation says.
-unsafe fn state<St, V: StateView<N>, const N: usize>(storage: *const St, out: *mut V) -> IsmcNnStatus {
+unsafe fn state<St, V: StateView<N>, const N: usize>(
+    storage: *const St,
+    out: *mut V,
+) -> IsmcNnStatus {
     if let Err(s) = check(out.cast_const()) {
         return s;
     }

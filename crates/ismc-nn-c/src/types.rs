@@ -46,9 +46,7 @@ impl IsmcNnStatus {
                 b"the controller storage holds no controller: call init first\0"
             }
             IsmcNnStatus::BadSettings => b"the settings cannot make a working controller\0",
-            IsmcNnStatus::NonFiniteInput => {
-                b"an input was NaN or infinite: u is the safe output\0"
-            }
+            IsmcNnStatus::NonFiniteInput => b"an input was NaN or infinite: u is the safe output\0",
             IsmcNnStatus::NumericFault => {
                 b"a computed value was not finite: u is the safe output\0"
             }
@@ -422,12 +420,7 @@ pub(crate) trait StateView<const N: usize> {
 }
 
 /// `Some(value)` when the switch is 1, `None` when it is 0, else a message naming the switch.
-fn switch(
-    name: &str,
-    on: u8,
-    value: f32,
-    message: &mut MessageBuf<'_>,
-) -> Result<Option<f32>, ()> {
+fn switch(name: &str, on: u8, value: f32, message: &mut MessageBuf<'_>) -> Result<Option<f32>, ()> {
     match on {
         0 => Ok(None),
         1 => Ok(Some(value)),
@@ -527,9 +520,13 @@ macro_rules! impl_node_count {
                 c.km0 = self.km0;
                 c.km_max = switch("has_km_max", self.has_km_max, self.km_max, m).ok()?;
                 c.km_leak = self.km_leak;
-                c.boundary_layer =
-                    switch("has_boundary_layer", self.has_boundary_layer, self.boundary_layer, m)
-                        .ok()?;
+                c.boundary_layer = switch(
+                    "has_boundary_layer",
+                    self.has_boundary_layer,
+                    self.boundary_layer,
+                    m,
+                )
+                .ok()?;
                 c.dead_zone = self.dead_zone;
                 c.rest_velocity = self.rest_velocity;
                 c.u_min = switch("has_u_min", self.has_u_min, self.u_min, m).ok()?;
