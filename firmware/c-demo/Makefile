@@ -1,0 +1,64 @@
+# The ISMC-NN controller from C: the static library of crates/ismc-nn-c, its header, a host test
+# of the API, and the closed loop of firmware/m4-demo as a C firmware under QEMU.
+#
+#   make test   the host library (cargo), then the host C test of the API and of the loop (gcc)
+#   make qemu   the thumbv7em-none-eabihf library, the C firmware (arm-none-eabi-gcc, newlib,
+#               semihosting), run under QEMU's mps2-an386: prints the result line
+#   make size   the firmware's flash and RAM (arm-none-eabi-size)
+#
+# Needs cargo with the thumbv7em-none-eabihf target, gcc, gcc-arm-none-eabi,
+# libnewlib-arm-none-eabi and qemu-system-arm (Debian's packages; ci.sh installs them).
+
+ROOT := $(abspath ../..)
+CARGO ?= cargo
+CARGO_TARGET_DIR ?= $(ROOT)/target
+export CARGO_TARGET_DIR
+INCLUDE := $(ROOT)/crates/ismc-nn-c/include
+BUILD ?= build
+DEMO_STEPS ?= 50000
+
+HOST_LIB := $(CARGO_TARGET_DIR)/release/libismc_nn_c.a
+M4_LIB := $(CARGO_TARGET_DIR)/thumbv7em-none-eabihf/release/libismc_nn_c.a
+
+# ISO C99, warnings as errors, and no fused multiply-add: every product and sum rounded on its
+# own, as in the Rust demo.
+CFLAGS := -std=c99 -O2 -Wall -Wextra -Werror -pedantic -ffp-contract=off -I$(INCLUDE)
+HOST_CC ?= gcc
+HOST_LIBS := -lpthread -ldl -lm
+M4_CC ?= arm-none-eabi-gcc
+M4_ARCH := -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
+M4_CFLAGS := $(M4_ARCH) -ffunction-sections -fdata-sections
+M4_LDFLAGS := $(M4_ARCH) --specs=rdimon.specs -nostartfiles -T mps2-an386.ld -Wl,--gc-sections -Wl,--no-warn-execstack
+QEMU := qemu-system-arm -cpu cortex-m4 -machine mps2-an386 -nographic \
+	-semihosting-config enable=on,target=native
+
+.PHONY: test qemu size lib-host lib-m4 clean
+
+# cargo decides whether the libraries are up to date.
+lib-host:
+	cd $(ROOT) && $(CARGO) build -p ismc-nn-c --release
+lib-m4:
+	cd $(ROOT) && CARGO_TARGET_THUMBV7EM_NONE_EABIHF_RUSTFLAGS="-C target-cpu=cortex-m4" \
+		$(CARGO) build -p ismc-nn-c --release --target thumbv7em-none-eabihf
+
+$(BUILD):
+	mkdir -p $(BUILD)
+
+$(BUILD)/test_host: test_host.c demo_loop.c demo_loop.h lib-host | $(BUILD)
+	$(HOST_CC) $(CFLAGS) -o $@ test_host.c demo_loop.c $(HOST_LIB) $(HOST_LIBS)
+
+test: $(BUILD)/test_host
+	$(BUILD)/test_host
+
+$(BUILD)/c-demo-$(DEMO_STEPS).elf: main_m4.c startup_m4.c demo_loop.c demo_loop.h mps2-an386.ld lib-m4 | $(BUILD)
+	$(M4_CC) $(CFLAGS) $(M4_CFLAGS) -DDEMO_STEPS=$(DEMO_STEPS)u -o $@ \
+		main_m4.c demo_loop.c startup_m4.c $(M4_LDFLAGS) $(M4_LIB) -lm
+
+qemu: $(BUILD)/c-demo-$(DEMO_STEPS).elf
+	timeout 300 $(QEMU) -kernel $<
+
+size: $(BUILD)/c-demo-$(DEMO_STEPS).elf
+	arm-none-eabi-size -B $<
+
+clean:
+	rm -rf $(BUILD)
