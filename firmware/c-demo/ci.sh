@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# CI for firmware/c-demo: the C API's host test (make test), the C firmware under QEMU
+# (make qemu), and the check that the C firmware's result line, the host C loop's and the Rust
+# firmware's (firmware/m4-demo under QEMU) are one and the same line.
+# Installs what it needs (gcc, g++ for the header's C++ test, the ARM cross gcc and newlib,
+# QEMU, the thumbv7em-none-eabihf target).
+set -euo pipefail
+cd "$(dirname "$0")"
+
+export CARGO_TERM_COLOR=never
+step() { printf '\n==> %s\n' "$*"; }
+
+step "c-demo: tools"
+missing=()
+command -v gcc >/dev/null || missing+=(gcc)
+command -v g++ >/dev/null || missing+=(g++)
+command -v make >/dev/null || missing+=(make)
+command -v arm-none-eabi-gcc >/dev/null || missing+=(gcc-arm-none-eabi)
+[[ -e /usr/lib/arm-none-eabi/newlib/rdimon.specs ]] || missing+=(libnewlib-arm-none-eabi)
+command -v arm-none-eabi-size >/dev/null || missing+=(binutils-arm-none-eabi)
+command -v qemu-system-arm >/dev/null || missing+=(qemu-system-arm)
+if ((${#missing[@]})); then
+    export DEBIAN_FRONTEND=noninteractive
+    apt-get update
+    apt-get install -y --no-install-recommends "${missing[@]}"
+fi
+rustup target add thumbv7em-none-eabihf
+arm-none-eabi-gcc --version | head -n 1
+
+step "c-demo: the host C test of the API (make test)"
+host_log=$(mktemp)
+qemu_log=$(mktemp)
+rust_log=$(mktemp)
+trap 'rm -f "$host_log" "$qemu_log" "$rust_log"' EXIT
+make test 2>&1 | tee "$host_log"
+
+step "c-demo: the C firmware under QEMU (make qemu)"
+status=0
+make qemu 2>&1 | tee "$qemu_log" || status=$?
+if ((status != 0)); then
+    echo "c-demo: the C firmware failed (make qemu exited with status $status)" >&2
+    exit 1
+fi
+make size
+
+step "c-demo: the Rust firmware (firmware/m4-demo) under QEMU"
+(cd ../m4-demo && timeout 300 cargo run --release) 2>&1 | tee "$rust_log"
+
+line() { grep -E '^result: ' "$1" | tail -n 1; }
+host=$(line "$host_log")
+qemu=$(line "$qemu_log")
+rust=$(line "$rust_log")
+printf '\nhost C loop:      %s\nC firmware:       %s\nRust firmware:    %s\n' "$host" "$qemu" "$rust"
+if [[ -z $qemu || -z $rust || $qemu != "$rust" || $host != "$rust" ]]; then
+    echo "c-demo: the result lines differ (or one is missing)" >&2
+    exit 1
+fi
+echo "c-demo: ok, the C firmware's line is the Rust firmware's"
