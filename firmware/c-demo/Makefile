@@ -38,7 +38,7 @@ QEMU := qemu-system-arm -cpu cortex-m4 -machine mps2-an386 -nographic \
 lib-host:
 	cd $(ROOT) && $(CARGO) build -p ismc-nn-c --release
 lib-m4:
-	cd $(ROOT) && CARGO_TARGET_THUMBV7EM_NONE_EABIHF_RUSTFLAGS="-C target-cpu=cortex-m4" \
+	cd $(ROOT) && CARGO_TARGET_THUMBV7EM_NONE_EABIHF_RUSTFLAGS=-Ctarget-cpu=cortex-m4 \
 		$(CARGO) build -p ismc-nn-c --release --target thumbv7em-none-eabihf
 
 $(BUILD):

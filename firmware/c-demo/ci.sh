@@ -15,6 +15,7 @@ missing=()
 command -v gcc >/dev/null || missing+=(gcc)
 command -v g++ >/dev/null || missing+=(g++)
 command -v make >/dev/null || missing+=(make)
+command -v cmake >/dev/null || missing+=(cmake)
 command -v arm-none-eabi-gcc >/dev/null || missing+=(gcc-arm-none-eabi)
 [[ -e /usr/lib/arm-none-eabi/newlib/rdimon.specs ]] || missing+=(libnewlib-arm-none-eabi)
 command -v arm-none-eabi-size >/dev/null || missing+=(binutils-arm-none-eabi)
@@ -45,6 +46,23 @@ make size
 
 step "c-demo: the Rust firmware (firmware/m4-demo) under QEMU"
 (cd ../m4-demo && timeout 300 cargo run --release) 2>&1 | tee "$rust_log"
+
+step "c-demo: the README's CMake and Makefile projects (examples/), built and run under QEMU"
+examples_dir=$(mktemp -d)
+trap 'rm -f "$host_log" "$qemu_log" "$rust_log"; rm -rf "$examples_dir"' EXIT
+target_dir=${CARGO_TARGET_DIR:-$(cd ../.. && pwd)/target}
+cmake -S examples/cmake -B "$examples_dir/cmake" -DCMAKE_TOOLCHAIN_FILE=arm-none-eabi.cmake \
+    -DISMC_NN_TARGET_DIR="$target_dir" >/dev/null
+cmake --build "$examples_dir/cmake"
+make -C examples/make ISMC_NN_TARGET_DIR="$target_dir" app.elf
+mv examples/make/app.elf "$examples_dir/make-app.elf"
+for elf in "$examples_dir/cmake/app.elf" "$examples_dir/make-app.elf"; do
+    # eq. (22) at the first sample from rest, x_d' = 2 pi mm/s: 34000 pi / 49400 V
+    out=$(timeout 60 qemu-system-arm -cpu cortex-m4 -machine mps2-an386 -nographic \
+        -semihosting-config enable=on,target=native -kernel "$elf")
+    echo "$elf: $out"
+    [[ $out == "app: u=2.1622" ]] || { echo "c-demo: $elf printed the wrong u" >&2; exit 1; }
+done
 
 line() { grep -E '^result: ' "$1" | tail -n 1; }
 host=$(line "$host_log")
