@@ -5,6 +5,8 @@
 #   make qemu   the thumbv7em-none-eabihf library, the C firmware (arm-none-eabi-gcc, newlib,
 #               semihosting), run under QEMU's mps2-an386: prints the result line
 #   make size   the firmware's flash and RAM (arm-none-eabi-size)
+#   make no-panic  links the firmware keeping every entry point of the library, and fails if
+#               the Rust panic handler or any core::panicking function is left in it
 #
 # Needs cargo with the thumbv7em-none-eabihf target, gcc, gcc-arm-none-eabi,
 # libnewlib-arm-none-eabi and qemu-system-arm (Debian's packages; ci.sh installs them).
@@ -29,10 +31,11 @@ M4_CC ?= arm-none-eabi-gcc
 M4_ARCH := -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
 M4_CFLAGS := $(M4_ARCH) -ffunction-sections -fdata-sections
 M4_LDFLAGS := $(M4_ARCH) --specs=rdimon.specs -nostartfiles -T mps2-an386.ld -Wl,--gc-sections -Wl,--no-warn-execstack
+comma := ,
 QEMU := qemu-system-arm -cpu cortex-m4 -machine mps2-an386 -nographic \
 	-semihosting-config enable=on,target=native
 
-.PHONY: test qemu size lib-host lib-m4 clean
+.PHONY: test qemu size no-panic lib-host lib-m4 clean
 
 # cargo decides whether the libraries are up to date.
 lib-host:
@@ -59,6 +62,22 @@ qemu: $(BUILD)/c-demo-$(DEMO_STEPS).elf
 
 size: $(BUILD)/c-demo-$(DEMO_STEPS).elf
 	arm-none-eabi-size -B $<
+
+# Every entry point of the header, kept by the linker; --gc-sections then keeps exactly the code
+# they can reach. If none of it can panic, the panic handler (rust_begin_unwind) and core's
+# panicking functions are not in the ELF.
+ENTRY_POINTS := ismc_nn3_default_settings ismc_nn3_init ismc_nn3_step ismc_nn3_reset \
+	ismc_nn3_state ismc_nn5_default_settings ismc_nn5_init ismc_nn5_step ismc_nn5_reset \
+	ismc_nn5_state ismc_nn_status_text
+
+$(BUILD)/all-entry-points.elf: main_m4.c startup_m4.c demo_loop.c demo_loop.h mps2-an386.ld lib-m4 | $(BUILD)
+	$(M4_CC) $(CFLAGS) $(M4_CFLAGS) -o $@ main_m4.c demo_loop.c startup_m4.c $(M4_LDFLAGS) \
+		$(addprefix -Wl$(comma)--require-defined=,$(ENTRY_POINTS)) $(M4_LIB) -lm
+
+no-panic: $(BUILD)/all-entry-points.elf
+	@arm-none-eabi-nm -C $< | grep -E 'rust_begin_unwind|core::panicking|panic_fmt' && \
+		{ echo "no-panic: the panic handler is reachable from an entry point (above)" >&2; exit 1; } || \
+		echo "no-panic: no panic code is reachable from the $(words $(ENTRY_POINTS)) entry points"
 
 clean:
 	rm -rf $(BUILD)

@@ -43,6 +43,7 @@ if ((status != 0)); then
     exit 1
 fi
 make size
+make no-panic
 
 step "c-demo: the Rust firmware (firmware/m4-demo) under QEMU"
 (cd ../m4-demo && timeout 300 cargo run --release) 2>&1 | tee "$rust_log"

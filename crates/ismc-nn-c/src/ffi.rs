@@ -5,7 +5,6 @@
 #![allow(unsafe_code)]
 
 use core::ffi::c_char;
-use core::fmt::Write;
 
 use ismc_nn::{Controller, IsmcNnConfig, Measurement, Reference};
 
@@ -89,7 +88,7 @@ unsafe fn init<St, S: Settings<N>, const N: usize>(
             .to_config(&mut text)
             .ok_or(IsmcNnStatus::BadSettings)?;
         let controller = config.build().map_err(|e| {
-            let _ = write!(text, "{e}");
+            text.config_error(&e);
             IsmcNnStatus::BadSettings
         })?;
         let state = controller.initial_state();
@@ -102,13 +101,13 @@ unsafe fn init<St, S: Settings<N>, const N: usize>(
                 state,
             })
         };
-        let _ = text.write_str("ok");
+        text.text("ok");
         Ok(IsmcNnStatus::Ok)
     })();
     let status = status_of(status);
     if status != IsmcNnStatus::Ok && status != IsmcNnStatus::BadSettings {
         let s = status.text();
-        let _ = text.write_str(core::str::from_utf8(&s[..s.len() - 1]).unwrap_or(""));
+        text.text(s.get(..s.len().saturating_sub(1)).unwrap_or(""));
     }
     text.terminate();
     status
@@ -353,7 +352,7 @@ pub unsafe extern "C" fn ismc_nn5_state(
 /// that is none of `IsmcNnStatus`).
 #[unsafe(no_mangle)]
 pub extern "C" fn ismc_nn_status_text(status: i32) -> *const c_char {
-    let text: &'static [u8] = match status {
+    let text: &'static str = match status {
         0 => IsmcNnStatus::Ok.text(),
         1 => IsmcNnStatus::NullPointer.text(),
         2 => IsmcNnStatus::Misaligned.text(),
@@ -361,7 +360,7 @@ pub extern "C" fn ismc_nn_status_text(status: i32) -> *const c_char {
         4 => IsmcNnStatus::BadSettings.text(),
         5 => IsmcNnStatus::NonFiniteInput.text(),
         6 => IsmcNnStatus::NumericFault.text(),
-        _ => b"unknown status\0",
+        _ => "unknown status\0",
     };
     text.as_ptr().cast()
 }

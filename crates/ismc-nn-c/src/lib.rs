@@ -43,8 +43,9 @@
 //! No panic crosses the boundary: every entry point checks its pointers (null, misaligned) and
 //! returns an [`IsmcNnStatus`]; the step is the crate's, which never panics and never returns a
 //! non-finite `u` (a non-finite input gives the safe output and a status saying so). On
-//! `thumbv7em-none-eabihf` the library is `no_std` with its own panic handler, reached by no
-//! valid call; the target's panic strategy is `abort`. On the host it links `std`, and a panic
+//! `thumbv7em-none-eabihf` the library is `no_std` with its own panic handler, which no entry
+//! point can reach (the linked firmware does not even contain it: `make no-panic` in
+//! `firmware/c-demo`); the target's panic strategy is `abort`. On the host it links `std`, and a panic
 //! (none is reachable) that reached an `extern "C"` function would abort the process, never
 //! unwind into C.
 #![cfg_attr(target_os = "none", no_std)]
@@ -56,11 +57,14 @@ mod types;
 pub use ffi::*;
 pub use types::*;
 
-/// On the bare-metal target the library brings its own panic handler. Nothing reachable from a
-/// valid call panics (the pointers are checked before use, the settings go through
-/// `IsmcNnConfig::build`, the step is `Controller::step`, which never panics, and every array
-/// index is a constant in range); should one ever be reached, the core stops here rather than
-/// run on with a broken controller.
+/// On the bare-metal target the library brings its own panic handler, and no entry point can
+/// reach it: `make no-panic` in `firmware/c-demo` links a firmware that keeps every entry point
+/// of the header (and, with `--gc-sections`, exactly the code they can reach) and fails if this
+/// handler or any of `core::panicking` is left in it (CI runs it). What makes that hold: the
+/// pointers are checked before use, array indices are constants or `get`, the step is
+/// `Controller::step`, which never panics, and the messages are written without `core::fmt`
+/// (whose dynamic dispatch could not be followed). Should it ever be reached, the core stops
+/// here rather than run on with a broken controller.
 #[cfg(all(target_os = "none", not(test)))]
 #[panic_handler]
 fn panic(_: &core::panic::PanicInfo) -> ! {

@@ -1,7 +1,5 @@
 //! The C types: status codes, flags, settings, outputs, and the opaque controller storage.
 
-use core::fmt::Write;
-
 use ismc_nn::{
     FaultAction, FrictionVelocity, IsmcNn, IsmcNnConfig, IsmcNnOutput, IsmcNnState, NominalModel,
     SVector, SurfaceGains, VelocitySource,
@@ -37,19 +35,17 @@ pub enum IsmcNnStatus {
 
 impl IsmcNnStatus {
     /// What the status means, as a NUL-terminated static string.
-    pub(crate) fn text(self) -> &'static [u8] {
+    pub(crate) fn text(self) -> &'static str {
         match self {
-            IsmcNnStatus::Ok => b"ok\0",
-            IsmcNnStatus::NullPointer => b"a pointer argument is NULL\0",
-            IsmcNnStatus::Misaligned => b"a pointer argument is not aligned for its type\0",
+            IsmcNnStatus::Ok => "ok\0",
+            IsmcNnStatus::NullPointer => "a pointer argument is NULL\0",
+            IsmcNnStatus::Misaligned => "a pointer argument is not aligned for its type\0",
             IsmcNnStatus::NotInitialised => {
-                b"the controller storage holds no controller: call init first\0"
+                "the controller storage holds no controller: call init first\0"
             }
-            IsmcNnStatus::BadSettings => b"the settings cannot make a working controller\0",
-            IsmcNnStatus::NonFiniteInput => b"an input was NaN or infinite: u is the safe output\0",
-            IsmcNnStatus::NumericFault => {
-                b"a computed value was not finite: u is the safe output\0"
-            }
+            IsmcNnStatus::BadSettings => "the settings cannot make a working controller\0",
+            IsmcNnStatus::NonFiniteInput => "an input was NaN or infinite: u is the safe output\0",
+            IsmcNnStatus::NumericFault => "a computed value was not finite: u is the safe output\0",
         }
     }
 }
@@ -420,18 +416,24 @@ pub(crate) trait StateView<const N: usize> {
 }
 
 /// `Some(value)` when the switch is 1, `None` when it is 0, else a message naming the switch.
+#[inline(never)]
 fn switch(name: &str, on: u8, value: f32, message: &mut MessageBuf<'_>) -> Result<Option<f32>, ()> {
     match on {
         0 => Ok(None),
         1 => Ok(Some(value)),
         _ => {
-            let _ = write!(message, "`{name}` = {on}: must be 0 (off) or 1 (on)");
+            message.text("`");
+            message.text(name);
+            message.text("` = ");
+            message.unsigned(u32::from(on));
+            message.text(": must be 0 (off) or 1 (on)");
             Err(())
         }
     }
 }
 
 /// A choice among the named constants, or a message naming the field and its values.
+#[inline(never)]
 fn choice(
     name: &str,
     value: u32,
@@ -441,11 +443,15 @@ fn choice(
     if value <= 1 {
         Ok(value)
     } else {
-        let _ = write!(
-            message,
-            "`{name}` = {value}: must be 0 ({}) or 1 ({})",
-            names[0], names[1]
-        );
+        message.text("`");
+        message.text(name);
+        message.text("` = ");
+        message.unsigned(value);
+        message.text(": must be 0 (");
+        message.text(names[0]);
+        message.text(") or 1 (");
+        message.text(names[1]);
+        message.text(")");
         Err(())
     }
 }
