@@ -48,7 +48,7 @@ fn header_is_up_to_date() {
             .unwrap_or(checked_in.lines().count().min(fresh.lines().count()));
         panic!(
             "{} is out of date (first difference at line {}); update it with\n    \
-             ISMC_NN_C_UPDATE_HEADER=1 cargo test -p ismc-nn-c --test header\n\
+             ISMC_NN_C_UPDATE_HEADER=1 cargo test -p ismc-nn-c --test header header_is_up_to_date\n\
              and check it in",
             path.display(),
             first + 1
