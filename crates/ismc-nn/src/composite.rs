@@ -46,6 +46,10 @@
 //!      W_(k+1) = [eq. (20)/(25) step from W_k] - Ts L g kappa M zeta_k
 //! ```
 //!
+//! With [`CompositeConfig::model_errors`], the residual is regressed on three more columns, the
+//! nominal model's own terms, and `Q`, `r` in steps 5 to 7 become the Schur complement that is
+//! left on `W` once the errors of `a1`, `a0`, `b0` are eliminated: see [`model_error`].
+//!
 //! The data term moves `W` only when eq. (20) does (not in the dead zone, not at rest, not held
 //! by anti-windup, not on a faulted sample); `Q` and `r` take every good sample. After a faulted
 //! sample the residual history starts again (one or two samples give no residual).
@@ -88,6 +92,9 @@ use crate::ismc_nn::{IsmcNn, IsmcNnConfig, IsmcNnOutput, IsmcNnState};
 use crate::law::NominalModel;
 use crate::real::{Real, all_finite, c, sign, to_f64};
 use crate::velocity::LowPass;
+
+pub mod model_error;
+pub use model_error::ModelErrorMemory;
 
 /// Which signals form the friction residual `y` and its regressor (step 1 of [`crate::composite`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -186,6 +193,12 @@ pub struct CompositeConfig<T> {
     pub form: CompositeForm<T>,
     /// Which signals form the residual. Default: the feedback velocity.
     pub residual: ResidualSource,
+    /// Whether the residual is also regressed on the nominal model's own terms `-a1 x'`,
+    /// `-a0 x`, `b0 u` (true/false), so that errors of the model's `a1`, `a0`, `b0` are
+    /// estimated beside `W` instead of being learned as friction ([`model_error`]). The
+    /// estimates are reported (in 1/s, 1/s^2 and mm/(V s^2)), not used in the control law.
+    /// Default false: `W` alone.
+    pub model_errors: bool,
 }
 
 impl<T: Real> CompositeConfig<T> {
@@ -207,6 +220,7 @@ impl<T: Real> CompositeConfig<T> {
             trace_floor: c(1e-3),
             form: CompositeForm::Newton { delta: c(1e-3) },
             residual: ResidualSource::Velocity,
+            model_errors: false,
         }
     }
 
@@ -262,7 +276,32 @@ impl<T: Real> CompositeConfig<T> {
             trace_floor,
             basis,
             model,
+            model_scale: model_error::column_scale(&model),
         })
+    }
+}
+
+/// One residual of step 1 before its sign is removed.
+#[derive(Clone, Copy, Debug)]
+struct Residual<T, const N: usize> {
+    /// `y_k` (mm/s^2).
+    y: T,
+    /// `s_k`.
+    s: T,
+    /// `phi_k`, or `None` on an interval that is left out (a reversal, rest).
+    phi: Option<SVector<T, N>>,
+    /// The means the residual used: `v_m` (mm/s), `x_m` (mm) and `u` (V) over the interval(s).
+    means: [T; 3],
+}
+
+impl<T: Real, const N: usize> Residual<T, N> {
+    /// `(s_k y_k, phi_k)`, or zeros on an interval left out.
+    #[inline]
+    fn sign_removed(&self) -> (T, SVector<T, N>) {
+        match self.phi {
+            Some(phi) => (self.s * self.y, phi),
+            None => (T::zero(), SVector::zeros()),
+        }
     }
 }
 
@@ -294,6 +333,8 @@ pub struct CompositeLaw<T, const N: usize> {
     trace_floor: T,
     basis: JumpBasis<T>,
     model: NominalModel<T>,
+    /// The nominal `a1`, `a0`, `b0` that scale the model-error columns (1 where one is 0).
+    model_scale: SVector<T, 3>,
 }
 
 /// What the composite law remembers between samples: `N^2 + 2 N + 9` numbers and a count
@@ -350,6 +391,10 @@ pub struct CompositeTelemetry<T> {
     pub trace: T,
     /// Whether the data term moved `W` at this sample (`g > 0` and eq. (20) adapted).
     pub applied: bool,
+    /// With [`CompositeConfig::model_errors`], the estimated errors of the nominal model,
+    /// plant less model: `[da1 (1/s), da0 (1/s^2), db0 (mm/(V s^2))]`
+    /// ([`model_error`]); `None` without.
+    pub model_errors: Option<[T; 3]>,
 }
 
 impl<T: Real, const N: usize> CompositeLaw<T, N> {
@@ -393,10 +438,24 @@ impl<T: Real, const N: usize> CompositeLaw<T, N> {
         v: T,
         v_ref: T,
     ) -> Option<(T, SVector<T, N>)> {
+        self.residual_parts(memory, x, v, v_ref)
+            .map(|parts| parts.sign_removed())
+    }
+
+    /// Step 1 with the means of `x'`, `x` and `u` that the residual used (for the
+    /// model-error regressor).
+    #[inline]
+    fn residual_parts(
+        &self,
+        memory: &CompositeMemory<T, N>,
+        x: T,
+        v: T,
+        v_ref: T,
+    ) -> Option<Residual<T, N>> {
         let m = &self.model;
         let [x1, x2] = memory.x_prev;
         let [u1, u2] = memory.u_prev;
-        let (y, s, phi) = match self.config.residual {
+        let (y, s, phi, means) = match self.config.residual {
             ResidualSource::Velocity => {
                 if memory.history < 1 {
                     return None;
@@ -412,7 +471,8 @@ impl<T: Real, const N: usize> CompositeLaw<T, N> {
                 let y = dv * self.inv_ts + m.a1 * v_mean + m.a0 * x_mean - m.b0 * u1;
                 let s = sign(v);
                 let keep = s != T::zero() && sign(v1) == s;
-                (y, s, keep.then(|| self.basis.eval::<N>((v + v1) * c(0.5))))
+                let phi = keep.then(|| self.basis.eval::<N>((v + v1) * c(0.5)));
+                (y, s, phi, [v_mean, x_mean, u1])
             }
             ResidualSource::Position => {
                 if memory.history < 2 {
@@ -432,13 +492,11 @@ impl<T: Real, const N: usize> CompositeLaw<T, N> {
                     d2 * self.inv_ts2 + m.a1 * v_mean + m.a0 * x_mean - m.b0 * (u1 + u2) * c(0.5);
                 let s = sign(vr1);
                 let keep = s != T::zero() && sign(vr2) == s && sign(v_ref) == s;
-                (y, s, keep.then(|| self.basis.eval::<N>(vr1)))
+                let phi = keep.then(|| self.basis.eval::<N>(vr1));
+                (y, s, phi, [v_mean, x_mean, (u1 + u2) * c(0.5)])
             }
         };
-        Some(match phi {
-            Some(phi) => (s * y, phi),
-            None => (T::zero(), SVector::zeros()),
-        })
+        Some(Residual { y, s, phi, means })
     }
 
     /// Steps 4 to 6 with the weights `w` (mm/s^2): the data term's direction `g kappa M zeta`
@@ -449,9 +507,19 @@ impl<T: Real, const N: usize> CompositeLaw<T, N> {
         memory: &CompositeMemory<T, N>,
         w: &SVector<T, N>,
     ) -> (SVector<T, N>, CompositeTelemetry<T>) {
-        let q = &memory.q;
+        self.data_term_for(&memory.q, &memory.r, w)
+    }
+
+    /// Steps 4 to 6 on the memory `q`, `r`.
+    #[inline]
+    fn data_term_for(
+        &self,
+        q: &SMatrix<T, N, N>,
+        r: &SVector<T, N>,
+        w: &SVector<T, N>,
+    ) -> (SVector<T, N>, CompositeTelemetry<T>) {
         // zeta = Q W - r
-        let zeta = q * w - memory.r;
+        let zeta = q * w - r;
         let lambda = lambda_min(q);
         let gate = match self.config.gate {
             GateShape::Ramp => (lambda * self.inv_gate_threshold).clamp(T::zero(), T::one()),
@@ -470,6 +538,7 @@ impl<T: Real, const N: usize> CompositeLaw<T, N> {
             zeta_norm: zeta.norm(),
             trace,
             applied: false,
+            model_errors: None,
         };
         if gate == T::zero() {
             return (SVector::zeros(), telemetry);
@@ -518,6 +587,9 @@ pub struct CompositeIsmcNnState<T, const N: usize> {
     pub base: IsmcNnState<T, N>,
     /// The composite law's memory (untouched when the law is off).
     pub memory: CompositeMemory<T, N>,
+    /// The model-error columns' memory (untouched without
+    /// [`CompositeConfig::model_errors`]).
+    pub model: ModelErrorMemory<T, N>,
 }
 
 /// One step of [`CompositeIsmcNn`]: the ISMC-NN output and what the composite law computed.
@@ -568,6 +640,7 @@ impl<T: Real, const N: usize> Controller<T> for CompositeIsmcNn<T, N> {
         CompositeIsmcNnState {
             base: self.base.initial_state(),
             memory: CompositeMemory::empty(),
+            model: ModelErrorMemory::empty(),
         }
     }
 
@@ -594,12 +667,20 @@ impl<T: Real, const N: usize> Controller<T> for CompositeIsmcNn<T, N> {
             };
         }
         let mut memory = state.memory;
-        let residual = law.residual(&memory, measurement.x, base.v, reference.v);
+        let mut model = state.model;
+        let residual = law.residual_parts(&memory, measurement.x, base.v, reference.v);
         let mut telemetry = None;
         let mut w_next = state.base.w;
-        if let Some((sy, phi)) = residual {
+        if let Some(parts) = residual {
+            let (sy, phi) = parts.sign_removed();
             law.accumulate(&mut memory, sy, &phi);
-            let (direction, mut t) = law.data_term(&memory, &base.w);
+            let (direction, mut t) = if law.config.model_errors {
+                // the model-error columns beside phi, and W's rows once they are eliminated
+                law.accumulate_model_errors(&mut model, &memory, &law.model_regressor(&parts));
+                law.joint_data_term(&memory, &model, &base.w)
+            } else {
+                law.data_term(&memory, &base.w)
+            };
             let adapted = !base
                 .flags
                 .intersects(Flags::DEAD_ZONE | Flags::AT_REST | Flags::ADAPTATION_HELD);
@@ -612,7 +693,8 @@ impl<T: Real, const N: usize> Controller<T> for CompositeIsmcNn<T, N> {
         }
         if !(all_finite(w_next.as_slice())
             && all_finite(memory.q.as_slice())
-            && all_finite(memory.r.as_slice()))
+            && all_finite(memory.r.as_slice())
+            && model.is_finite())
         {
             state.base = before;
             state.memory.history = 0;
@@ -624,6 +706,9 @@ impl<T: Real, const N: usize> Controller<T> for CompositeIsmcNn<T, N> {
         law.remember(&mut memory, measurement.x, base.v, reference.v, base.u);
         state.base.w = w_next;
         state.memory = memory;
+        if law.config.model_errors {
+            state.model = model;
+        }
         CompositeIsmcNnOutput {
             base,
             composite: telemetry,
@@ -664,5 +749,8 @@ impl<T: Real, const N: usize> Telemetry<T> for CompositeIsmcNnOutput<T, N> {
     }
     fn prediction_error(&self) -> Option<T> {
         self.composite.map(|t| t.zeta_norm)
+    }
+    fn model_errors(&self) -> Option<[T; 3]> {
+        self.composite.and_then(|t| t.model_errors)
     }
 }

@@ -118,6 +118,12 @@ pub trait Telemetry<T> {
     fn prediction_error(&self) -> Option<T> {
         None
     }
+    /// The composite law's estimated errors of the nominal model, plant less model,
+    /// `[da1 (1/s), da0 (1/s^2), db0 (mm/(V s^2))]`, with its model-error regressors on
+    /// ([`crate::composite::model_error`]).
+    fn model_errors(&self) -> Option<[T; 3]> {
+        None
+    }
 }
 
 /// A discrete controller at a fixed sample time: settings (`self`, validated once when built)

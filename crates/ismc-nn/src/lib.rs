@@ -91,7 +91,7 @@ pub mod velocity;
 pub use basis::JumpBasis;
 pub use composite::{
     CompositeConfig, CompositeForm, CompositeIsmcNn, CompositeIsmcNnOutput, CompositeIsmcNnState,
-    CompositeLaw, CompositeMemory, CompositeTelemetry, GateShape, ResidualSource,
+    CompositeLaw, CompositeMemory, CompositeTelemetry, GateShape, ModelErrorMemory, ResidualSource,
 };
 pub use controller::{Controller, Flags, Measurement, Reference, Telemetry};
 pub use eigen::lambda_min;

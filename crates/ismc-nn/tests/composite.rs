@@ -496,6 +496,7 @@ fn f32_composite_law_identifies_the_friction() {
         trace_floor: 1e-3,
         form: CompositeForm::Newton { delta: 1e-3 },
         residual: ResidualSource::Velocity,
+        model_errors: false,
     };
     let controller = CompositeIsmcNn::new(&config, Some(&cc)).expect("valid settings");
     let mut state = controller.initial_state();

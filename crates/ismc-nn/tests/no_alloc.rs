@@ -43,6 +43,13 @@ fn steps_do_not_allocate() {
     );
     config5.velocity = config.velocity;
     let c5 = CompositeIsmcNn::new(&config5, Some(&gradient)).expect("valid");
+    // and with the model-error columns (two more Cholesky solves, 3 and N)
+    let joint = CompositeConfig {
+        model_errors: true,
+        ..newton
+    };
+    let c5m = CompositeIsmcNn::new(&config5, Some(&joint)).expect("valid");
+    let mut s5m = c5m.initial_state();
     let (mut s3, mut s5) = (c3.initial_state(), c5.initial_state());
     let (mut s1, mut s2) = (ismc.initial_state(), pid.initial_state());
     let mut sum = 0.0;
@@ -59,6 +66,7 @@ fn steps_do_not_allocate() {
         let m = Measurement::full(0.9 * r.x, 0.9 * r.v);
         sum += ismc.step(&mut s1, &r, &m).u + pid.step(&mut s2, &r, &m).u;
         sum += c3.step(&mut s3, &r, &m).base.u + c5.step(&mut s5, &r, &m).base.u;
+        sum += c5m.step(&mut s5m, &r, &m).base.u;
         // The fault path too.
         sum += ismc.step(&mut s1, &r, &Measurement::full(f64::NAN, 0.0)).u;
         if k % 100 == 0 {
@@ -71,7 +79,7 @@ fn steps_do_not_allocate() {
     let stats = region.change();
     assert!(sum.is_finite());
     assert!(
-        s3.memory.q.trace() > 0.0 && s5.memory.q.trace() > 0.0,
+        s3.memory.q.trace() > 0.0 && s5.memory.q.trace() > 0.0 && s5m.model.q_mm.trace() > 0.0,
         "the memories filled"
     );
     assert_eq!(stats.allocations, 0, "{stats:?}");
