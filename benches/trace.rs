@@ -76,6 +76,9 @@ fn paper_records() -> Vec<StepRecord> {
                 lambda_min: opt("lambda_min"),
                 gate: opt("gate"),
                 zeta: opt("zeta"),
+                da1: opt("da1"),
+                da0: opt("da0"),
+                db0: opt("db0"),
                 faults: Faults(get("faults") as u8),
             }
         })

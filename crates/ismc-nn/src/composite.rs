@@ -193,11 +193,11 @@ pub struct CompositeConfig<T> {
     pub form: CompositeForm<T>,
     /// Which signals form the residual. Default: the feedback velocity.
     pub residual: ResidualSource,
-    /// Whether the residual is also regressed on the nominal model's own terms `-a1 x'`,
-    /// `-a0 x`, `b0 u` (true/false), so that errors of the model's `a1`, `a0`, `b0` are
-    /// estimated beside `W` instead of being learned as friction ([`model_error`]). The
-    /// estimates are reported (in 1/s, 1/s^2 and mm/(V s^2)), not used in the control law.
-    /// Default false: `W` alone.
+    /// Model-error regressors, true or false: whether the residual is also regressed on the
+    /// nominal model's own terms `-a1 x'`, `-a0 x`, `b0 u`, so that the errors of the
+    /// controller's `a1`, `a0`, `b0` are estimated beside `W` instead of being learned as
+    /// friction (docs/design.md §9). The estimates, plant less model, are reported (a trace's
+    /// `da1`, `da0`, `db0`); they do not enter the control law. Default false: `W` alone.
     pub model_errors: bool,
 }
 

@@ -313,7 +313,8 @@ fn every_within(samples: u64, max: u64) -> u64 {
 /// The numbers one trace record of `kind` holds: t, the reference's x, v, a, the plant's x and
 /// v, the measured x, e, u, u_cmd, the friction and the disturbance; the velocity estimate when
 /// the controller estimates one; ISMC's sigma1, theta and km; ISMC-NN's N weights and F_NN,
-/// and with the composite law its lambda_min, gate and zeta.
+/// and with the composite law its lambda_min, gate and zeta (and da1, da0, db0 with its
+/// model-error regressors).
 fn record_numbers<const N: usize>(scenario: &Scenario<N>, kind: ControllerKind) -> u64 {
     let estimated = |velocity: Option<&ismc_nn::VelocitySource<f64>>| {
         u64::from(matches!(
@@ -325,11 +326,14 @@ fn record_numbers<const N: usize>(scenario: &Scenario<N>, kind: ControllerKind) 
     let pid = scenario.controller.pid.as_ref().map(|c| &c.velocity);
     12 + match kind {
         ControllerKind::IsmcNn => {
-            let composite = scenario
-                .controller
-                .ismc_nn
-                .is_some_and(|c| c.composite.is_some());
-            estimated(ismc) + 3 + N as u64 + 1 + 3 * u64::from(composite)
+            let composite = scenario.controller.ismc_nn.and_then(|c| c.composite);
+            let model_errors = composite.is_some_and(|c| c.model_errors);
+            estimated(ismc)
+                + 3
+                + N as u64
+                + 1
+                + 3 * u64::from(composite.is_some())
+                + 3 * u64::from(model_errors)
         }
         ControllerKind::Ismc => estimated(ismc) + 3,
         ControllerKind::Pid => estimated(pid),
@@ -972,6 +976,16 @@ impl<const N: usize> Loop<'_, N> {
             Some(x) if !missing => Reported::Value(x),
             _ => Reported::Missing,
         };
+        // da1, da0, db0 likewise, with the law's model-error regressors
+        let model_errors = matches!(
+            self.controller,
+            Built::Composite(c) if c.composite().is_some_and(|law| law.config().model_errors)
+        );
+        let model_value = move |errors: Option<[f64; 3]>, i: usize, missing: bool| match errors {
+            _ if !model_errors => Reported::Absent,
+            Some(d) if !missing => Reported::Value(d[i]),
+            _ => Reported::Missing,
+        };
         let mut last_w: Option<Vec<f64>> = None;
         let mut last_km = None;
         for k in 0..self.samples {
@@ -1068,6 +1082,9 @@ impl<const N: usize> Loop<'_, N> {
                     lambda_min: composite_value(out.lambda_min(), missing),
                     gate: composite_value(out.gate(), missing),
                     zeta: composite_value(out.prediction_error(), missing),
+                    da1: model_value(out.model_errors(), 0, missing),
+                    da0: model_value(out.model_errors(), 1, missing),
+                    db0: model_value(out.model_errors(), 2, missing),
                     faults,
                 };
                 trace.push(time_ns(k, self.ts), record)?;

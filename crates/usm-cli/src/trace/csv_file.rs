@@ -73,6 +73,7 @@ struct Columns {
     lambda_min: bool,
     gate: bool,
     zeta: bool,
+    model_errors: bool,
 }
 
 impl Columns {
@@ -87,6 +88,9 @@ impl Columns {
             lambda_min: !record.lambda_min.is_absent(),
             gate: !record.gate.is_absent(),
             zeta: !record.zeta.is_absent(),
+            model_errors: !(record.da1.is_absent()
+                && record.da0.is_absent()
+                && record.db0.is_absent()),
         }
     }
 
@@ -102,6 +106,7 @@ impl Columns {
                 "lambda_min" => self.lambda_min,
                 "gate" => self.gate,
                 "zeta" => self.zeta,
+                "da1" | "da0" | "db0" => self.model_errors,
                 "w" => {
                     for i in 0..self.w.unwrap_or(0) {
                         names.push(format!("w{i}"));
@@ -184,6 +189,9 @@ impl CsvTrace {
                 (columns.lambda_min, r.lambda_min),
                 (columns.gate, r.gate),
                 (columns.zeta, r.zeta),
+                (columns.model_errors, r.da1),
+                (columns.model_errors, r.da0),
+                (columns.model_errors, r.db0),
             ] {
                 if present {
                     row.value(x.value())?;

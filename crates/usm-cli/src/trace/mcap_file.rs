@@ -190,6 +190,9 @@ pub fn encode_step(record: &StepRecord, out: &mut Vec<u8>) -> Result<(), TraceEr
     json.reported(b",\"lambda_min\":", r.lambda_min);
     json.reported(b",\"gate\":", r.gate);
     json.reported(b",\"zeta\":", r.zeta);
+    json.reported(b",\"da1\":", r.da1);
+    json.reported(b",\"da0\":", r.da0);
+    json.reported(b",\"db0\":", r.db0);
     if !r.faults.is_empty() {
         json.out.extend_from_slice(b",\"faults\":");
         // An integer below 256: at most three digits.

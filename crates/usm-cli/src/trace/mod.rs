@@ -106,6 +106,16 @@ pub struct StepRecord {
     /// absent when the law is off.
     #[serde(skip_serializing_if = "Reported::is_absent")]
     pub zeta: Reported,
+    /// With the composite law's model-error regressors, the estimated error of the
+    /// controller's `a1`, plant less model (1/s); absent without them.
+    #[serde(skip_serializing_if = "Reported::is_absent")]
+    pub da1: Reported,
+    /// Likewise for `a0` (1/s^2).
+    #[serde(skip_serializing_if = "Reported::is_absent")]
+    pub da0: Reported,
+    /// Likewise for `b0` (mm/(V s^2)).
+    #[serde(skip_serializing_if = "Reported::is_absent")]
+    pub db0: Reported,
     /// The faults at this sample; omitted when there are none.
     #[serde(skip_serializing_if = "Faults::is_empty")]
     pub faults: Faults,
@@ -251,7 +261,7 @@ impl Serialize for Weights {
 }
 
 /// The field names of [`StepRecord`], in order (`w` stands for the array).
-pub const STEP_FIELDS: [&str; 22] = [
+pub const STEP_FIELDS: [&str; 25] = [
     "t",
     "x_ref",
     "v_ref",
@@ -273,6 +283,9 @@ pub const STEP_FIELDS: [&str; 22] = [
     "lambda_min",
     "gate",
     "zeta",
+    "da1",
+    "da0",
+    "db0",
     "faults",
 ];
 
@@ -312,6 +325,15 @@ pub fn step_schema() -> serde_json::Value {
                 when the law is off; null: not computed at this sample"),
             "zeta": nullable("composite law: norm of the prediction error Q W - r (mm/s), \
                 omitted when the law is off; null: not computed at this sample"),
+            "da1": nullable("composite law's model-error regressors: estimated error of the \
+                controller's a1, plant less model (1/s), omitted without them; null: not \
+                computed at this sample"),
+            "da0": nullable("composite law's model-error regressors: estimated error of the \
+                controller's a0, plant less model (1/s^2), omitted without them; null: not \
+                computed at this sample"),
+            "db0": nullable("composite law's model-error regressors: estimated error of the \
+                controller's b0, plant less model (mm/(V s^2)), omitted without them; null: \
+                not computed at this sample"),
             "faults": { "type": "integer", "minimum": 1, "maximum": 255,
                         "description": "faults at this sample, bits (omitted when none): \
                             1 encoder stuck, 2 spike, 4 measurement NaN, 8 measurement missing, \
@@ -528,6 +550,9 @@ mod tests {
             lambda_min: Reported::Absent,
             gate: Reported::Absent,
             zeta: Reported::Absent,
+            da1: Reported::Absent,
+            da0: Reported::Absent,
+            db0: Reported::Absent,
             faults: Faults::default(),
         }
     }
@@ -643,6 +668,9 @@ mod tests {
             r.lambda_min = ternary(1, pick(10));
             r.gate = ternary(2, pick(11));
             r.zeta = ternary(3, pick(12));
+            r.da1 = ternary(4, pick(13));
+            r.da0 = ternary(5, pick(14));
+            r.db0 = ternary(6, pick(15));
             r.x_meas = (k % 5 != 0).then(|| pick(9));
             if k >> 5 & 1 == 1 {
                 r.w = None;

@@ -56,6 +56,13 @@ pub struct TraceStep {
     pub gate: Option<f64>,
     /// The composite law's prediction error `|Q W - r|` (mm/s), when the law is on.
     pub zeta: Option<f64>,
+    /// With the composite law's model-error regressors, the estimated error of the
+    /// controller's `a1`, plant less model (1/s).
+    pub da1: Option<f64>,
+    /// Likewise for `a0` (1/s^2).
+    pub da0: Option<f64>,
+    /// Likewise for `b0` (mm/(V s^2)).
+    pub db0: Option<f64>,
 }
 
 /// A trace read back.
