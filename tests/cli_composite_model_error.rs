@@ -188,3 +188,129 @@ fn the_trace_carries_the_estimates_only_with_the_regressors() {
         assert!(off_steps.last().expect("a step").get(key).is_none());
     }
 }
+
+/// The learned curve's RMS distance to the true friction over the rows of a CSV trace,
+/// `F(v_k)` (its `friction`) against `W.Phi(v_k) sign(v_k)` with the last row's `W` and
+/// `Phi_i = (1 - exp(-|v| / v_s))^(i-1)` of eq. (3); the least-squares floor, the RMS residual
+/// of the best such curve (normal equations solved here by Cramer's rule); and the last row's
+/// `da1`, `da0`, `db0` if it has them.
+fn learned_floor_and_errors(csv: &str, v_s: f64) -> (f64, f64, Option<[f64; 3]>) {
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().expect("a header").split(',').collect();
+    let col = |name: &str| header.iter().position(|c| *c == name);
+    let (v, f) = (col("v").expect("v"), col("friction").expect("friction"));
+    let w = ["w0", "w1", "w2"].map(|n| col(n).expect("weights"));
+    let d = ["da1", "da0", "db0"].map(col);
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| {
+            l.split(',')
+                .map(|c| c.parse().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
+    let last = rows.last().expect("a row");
+    let weights = w.map(|i| last[i]);
+    let errors = d
+        .iter()
+        .all(Option::is_some)
+        .then(|| d.map(|i| last[i.expect("a column")]));
+    let basis = |v: f64| {
+        let q = 1.0 - (-v.abs() / v_s).exp();
+        let s = if v == 0.0 { 0.0 } else { v.signum() };
+        [s, s * q, s * q * q]
+    };
+    let (mut ata, mut atb) = ([[0.0f64; 3]; 3], [0.0f64; 3]);
+    let mut learned = 0.0;
+    for r in &rows {
+        let p = basis(r[v]);
+        let fitted: f64 = (0..3).map(|i| weights[i] * p[i]).sum();
+        learned += (r[f] - fitted).powi(2);
+        for i in 0..3 {
+            atb[i] += p[i] * r[f];
+            for j in 0..3 {
+                ata[i][j] += p[i] * p[j];
+            }
+        }
+    }
+    let det = |m: [[f64; 3]; 3]| {
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+    };
+    let whole = det(ata);
+    let fit: [f64; 3] = std::array::from_fn(|k| {
+        let mut m = ata;
+        for (i, row) in m.iter_mut().enumerate() {
+            row[k] = atb[i];
+        }
+        det(m) / whole
+    });
+    let floor: f64 = rows
+        .iter()
+        .map(|r| {
+            let p = basis(r[v]);
+            (r[f] - (0..3).map(|i| fit[i] * p[i]).sum::<f64>()).powi(2)
+        })
+        .sum();
+    let n = rows.len() as f64;
+    ((learned / n).sqrt(), (floor / n).sqrt(), errors)
+}
+
+/// The README's claim on one mismatch case: configs/composite.toml with the controller's b0
+/// 1 % high (4989.4 mm/(V s^2), the plant's 4940: db0 = -49.4), traced every 10th sample.
+/// Without the regressors the law learns the model error as friction: its curve is more than
+/// 100 times the least-squares floor off the friction (measured on every sample: 272 x).
+/// With them, the estimated db0 is within 1 % of -49.4 and da1, da0 (both 0) within 0.1, and
+/// the curve is more than 5 times closer to the friction (32 x the floor); with kappa = 10 s,
+/// which holds W closer to the data's fit against eq. (20)'s own term, within 5 times the floor
+/// (3.5 x).
+#[test]
+fn the_regressors_keep_a_b0_error_out_of_the_learned_curve() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    let model = "# model = { a1 = 202.0, a0 = 248.4, b0 = 4940.0 } is the default: the plant's own";
+    let every = ("every = 1 ", "every = 10 ");
+    let off_model = (model, "model = { a1 = 202.0, a0 = 248.4, b0 = 4989.4 }");
+    let regressors = (RESIDUAL, "residual = \"velocity\"\nmodel_errors = true");
+    let stiff = ("kappa = 0.5 ", "kappa = 10.0 ");
+    let run = |name: &str, edits: &[(&str, &str)]| {
+        let file = composite_with(d, &format!("{name}.toml"), edits);
+        let csv = d.join(format!("{name}.csv"));
+        let out = usm(
+            &[
+                "run",
+                &file,
+                "--no-trace",
+                "--csv",
+                csv.to_str().expect("UTF-8"),
+            ],
+            d,
+        );
+        assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+        learned_floor_and_errors(&std::fs::read_to_string(&csv).expect("CSV"), 0.19)
+    };
+    let (alone, floor, none) = run("alone", &[every, off_model]);
+    let (joint, joint_floor, errors) = run("joint", &[every, off_model, regressors]);
+    let (held, held_floor, _) = run("held", &[every, off_model, regressors, stiff]);
+    eprintln!(
+        "RMS error: W alone {alone:.4}, with the regressors {joint:.4}, kappa = 10 {held:.4}; \
+         floor {floor:.4} mm/s^2; model errors {errors:?}"
+    );
+    assert!(none.is_none(), "no model errors without the regressors");
+    // the same velocities visited to within the tracking error: the same floor
+    assert!(
+        (joint_floor - floor).abs() <= 1e-3 * floor && (held_floor - floor).abs() <= 1e-3 * floor
+    );
+    assert!(alone > 100.0 * floor, "W alone: {alone} vs {floor}");
+    assert!(
+        joint < alone / 5.0,
+        "with the regressors {joint}, alone {alone}"
+    );
+    assert!(held < 5.0 * floor, "kappa = 10: {held} vs {floor}");
+    let [da1, da0, db0] = errors.expect("model errors");
+    assert!((db0 + 49.4).abs() <= 0.01 * 49.4, "db0 = {db0}");
+    assert!(
+        da1.abs() <= 0.1 && da0.abs() <= 0.1,
+        "da1 = {da1}, da0 = {da0}"
+    );
+}
