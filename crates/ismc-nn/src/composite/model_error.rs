@@ -67,9 +67,11 @@
 //! rounding. (A regularisation far above rounding would bias `W`: the model error's share of
 //! the residual is often tens of times the friction's.) The motion must excite `x''` apart from
 //! `x` and `x'` for the errors to be told from each other and from the friction: on a single
-//! sine, `x'' = -w^2 x`, so `u` is a combination of `x'`, `x` and `F`, and one direction of
-//! `[W; rho']` (a common scaling of the model together with the friction) is not identified:
-//! `S` then has a small eigenvalue along it, which the gate and the Newton metric see.
+//! sine, `x'' = -w^2 x`, so the linear part of `u` is a combination of `x'`, `x` and `F`, and
+//! one direction of `[W; rho']` (a common scaling of the model together with the friction) is
+//! told apart only by the friction's harmonics and the transients; `S` then has a smaller
+//! eigenvalue along it, which the gate and the Newton metric see. (On the paper's sine with
+//! its Stribeck friction they suffice: the errors come out within 0.2 %, README.md.)
 //!
 //! # Lyapunov
 //!
