@@ -276,7 +276,6 @@ impl<T: Real> CompositeConfig<T> {
             trace_floor,
             basis,
             model,
-            model_scale: model_error::column_scale(&model),
         })
     }
 }
@@ -333,8 +332,6 @@ pub struct CompositeLaw<T, const N: usize> {
     trace_floor: T,
     basis: JumpBasis<T>,
     model: NominalModel<T>,
-    /// The nominal `a1`, `a0`, `b0` that scale the model-error columns (1 where one is 0).
-    model_scale: SVector<T, 3>,
 }
 
 /// What the composite law remembers between samples: `N^2 + 2 N + 9` numbers and a count

@@ -180,7 +180,7 @@ impl<T: Real, const N: usize> CompositeLaw<T, N> {
             return SVector::zeros();
         }
         let [v_m, x_m, u_m] = parts.means;
-        let k = &self.model_scale;
+        let k = column_scale(&self.model);
         // -a1 v_m, -a0 x_m, and b0 u_m - a1 v_m - a0 x_m (the nominal model's x'' - F)
         let (c1, c0) = (-k[0] * v_m, -k[1] * x_m);
         SVector::from([c1, c0, k[2] * u_m + c1 + c0]) * parts.s
@@ -271,7 +271,7 @@ impl<T: Real, const N: usize> CompositeLaw<T, N> {
         let rho = e.z - e.x * w_s;
         // back from the columns [c1, c0, cb + c1 + c0] to [c1, c0, cb]:
         // rho_a1 = rho'_0 + rho'_2, rho_a0 = rho'_1 + rho'_2, rho_b0 = rho'_2
-        let k = &self.model_scale;
+        let k = column_scale(&self.model);
         [
             (rho[0] + rho[2]) * k[0],
             (rho[1] + rho[2]) * k[1],
