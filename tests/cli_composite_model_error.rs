@@ -259,11 +259,11 @@ fn learned_floor_and_errors(csv: &str, v_s: f64) -> (f64, f64, Option<[f64; 3]>)
 /// The README's claim on one mismatch case: configs/composite.toml with the controller's b0
 /// 1 % high (4989.4 mm/(V s^2), the plant's 4940: db0 = -49.4), traced every 10th sample.
 /// Without the regressors the law learns the model error as friction: its curve is more than
-/// 100 times the least-squares floor off the friction (measured on every sample: 272 x).
+/// 100 times the least-squares floor off the friction (measured on every sample: 262 x).
 /// With them, the estimated db0 is within 1 % of -49.4 and da1, da0 (both 0) within 0.1, and
-/// the curve is more than 5 times closer to the friction (32 x the floor); with kappa = 10 s,
+/// the curve is more than 5 times closer to the friction (10 x the floor); with kappa = 10 s,
 /// which holds W closer to the data's fit against eq. (20)'s own term, within 5 times the floor
-/// (3.5 x).
+/// (3.6 x).
 #[test]
 fn the_regressors_keep_a_b0_error_out_of_the_learned_curve() {
     let dir = tempfile::tempdir().expect("temp dir");
@@ -272,7 +272,7 @@ fn the_regressors_keep_a_b0_error_out_of_the_learned_curve() {
     let every = ("every = 1 ", "every = 10 ");
     let off_model = (model, "model = { a1 = 202.0, a0 = 248.4, b0 = 4989.4 }");
     let regressors = (RESIDUAL, "residual = \"velocity\"\nmodel_errors = true");
-    let stiff = ("kappa = 0.5 ", "kappa = 10.0 ");
+    let stiff = ("kappa = 2.0 ", "kappa = 10.0 ");
     let run = |name: &str, edits: &[(&str, &str)]| {
         let file = composite_with(d, &format!("{name}.toml"), edits);
         let csv = d.join(format!("{name}.csv"));
