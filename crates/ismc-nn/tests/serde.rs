@@ -138,8 +138,8 @@ fn composite_settings_from_toml() {
     use ismc_nn::{CompositeConfig, CompositeForm, GateShape, ResidualSource};
     let text = r#"
         forgetting = 0.5
-        filter_hz = 50.0
-        kappa = 0.5
+        filter_hz = 500.0
+        kappa = 2.0
         gate_threshold = 1e-4
         trace_floor = 1e-3
         form = { newton = { delta = 1e-3 } }
