@@ -153,7 +153,7 @@ typedef enum IsmcNnStatus {
    * A value computed in `step` was not finite (e.g. with absurd gains): as
    * `ISMC_NN_STATUS_NON_FINITE_INPUT`, with the flag `ISMC_NN_FLAG_FAULT_NUMERIC`.
    */
-  ISMC_NN_STATUS_NUMERIC_FAULT = 6,
+  ISMC_NN_STATUS_NUMERIC_FAULT = 6
 } IsmcNnStatus;
 
 /**
@@ -647,7 +647,7 @@ typedef struct IsmcNn5State {
 
 #ifdef __cplusplus
 extern "C" {
-#endif // __cplusplus
+#endif /* __cplusplus */
 
 /**
  * Fills `settings` with the paper's controller (IV-B): `k1 = 10, k2 = 2000, xi1 = 800,
@@ -785,7 +785,7 @@ enum IsmcNnStatus ismc_nn5_state(const struct IsmcNn5 *controller, struct IsmcNn
 const char *ismc_nn_status_text(int32_t status);
 
 #ifdef __cplusplus
-}  // extern "C"
-#endif  // __cplusplus
+}  /* extern "C" */
+#endif  /* __cplusplus */
 
 #endif  /* ISMC_NN_H */

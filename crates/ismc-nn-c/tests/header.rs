@@ -1,5 +1,7 @@
-//! The checked-in header `include/ismc_nn.h` is what cbindgen makes of this crate now, and it
-//! compiles cleanly as C99 and as C++ with `-Wall -Wextra -Werror -pedantic`.
+//! The checked-in header `include/ismc_nn.h` is what cbindgen makes of this crate now (with the
+//! two edits of [`iso_c90`]), and it compiles cleanly as C89, C99 and C11 and as C++98 and C++17
+//! with `-Wall -Wextra -Werror -pedantic -Wconversion -Wshadow -Wcast-align` (and, in C,
+//! `-Wstrict-prototypes -Wmissing-prototypes`).
 //!
 //! The compilers are gcc and g++: without one, its test says it is skipped and why, unless
 //! `USM_REQUIRE_QEMU=1` (the switch CI sets for every test that needs an outside tool): then it
@@ -16,7 +18,45 @@ fn header_path() -> PathBuf {
     crate_dir().join("include").join("ismc_nn.h")
 }
 
-/// The header as cbindgen generates it from `src/` with `cbindgen.toml`.
+/// cbindgen's C in ISO C90 (and C++98): its `// __cplusplus` comments after `#endif` and
+/// `extern "C"` as `/* */` comments, and no comma after an enum's last enumerator (a C99 and
+/// C++11 addition). Panics if cbindgen wrote neither form, so that a change of its output is
+/// seen here rather than in a C89 project.
+fn iso_c90(header: &str) -> String {
+    assert!(
+        header.contains("// __cplusplus"),
+        "cbindgen no longer writes `// __cplusplus`: see iso_c90 in tests/header.rs"
+    );
+    let lines: Vec<String> = header
+        .lines()
+        .map(|l| match l.split_once("// ") {
+            Some((code, comment)) if code.trim_start().starts_with('#') || code.trim() == "}" => {
+                format!("{code}/* {comment} */")
+            }
+            _ => l.to_string(),
+        })
+        .collect();
+    let mut out = String::with_capacity(header.len());
+    let mut enums = 0;
+    for (i, line) in lines.iter().enumerate() {
+        let closes = lines.get(i + 1).is_some_and(|next| next.starts_with('}'));
+        match line.strip_suffix(',') {
+            Some(last) if closes && line.starts_with("  ") => {
+                out.push_str(last);
+                enums += 1;
+            }
+            _ => out.push_str(line),
+        }
+        out.push('\n');
+    }
+    assert!(
+        enums > 0,
+        "no enum's last enumerator found: see iso_c90 in tests/header.rs"
+    );
+    out
+}
+
+/// The header as cbindgen generates it from `src/` with `cbindgen.toml`, in ISO C90.
 fn generated() -> String {
     let dir = crate_dir();
     let config = cbindgen::Config::from_file(dir.join("cbindgen.toml"))
@@ -28,7 +68,7 @@ fn generated() -> String {
         .unwrap_or_else(|e| panic!("cbindgen cannot generate the header: {e}"));
     let mut bytes = Vec::new();
     bindings.write(&mut bytes);
-    String::from_utf8(bytes).expect("cbindgen writes UTF-8")
+    iso_c90(&String::from_utf8(bytes).expect("cbindgen writes UTF-8"))
 }
 
 #[test]
@@ -89,7 +129,7 @@ fn have(compiler: &str) -> bool {
 }
 
 /// Compiles a translation unit that includes the header and uses every type, with `compiler`
-/// in language `std`.
+/// in language `std`, every warning a firmware project commonly turns on made an error.
 fn compile(compiler: &str, std: &str, ext: &str) {
     if !have(compiler) {
         let why = format!("{compiler} is not installed (Debian: {compiler})");
@@ -136,7 +176,21 @@ int use_header(void) {
     let include = crate_dir().join("include");
     let out = Command::new(compiler)
         .arg(format!("-std={std}"))
-        .args(["-Wall", "-Wextra", "-Werror", "-pedantic", "-c", "-o"])
+        .args([
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            "-pedantic",
+            "-Wconversion",
+            "-Wshadow",
+        ])
+        .args(["-Wcast-align"])
+        .args(if ext == "c" {
+            &["-Wstrict-prototypes", "-Wmissing-prototypes"][..]
+        } else {
+            &[]
+        })
+        .args(["-c", "-o"])
         .arg(dir.join(format!("use_header_{ext}.o")))
         .arg("-I")
         .arg(&include)
@@ -167,6 +221,26 @@ fn header_compiles_as_c99() {
 }
 
 #[test]
+fn header_compiles_as_c89() {
+    compile("gcc", "c89", "c");
+}
+
+#[test]
+fn header_compiles_as_c11() {
+    compile("gcc", "c11", "c");
+}
+
+#[test]
 fn header_compiles_as_cpp() {
     compile("g++", "c++11", "cpp");
+}
+
+#[test]
+fn header_compiles_as_cpp98() {
+    compile("g++", "c++98", "cpp");
+}
+
+#[test]
+fn header_compiles_as_cpp17() {
+    compile("g++", "c++17", "cpp");
 }
