@@ -16,6 +16,7 @@ CARGO ?= cargo
 CARGO_TARGET_DIR ?= $(ROOT)/target
 export CARGO_TARGET_DIR
 INCLUDE := $(ROOT)/crates/ismc-nn-c/include
+HEADER := $(INCLUDE)/ismc_nn.h
 BUILD ?= build
 DEMO_STEPS ?= 50000
 
@@ -35,25 +36,28 @@ comma := ,
 QEMU := qemu-system-arm -cpu cortex-m4 -machine mps2-an386 -nographic \
 	-semihosting-config enable=on,target=native
 
-.PHONY: test qemu size no-panic lib-host lib-m4 clean
+.PHONY: test qemu size no-panic lib-host lib-m4 clean FORCE
 
-# cargo decides whether the libraries are up to date.
-lib-host:
+# cargo decides whether the libraries are up to date: it is asked every time (FORCE), and what
+# links a library is remade only if cargo rewrote it.
+lib-host: $(HOST_LIB)
+lib-m4: $(M4_LIB)
+$(HOST_LIB): FORCE
 	cd $(ROOT) && $(CARGO) build -p ismc-nn-c --release
-lib-m4:
+$(M4_LIB): FORCE
 	cd $(ROOT) && CARGO_TARGET_THUMBV7EM_NONE_EABIHF_RUSTFLAGS=-Ctarget-cpu=cortex-m4 \
 		$(CARGO) build -p ismc-nn-c --release --target thumbv7em-none-eabihf
 
 $(BUILD):
 	mkdir -p $(BUILD)
 
-$(BUILD)/test_host: test_host.c demo_loop.c demo_loop.h lib-host | $(BUILD)
+$(BUILD)/test_host: test_host.c demo_loop.c demo_loop.h $(HEADER) $(HOST_LIB) | $(BUILD)
 	$(HOST_CC) $(CFLAGS) -o $@ test_host.c demo_loop.c $(HOST_LIB) $(HOST_LIBS)
 
 test: $(BUILD)/test_host
 	$(BUILD)/test_host
 
-$(BUILD)/c-demo-$(DEMO_STEPS).elf: main_m4.c startup_m4.c demo_loop.c demo_loop.h mps2-an386.ld lib-m4 | $(BUILD)
+$(BUILD)/c-demo-$(DEMO_STEPS).elf: main_m4.c startup_m4.c demo_loop.c demo_loop.h $(HEADER) mps2-an386.ld $(M4_LIB) | $(BUILD)
 	$(M4_CC) $(CFLAGS) $(M4_CFLAGS) -DDEMO_STEPS=$(DEMO_STEPS)u -o $@ \
 		main_m4.c demo_loop.c startup_m4.c $(M4_LDFLAGS) $(M4_LIB) -lm
 
@@ -70,7 +74,7 @@ ENTRY_POINTS := ismc_nn3_default_settings ismc_nn3_init ismc_nn3_step ismc_nn3_r
 	ismc_nn3_state ismc_nn5_default_settings ismc_nn5_init ismc_nn5_step ismc_nn5_reset \
 	ismc_nn5_state ismc_nn_status_text
 
-$(BUILD)/all-entry-points.elf: main_m4.c startup_m4.c demo_loop.c demo_loop.h mps2-an386.ld lib-m4 | $(BUILD)
+$(BUILD)/all-entry-points.elf: main_m4.c startup_m4.c demo_loop.c demo_loop.h $(HEADER) mps2-an386.ld $(M4_LIB) | $(BUILD)
 	$(M4_CC) $(CFLAGS) $(M4_CFLAGS) -o $@ main_m4.c demo_loop.c startup_m4.c $(M4_LDFLAGS) \
 		$(addprefix -Wl$(comma)--require-defined=,$(ENTRY_POINTS)) $(M4_LIB) -lm
 

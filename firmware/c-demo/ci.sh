@@ -45,6 +45,17 @@ fi
 make size
 make no-panic
 
+step "c-demo: a second make rebuilds nothing (cargo is asked; nothing is compiled or linked)"
+stamp=$(mktemp)
+make test qemu no-panic >/dev/null
+remade=$(find build -type f -newer "$stamp")
+rm -f "$stamp"
+if [[ -n $remade ]]; then
+    echo "c-demo: a second make rebuilt what was up to date:" >&2
+    echo "$remade" >&2
+    exit 1
+fi
+
 step "c-demo: the Rust firmware (firmware/m4-demo) under QEMU"
 (cd ../m4-demo && timeout 300 cargo run --release) 2>&1 | tee "$rust_log"
 
