@@ -66,7 +66,14 @@ target_dir=${CARGO_TARGET_DIR:-$(cd ../.. && pwd)/target}
 cmake -S examples/cmake -B "$examples_dir/cmake" -DCMAKE_TOOLCHAIN_FILE=arm-none-eabi.cmake \
     -DISMC_NN_TARGET_DIR="$target_dir" >/dev/null
 cmake --build "$examples_dir/cmake"
-make -C examples/make ISMC_NN_TARGET_DIR="$target_dir" app.elf
+make -C examples/make ISMC_NN_TARGET_DIR="$target_dir"
+stamp=$(mktemp)
+make -C examples/make ISMC_NN_TARGET_DIR="$target_dir" >/dev/null
+if [[ examples/make/app.elf -nt $stamp ]]; then
+    echo "c-demo: a second make of examples/make linked app.elf again, though it was up to date" >&2
+    exit 1
+fi
+rm -f "$stamp"
 mv examples/make/app.elf "$examples_dir/make-app.elf"
 for elf in "$examples_dir/cmake/app.elf" "$examples_dir/make-app.elf"; do
     # eq. (22) at the first sample from rest, x_d' = 2 pi mm/s: 34000 pi / 49400 V

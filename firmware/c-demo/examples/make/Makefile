@@ -13,8 +13,13 @@ ISMC_NN_LIB := $(ISMC_NN_TARGET_DIR)/thumbv7em-none-eabihf/release/libismc_nn_c.
 CFLAGS += -I$(ISMC_NN_ROOT)/crates/ismc-nn-c/include
 LDLIBS += $(ISMC_NN_LIB) -lm
 
-.PHONY: ismc_nn
-ismc_nn:
+app.elf: ../app.c $(DEMO)/startup_m4.c $(ISMC_NN_LIB)
+	$(CC) $(CFLAGS) -o $@ ../app.c $(DEMO)/startup_m4.c $(LDFLAGS) $(LDLIBS)
+
+# cargo decides whether the library is up to date: asked every time (FORCE), it rewrites the
+# file only when a source changed, and only then is app.elf linked again
+.PHONY: FORCE
+$(ISMC_NN_LIB): FORCE
 	cd $(ISMC_NN_ROOT) && CARGO_TARGET_THUMBV7EM_NONE_EABIHF_RUSTFLAGS=-Ctarget-cpu=cortex-m4 \
 		cargo build -p ismc-nn-c --release --target thumbv7em-none-eabihf \
 		--target-dir $(abspath $(ISMC_NN_TARGET_DIR))
@@ -23,9 +28,6 @@ ismc_nn:
 CFLAGS += $(ARCH) -std=c99 -O2 -Wall -Wextra -Werror -pedantic
 LDFLAGS += $(ARCH) --specs=rdimon.specs -nostartfiles -T $(DEMO)/mps2-an386.ld \
 	-Wl,--gc-sections -Wl,--no-warn-execstack
-
-app.elf: ../app.c $(DEMO)/startup_m4.c ismc_nn
-	$(CC) $(CFLAGS) -o $@ ../app.c $(DEMO)/startup_m4.c $(LDFLAGS) $(LDLIBS)
 
 .PHONY: clean
 clean:
