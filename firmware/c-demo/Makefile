@@ -30,8 +30,10 @@ HOST_CC ?= gcc
 HOST_LIBS := -lpthread -ldl -lm
 M4_CC ?= arm-none-eabi-gcc
 M4_ARCH := -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
-M4_CFLAGS := $(M4_ARCH) -ffunction-sections -fdata-sections
-M4_LDFLAGS := $(M4_ARCH) --specs=rdimon.specs -nostartfiles -T mps2-an386.ld -Wl,--gc-sections -Wl,--no-warn-execstack
+# More flags for the firmware's compile and link, e.g. M4_EXTRA=-flto (with BUILD=build/lto).
+M4_EXTRA ?=
+M4_CFLAGS := $(M4_ARCH) -ffunction-sections -fdata-sections $(M4_EXTRA)
+M4_LDFLAGS := $(M4_ARCH) $(M4_EXTRA) --specs=rdimon.specs -nostartfiles -T mps2-an386.ld -Wl,--gc-sections -Wl,--no-warn-execstack
 comma := ,
 QEMU := qemu-system-arm -cpu cortex-m4 -machine mps2-an386 -nographic \
 	-semihosting-config enable=on,target=native

@@ -45,6 +45,10 @@ fi
 make size
 make no-panic
 
+step "c-demo: the C firmware with link-time optimisation (make qemu M4_EXTRA=-flto)"
+lto_log=$(mktemp)
+make qemu M4_EXTRA=-flto BUILD=build/lto 2>&1 | tee "$lto_log"
+
 step "c-demo: a second make rebuilds nothing (cargo is asked; nothing is compiled or linked)"
 stamp=$(mktemp)
 make test qemu no-panic >/dev/null
@@ -61,7 +65,7 @@ step "c-demo: the Rust firmware (firmware/m4-demo) under QEMU"
 
 step "c-demo: the README's CMake and Makefile projects (examples/), built and run under QEMU"
 examples_dir=$(mktemp -d)
-trap 'rm -f "$host_log" "$qemu_log" "$rust_log"; rm -rf "$examples_dir"' EXIT
+trap 'rm -f "$host_log" "$qemu_log" "$rust_log" "$lto_log"; rm -rf "$examples_dir"' EXIT
 target_dir=${CARGO_TARGET_DIR:-$(cd ../.. && pwd)/target}
 cmake -S examples/cmake -B "$examples_dir/cmake" -DCMAKE_TOOLCHAIN_FILE=arm-none-eabi.cmake \
     -DISMC_NN_TARGET_DIR="$target_dir" >/dev/null
@@ -86,9 +90,11 @@ done
 line() { grep -E '^result: ' "$1" | tail -n 1; }
 host=$(line "$host_log")
 qemu=$(line "$qemu_log")
+lto=$(line "$lto_log")
 rust=$(line "$rust_log")
-printf '\nhost C loop:      %s\nC firmware:       %s\nRust firmware:    %s\n' "$host" "$qemu" "$rust"
-if [[ -z $qemu || -z $rust || $qemu != "$rust" || $host != "$rust" ]]; then
+printf '\nhost C loop:      %s\nC firmware:       %s\nC firmware, LTO:  %s\nRust firmware:    %s\n' \
+    "$host" "$qemu" "$lto" "$rust"
+if [[ -z $qemu || -z $rust || $qemu != "$rust" || $host != "$rust" || $lto != "$rust" ]]; then
     echo "c-demo: the result lines differ (or one is missing)" >&2
     exit 1
 fi

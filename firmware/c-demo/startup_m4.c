@@ -20,11 +20,13 @@ static void semihosting_write0(const char *s) {
 }
 
 /* newlib's exit runs __libc_fini_array, which calls _fini; crti.o (left out with the C
- * run-time start-up files) would give it. No constructors or destructors here. */
+ * run-time start-up files) would give it. No constructors or destructors here. `used`: only
+ * newlib refers to them, which link-time optimisation (-flto) does not see, so without it
+ * they would be dropped before newlib is linked ("undefined reference to `_fini'"). */
 void _init(void);
 void _fini(void);
-void _init(void) {}
-void _fini(void) {}
+__attribute__((used)) void _init(void) {}
+__attribute__((used)) void _fini(void) {}
 
 void Reset_Handler(void) {
     uint32_t *src = &_sidata, *dst = &_sdata;
