@@ -2,7 +2,7 @@
 # CI for firmware/c-demo: the C API's host test (make test), the C firmware under QEMU
 # (make qemu), and the check that the C firmware's result line, the host C loop's and the Rust
 # firmware's (firmware/m4-demo under QEMU) are one and the same line.
-# Installs what it needs (gcc, g++ for the header's C++ test, the ARM cross gcc and newlib,
+# Installs what it needs (gcc, g++ and clang for the header's tests, the ARM cross gcc and newlib,
 # QEMU, the thumbv7em-none-eabihf target).
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -14,6 +14,7 @@ step "c-demo: tools"
 missing=()
 command -v gcc >/dev/null || missing+=(gcc)
 command -v g++ >/dev/null || missing+=(g++)
+command -v clang >/dev/null || missing+=(clang)
 command -v make >/dev/null || missing+=(make)
 command -v cmake >/dev/null || missing+=(cmake)
 command -v arm-none-eabi-gcc >/dev/null || missing+=(gcc-arm-none-eabi)

@@ -780,9 +780,10 @@ enum IsmcNnStatus ismc_nn5_state(const struct IsmcNn5 *controller, struct IsmcNn
 
 /**
  * What a status code means, as a static NUL-terminated string ("unknown status" for a value
- * that is none of `IsmcNnStatus`).
+ * that is none of `IsmcNnStatus`). Unsigned, as C compilers make an enum without negative
+ * values: an `IsmcNnStatus` passes without a signedness conversion (clang's `-Wconversion`).
  */
-const char *ismc_nn_status_text(int32_t status);
+const char *ismc_nn_status_text(uint32_t status);
 
 #ifdef __cplusplus
 }  /* extern "C" */

@@ -349,9 +349,10 @@ pub unsafe extern "C" fn ismc_nn5_state(
 }
 
 /// What a status code means, as a static NUL-terminated string ("unknown status" for a value
-/// that is none of `IsmcNnStatus`).
+/// that is none of `IsmcNnStatus`). Unsigned, as C compilers make an enum without negative
+/// values: an `IsmcNnStatus` passes without a signedness conversion (clang's `-Wconversion`).
 #[unsafe(no_mangle)]
-pub extern "C" fn ismc_nn_status_text(status: i32) -> *const c_char {
+pub extern "C" fn ismc_nn_status_text(status: u32) -> *const c_char {
     let text: &'static str = match status {
         0 => IsmcNnStatus::Ok.text(),
         1 => IsmcNnStatus::NullPointer.text(),

@@ -272,8 +272,11 @@ fn null_and_misaligned_pointers_are_refused() {
         text.to_str(),
         Ok("a pointer argument is not aligned for its type")
     );
-    let text = unsafe { CStr::from_ptr(ismc_nn_status_text(99)) };
-    assert_eq!(text.to_str(), Ok("unknown status"));
+    // 7 is the first code past the enum; u32::MAX is what C's -1 becomes
+    for code in [7, 99, 1 << 31, u32::MAX] {
+        let text = unsafe { CStr::from_ptr(ismc_nn_status_text(code)) };
+        assert_eq!(text.to_str(), Ok("unknown status"), "{code}");
+    }
 }
 
 #[test]

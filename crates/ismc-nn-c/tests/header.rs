@@ -1,9 +1,9 @@
 //! The checked-in header `include/ismc_nn.h` is what cbindgen makes of this crate now (with the
 //! two edits of [`iso_c90`]), and it compiles cleanly as C89, C99 and C11 and as C++98 and C++17
-//! with `-Wall -Wextra -Werror -pedantic -Wconversion -Wshadow -Wcast-align` (and, in C,
-//! `-Wstrict-prototypes -Wmissing-prototypes`).
+//! with `-Wall -Wextra -Werror -pedantic -Wconversion -Wshadow -Wcast-align -Wsign-conversion`
+//! (and, in C, `-Wstrict-prototypes -Wmissing-prototypes`), by gcc and by clang.
 //!
-//! The compilers are gcc and g++: without one, its test says it is skipped and why, unless
+//! The compilers are gcc, g++, clang and clang++: without one, its test says it is skipped and why, unless
 //! `USM_REQUIRE_QEMU=1` (the switch CI sets for every test that needs an outside tool): then it
 //! fails.
 
@@ -132,7 +132,12 @@ fn have(compiler: &str) -> bool {
 /// in language `std`, every warning a firmware project commonly turns on made an error.
 fn compile(compiler: &str, std: &str, ext: &str) {
     if !have(compiler) {
-        let why = format!("{compiler} is not installed (Debian: {compiler})");
+        let package = if compiler.starts_with("clang") {
+            "clang"
+        } else {
+            compiler
+        };
+        let why = format!("{compiler} is not installed (Debian: {package})");
         assert!(!required(), "USM_REQUIRE_QEMU=1 but {why}");
         println!("skipped: {why}");
         return;
@@ -153,12 +158,15 @@ int use_header(void) {
     IsmcNn3State t3;
     IsmcNn5State t5;
     char message[128];
+    IsmcNnStatus status;
     int bad = 0;
     bad |= sizeof c3 != ISMC_NN3_SIZE;
     bad |= sizeof c5 != ISMC_NN5_SIZE;
     bad |= ismc_nn3_default_settings(&s3) != ISMC_NN_STATUS_OK;
     bad |= ismc_nn5_default_settings(&s5) != ISMC_NN_STATUS_OK;
-    bad |= ismc_nn3_init(&c3, &s3, message, sizeof message) != ISMC_NN_STATUS_OK;
+    status = ismc_nn3_init(&c3, &s3, message, sizeof message);
+    bad |= status != ISMC_NN_STATUS_OK;
+    bad |= ismc_nn_status_text(status)[0] == '\0';
     bad |= ismc_nn5_init(&c5, &s5, NULL, 0) != ISMC_NN_STATUS_OK;
     bad |= ismc_nn3_step(&c3, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, &o3) != ISMC_NN_STATUS_OK;
     bad |= ismc_nn5_step(&c5, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, &o5) != ISMC_NN_STATUS_OK;
@@ -184,7 +192,7 @@ int use_header(void) {
             "-Wconversion",
             "-Wshadow",
         ])
-        .args(["-Wcast-align"])
+        .args(["-Wcast-align", "-Wsign-conversion"])
         .args(if ext == "c" {
             &["-Wstrict-prototypes", "-Wmissing-prototypes"][..]
         } else {
@@ -218,6 +226,19 @@ fn tempfile_dir() -> PathBuf {
 #[test]
 fn header_compiles_as_c99() {
     compile("gcc", "c99", "c");
+}
+
+/// clang's `-Wconversion` includes `-Wsign-conversion`, and a C enum without negative values
+/// is `unsigned int` to it: a status passed on as it came (`IsmcNnStatus status = ...;
+/// ismc_nn_status_text(status)`) must not be a signedness change.
+#[test]
+fn header_compiles_with_clang_as_c99() {
+    compile("clang", "c99", "c");
+}
+
+#[test]
+fn header_compiles_with_clang_as_cpp17() {
+    compile("clang++", "c++17", "cpp");
 }
 
 #[test]
