@@ -98,7 +98,10 @@ pub const ISMC_NN5_WORDS: usize = 93;
 /// The storage of a 3-node controller: opaque, `ISMC_NN3_SIZE` bytes aligned to
 /// `ISMC_NN3_ALIGN`. Declare one (a `static` is zeroed, which reads as not initialised) and
 /// pass its address to `ismc_nn3_init`; nothing else may write to it. One controller per
-/// storage, stepped from one context at a time.
+/// storage, stepped from one context at a time. A byte copy of an initialised storage
+/// (`memcpy`, or `=` between two `IsmcNn3`) is a second controller in the same state,
+/// independent of the first: to save the learned state and restore it, for example. `init`
+/// again replaces the controller; `reset` restarts it with the same settings.
 #[repr(C)]
 pub struct IsmcNn3 {
     /// Opaque: only the library reads or writes it.

@@ -479,3 +479,67 @@ fn hostile_numbers_never_panic() {
     }
     assert!(built > 50, "only {built} of the hostile settings built");
 }
+
+/// The header says a byte copy of an initialised storage is a second, independent controller
+/// in the same state: the copy and the original, stepped alike, give bit-equal outputs, and a
+/// step or a reset of one leaves the other as it was. A reset mid-run gives the outputs of a
+/// controller just initialised.
+#[test]
+fn a_copied_storage_is_an_independent_controller_and_reset_restarts_it() {
+    let s = defaults3();
+    let input = |k: u32| {
+        let t = k as f32 * 1e-4;
+        let w = std::f32::consts::TAU;
+        // the reference of Fig. 4 and a measurement 1 um behind it
+        let x_d = (w * t).sin();
+        let v_d = w * (w * t).cos();
+        (x_d, v_d, -w * w * x_d, x_d - 1e-3, v_d * 0.99)
+    };
+    let step = |c: &mut IsmcNn3, k: u32| {
+        let (x_d, v_d, a_d, x, v) = input(k);
+        let mut out = IsmcNn3Output::default();
+        let st = unsafe { ismc_nn3_step(c, x_d, v_d, a_d, x, v, &mut out) };
+        assert_eq!(st, IsmcNnStatus::Ok, "sample {k}");
+        out
+    };
+    let state = |c: &IsmcNn3| {
+        let mut view = IsmcNn3State::default();
+        assert_eq!(unsafe { ismc_nn3_state(c, &mut view) }, IsmcNnStatus::Ok);
+        view
+    };
+    let mut original = zeroed3();
+    assert_eq!(init3(&mut original, &s).0, IsmcNnStatus::Ok);
+    for k in 0..500 {
+        step(&mut original, k);
+    }
+    let mut copy = zeroed3();
+    // what C's memcpy(&copy, &original, sizeof copy) does
+    unsafe { std::ptr::copy_nonoverlapping(&*original, &mut *copy, 1) };
+    assert_eq!(state(&copy), state(&original));
+    assert_ne!(state(&original).w, [0.0; 3], "the weights have learned");
+    for k in 500..1000 {
+        let (a, b) = (step(&mut original, k), step(&mut copy, k));
+        assert_eq!(format!("{a:?}"), format!("{b:?}"), "sample {k}");
+    }
+    // independent: stepping the copy alone does not move the original
+    let before = state(&original);
+    for k in 1000..1100 {
+        step(&mut copy, k);
+    }
+    assert_eq!(state(&original), before);
+    assert_ne!(state(&copy), before);
+    // reset mid-run: the next samples are those of a fresh controller, the copy untouched
+    let copied = state(&copy);
+    assert_eq!(unsafe { ismc_nn3_reset(&mut *original) }, IsmcNnStatus::Ok);
+    assert_eq!(state(&copy), copied);
+    let mut fresh = zeroed3();
+    assert_eq!(init3(&mut fresh, &s).0, IsmcNnStatus::Ok);
+    for k in 0..300 {
+        let (a, b) = (step(&mut original, k), step(&mut fresh, k));
+        assert_eq!(
+            format!("{a:?}"),
+            format!("{b:?}"),
+            "sample {k} after the reset"
+        );
+    }
+}
