@@ -23,8 +23,12 @@
 //!
 //! void control_tick(float x_d, float v_d, float a_d, float x, float v) {  /* every Ts */
 //!     IsmcNn3Output out;
-//!     ismc_nn3_step(&controller, x_d, v_d, a_d, x, v, &out);
-//!     drive_volts(out.u);               /* always finite, inside the limits */
+//!     IsmcNnStatus status = ismc_nn3_step(&controller, x_d, v_d, a_d, x, v, &out);
+//!     if (status == ISMC_NN_STATUS_OK || status == ISMC_NN_STATUS_NON_FINITE_INPUT ||
+//!         status == ISMC_NN_STATUS_NUMERIC_FAULT)
+//!         drive_volts(out.u);           /* always finite, inside the limits */
+//!     else
+//!         drive_volts(0.0f);            /* no controller: `out` was not written */
 //! }
 //! ```
 //!
