@@ -206,8 +206,9 @@ pub unsafe extern "C" fn ismc_nn3_default_settings(settings: *mut IsmcNn3Setting
 /// bad one this returns `ISMC_NN_STATUS_BAD_SETTINGS`, leaves `controller` as it was, and
 /// writes into `message` what is wrong, e.g. "`k1` = -1: must be > 0" or
 /// "`l[2]` = NaN: must be a finite number". `message` (may be NULL) receives at most
-/// `message_size` bytes, NUL-terminated (cut to fit; 128 bytes hold every message); "ok" on
-/// success, the status's text on a bad pointer.
+/// `message_size` bytes, NUL-terminated (cut to fit; 128 bytes hold every message; nothing is
+/// written for a size of 0); "ok" on success, the status's text on a bad pointer. The messages
+/// are ASCII: a cut one is still a valid string in any encoding.
 ///
 /// Returns `ISMC_NN_STATUS_NULL_POINTER` / `ISMC_NN_STATUS_MISALIGNED` for a bad `controller`
 /// or `settings`.

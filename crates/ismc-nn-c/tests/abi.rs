@@ -543,3 +543,37 @@ fn a_copied_storage_is_an_independent_controller_and_reset_restarts_it() {
         );
     }
 }
+
+/// `init`'s message at every buffer size: nothing written for 0 bytes (or a NULL buffer of any
+/// size), else a NUL-terminated prefix of the whole message within the `message_size` bytes,
+/// nothing after them; the messages are ASCII, so a cut one is still valid UTF-8.
+#[test]
+fn messages_are_cut_to_any_buffer_size() {
+    let mut s = defaults3();
+    s.lambda[1] = 1e5; // the longest kind of message: the bound of ts * lambda
+    let mut c = zeroed3();
+    let (status, whole) = init3(&mut c, &s);
+    assert_eq!(status, IsmcNnStatus::BadSettings);
+    assert!(
+        whole.starts_with("`lambda[1]` = 100000: is too fast"),
+        "{whole}"
+    );
+    assert!(whole.is_ascii() && whole.len() > 90, "{whole}");
+    for size in 0..=whole.len() + 2 {
+        let mut m = [0x55u8; 160];
+        let st = unsafe { ismc_nn3_init(&mut *c, &s, m.as_mut_ptr().cast(), size) };
+        assert_eq!(st, IsmcNnStatus::BadSettings);
+        assert!(
+            m[size..].iter().all(|&b| b == 0x55),
+            "written past {size} bytes"
+        );
+        if size == 0 {
+            continue;
+        }
+        let text = CStr::from_bytes_until_nul(&m[..size]).expect("a NUL within the buffer");
+        let text = text.to_str().expect("UTF-8");
+        assert_eq!(text, &whole[..whole.len().min(size - 1)], "{size} bytes");
+    }
+    let st = unsafe { ismc_nn3_init(&mut *c, &s, std::ptr::null_mut(), 100) };
+    assert_eq!(st, IsmcNnStatus::BadSettings);
+}
