@@ -41,6 +41,26 @@ unsafe fn inner<'a, S, const N: usize>(storage: *mut S) -> Result<&'a mut Inner<
     Ok(unsafe { &mut *p })
 }
 
+/// The controller in `storage`, only to read it: as [`inner`], without a mutable reference
+/// (`state` takes a `const` pointer, which may point to read-only memory).
+///
+/// # Safety
+/// `storage`, if non-null and aligned, points to `size_of::<S>()` readable bytes that nothing
+/// writes during the call.
+unsafe fn inner_ref<'a, S, const N: usize>(
+    storage: *const S,
+) -> Result<&'a Inner<N>, IsmcNnStatus> {
+    let p = storage.cast::<Inner<N>>();
+    check(p)?;
+    // SAFETY: as in `inner`: non-null, aligned, the caller's storage; the marker read alone.
+    let marker = unsafe { p.cast::<u32>().read() };
+    if marker != magic(N) {
+        return Err(IsmcNnStatus::NotInitialised);
+    }
+    // SAFETY: the marker is written only by `init`, after it has written a whole Inner<N>.
+    Ok(unsafe { &*p })
+}
+
 fn status_of(code: Result<IsmcNnStatus, IsmcNnStatus>) -> IsmcNnStatus {
     match code {
         Ok(s) | Err(s) => s,
@@ -174,8 +194,8 @@ unsafe fn state<St, V: StateView<N>, const N: usize>(
     if let Err(s) = check(out.cast_const()) {
         return s;
     }
-    // SAFETY: the caller's storage (see `inner`); only read here.
-    match unsafe { inner::<St, N>(storage.cast_mut()) } {
+    // SAFETY: the caller's storage (see `inner_ref`); only read here.
+    match unsafe { inner_ref::<St, N>(storage) } {
         Ok(inner) => {
             // SAFETY: checked non-null and aligned; the caller's struct, only written.
             unsafe { out.write(V::from_state(&inner.state)) };

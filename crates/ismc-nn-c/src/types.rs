@@ -96,8 +96,10 @@ pub const ISMC_NN3_WORDS: usize = 81;
 pub const ISMC_NN5_WORDS: usize = 93;
 
 /// The storage of a 3-node controller: opaque, `ISMC_NN3_SIZE` bytes aligned to
-/// `ISMC_NN3_ALIGN`. Declare one (a `static` is zeroed, which reads as not initialised) and
-/// pass its address to `ismc_nn3_init`; nothing else may write to it. One controller per
+/// `ISMC_NN3_ALIGN`. Declare one (a `static` is zeroed, which reads as not initialised; an
+/// automatic one holds what the stack held, which the library cannot tell from a controller
+/// with certainty: init it before any other call) and pass its address to `ismc_nn3_init`;
+/// nothing else may write to it. One controller per
 /// storage, stepped from one context at a time. A byte copy of an initialised storage
 /// (`memcpy`, or `=` between two `IsmcNn3`) is a second controller in the same state,
 /// independent of the first: to save the learned state and restore it, for example. `init`
