@@ -117,7 +117,8 @@
 #define ISMC_NN5_WORDS 93
 
 /**
- * What an entry point returns. Every function of this library returns one, and never panics.
+ * What an entry point returns: every function of this library but `ismc_nn_status_text` (a
+ * string) returns one; none panics.
  */
 typedef enum IsmcNnStatus {
   /**

@@ -7,7 +7,8 @@ use ismc_nn::{
 
 use crate::message::MessageBuf;
 
-/// What an entry point returns. Every function of this library returns one, and never panics.
+/// What an entry point returns: every function of this library but `ismc_nn_status_text` (a
+/// string) returns one; none panics.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum IsmcNnStatus {
