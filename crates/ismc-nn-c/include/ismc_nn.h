@@ -117,7 +117,8 @@
 #define ISMC_NN5_WORDS 93
 
 /**
- * What an entry point returns. Every function of this library returns one, and never panics.
+ * What an entry point returns: every function of this library but `ismc_nn_status_text` (a
+ * string) returns one; none panics.
  */
 typedef enum IsmcNnStatus {
   /**
@@ -153,7 +154,7 @@ typedef enum IsmcNnStatus {
    * A value computed in `step` was not finite (e.g. with absurd gains): as
    * `ISMC_NN_STATUS_NON_FINITE_INPUT`, with the flag `ISMC_NN_FLAG_FAULT_NUMERIC`.
    */
-  ISMC_NN_STATUS_NUMERIC_FAULT = 6,
+  ISMC_NN_STATUS_NUMERIC_FAULT = 6
 } IsmcNnStatus;
 
 /**
@@ -285,9 +286,14 @@ typedef struct IsmcNn3Settings {
 
 /**
  * The storage of a 3-node controller: opaque, `ISMC_NN3_SIZE` bytes aligned to
- * `ISMC_NN3_ALIGN`. Declare one (a `static` is zeroed, which reads as not initialised) and
- * pass its address to `ismc_nn3_init`; nothing else may write to it. One controller per
- * storage, stepped from one context at a time.
+ * `ISMC_NN3_ALIGN`. Declare one (a `static` is zeroed, which reads as not initialised; an
+ * automatic one holds what the stack held, which the library cannot tell from a controller
+ * with certainty: init it before any other call) and pass its address to `ismc_nn3_init`;
+ * nothing else may write to it. One controller per
+ * storage, stepped from one context at a time. A byte copy of an initialised storage
+ * (`memcpy`, or `=` between two `IsmcNn3`) is a second controller in the same state,
+ * independent of the first: to save the learned state and restore it, for example. `init`
+ * again replaces the controller; `reset` restarts it with the same settings.
  */
 typedef struct IsmcNn3 {
   /**
@@ -647,7 +653,7 @@ typedef struct IsmcNn5State {
 
 #ifdef __cplusplus
 extern "C" {
-#endif // __cplusplus
+#endif /* __cplusplus */
 
 /**
  * Fills `settings` with the paper's controller (IV-B): `k1 = 10, k2 = 2000, xi1 = 800,
@@ -669,8 +675,9 @@ enum IsmcNnStatus ismc_nn3_default_settings(struct IsmcNn3Settings *settings);
  * bad one this returns `ISMC_NN_STATUS_BAD_SETTINGS`, leaves `controller` as it was, and
  * writes into `message` what is wrong, e.g. "`k1` = -1: must be > 0" or
  * "`l[2]` = NaN: must be a finite number". `message` (may be NULL) receives at most
- * `message_size` bytes, NUL-terminated (cut to fit; 128 bytes hold every message); "ok" on
- * success, the status's text on a bad pointer.
+ * `message_size` bytes, NUL-terminated (cut to fit; 128 bytes hold every message; nothing is
+ * written for a size of 0); "ok" on success, the status's text on a bad pointer. The messages
+ * are ASCII: a cut one is still a valid string in any encoding.
  *
  * Returns `ISMC_NN_STATUS_NULL_POINTER` / `ISMC_NN_STATUS_MISALIGNED` for a bad `controller`
  * or `settings`.
@@ -780,12 +787,13 @@ enum IsmcNnStatus ismc_nn5_state(const struct IsmcNn5 *controller, struct IsmcNn
 
 /**
  * What a status code means, as a static NUL-terminated string ("unknown status" for a value
- * that is none of `IsmcNnStatus`).
+ * that is none of `IsmcNnStatus`). Unsigned, as C compilers make an enum without negative
+ * values: an `IsmcNnStatus` passes without a signedness conversion (clang's `-Wconversion`).
  */
-const char *ismc_nn_status_text(int32_t status);
+const char *ismc_nn_status_text(uint32_t status);
 
 #ifdef __cplusplus
-}  // extern "C"
-#endif  // __cplusplus
+}  /* extern "C" */
+#endif  /* __cplusplus */
 
 #endif  /* ISMC_NN_H */

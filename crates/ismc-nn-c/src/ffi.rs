@@ -41,6 +41,26 @@ unsafe fn inner<'a, S, const N: usize>(storage: *mut S) -> Result<&'a mut Inner<
     Ok(unsafe { &mut *p })
 }
 
+/// The controller in `storage`, only to read it: as [`inner`], without a mutable reference
+/// (`state` takes a `const` pointer, which may point to read-only memory).
+///
+/// # Safety
+/// `storage`, if non-null and aligned, points to `size_of::<S>()` readable bytes that nothing
+/// writes during the call.
+unsafe fn inner_ref<'a, S, const N: usize>(
+    storage: *const S,
+) -> Result<&'a Inner<N>, IsmcNnStatus> {
+    let p = storage.cast::<Inner<N>>();
+    check(p)?;
+    // SAFETY: as in `inner`: non-null, aligned, the caller's storage; the marker read alone.
+    let marker = unsafe { p.cast::<u32>().read() };
+    if marker != magic(N) {
+        return Err(IsmcNnStatus::NotInitialised);
+    }
+    // SAFETY: the marker is written only by `init`, after it has written a whole Inner<N>.
+    Ok(unsafe { &*p })
+}
+
 fn status_of(code: Result<IsmcNnStatus, IsmcNnStatus>) -> IsmcNnStatus {
     match code {
         Ok(s) | Err(s) => s,
@@ -174,8 +194,8 @@ unsafe fn state<St, V: StateView<N>, const N: usize>(
     if let Err(s) = check(out.cast_const()) {
         return s;
     }
-    // SAFETY: the caller's storage (see `inner`); only read here.
-    match unsafe { inner::<St, N>(storage.cast_mut()) } {
+    // SAFETY: the caller's storage (see `inner_ref`); only read here.
+    match unsafe { inner_ref::<St, N>(storage) } {
         Ok(inner) => {
             // SAFETY: checked non-null and aligned; the caller's struct, only written.
             unsafe { out.write(V::from_state(&inner.state)) };
@@ -206,8 +226,9 @@ pub unsafe extern "C" fn ismc_nn3_default_settings(settings: *mut IsmcNn3Setting
 /// bad one this returns `ISMC_NN_STATUS_BAD_SETTINGS`, leaves `controller` as it was, and
 /// writes into `message` what is wrong, e.g. "`k1` = -1: must be > 0" or
 /// "`l[2]` = NaN: must be a finite number". `message` (may be NULL) receives at most
-/// `message_size` bytes, NUL-terminated (cut to fit; 128 bytes hold every message); "ok" on
-/// success, the status's text on a bad pointer.
+/// `message_size` bytes, NUL-terminated (cut to fit; 128 bytes hold every message; nothing is
+/// written for a size of 0); "ok" on success, the status's text on a bad pointer. The messages
+/// are ASCII: a cut one is still a valid string in any encoding.
 ///
 /// Returns `ISMC_NN_STATUS_NULL_POINTER` / `ISMC_NN_STATUS_MISALIGNED` for a bad `controller`
 /// or `settings`.
@@ -349,9 +370,10 @@ pub unsafe extern "C" fn ismc_nn5_state(
 }
 
 /// What a status code means, as a static NUL-terminated string ("unknown status" for a value
-/// that is none of `IsmcNnStatus`).
+/// that is none of `IsmcNnStatus`). Unsigned, as C compilers make an enum without negative
+/// values: an `IsmcNnStatus` passes without a signedness conversion (clang's `-Wconversion`).
 #[unsafe(no_mangle)]
-pub extern "C" fn ismc_nn_status_text(status: i32) -> *const c_char {
+pub extern "C" fn ismc_nn_status_text(status: u32) -> *const c_char {
     let text: &'static str = match status {
         0 => IsmcNnStatus::Ok.text(),
         1 => IsmcNnStatus::NullPointer.text(),

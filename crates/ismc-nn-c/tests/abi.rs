@@ -272,8 +272,11 @@ fn null_and_misaligned_pointers_are_refused() {
         text.to_str(),
         Ok("a pointer argument is not aligned for its type")
     );
-    let text = unsafe { CStr::from_ptr(ismc_nn_status_text(99)) };
-    assert_eq!(text.to_str(), Ok("unknown status"));
+    // 7 is the first code past the enum; u32::MAX is what C's -1 becomes
+    for code in [7, 99, 1 << 31, u32::MAX] {
+        let text = unsafe { CStr::from_ptr(ismc_nn_status_text(code)) };
+        assert_eq!(text.to_str(), Ok("unknown status"), "{code}");
+    }
 }
 
 #[test]
@@ -475,4 +478,102 @@ fn hostile_numbers_never_panic() {
         }
     }
     assert!(built > 50, "only {built} of the hostile settings built");
+}
+
+/// The header says a byte copy of an initialised storage is a second, independent controller
+/// in the same state: the copy and the original, stepped alike, give bit-equal outputs, and a
+/// step or a reset of one leaves the other as it was. A reset mid-run gives the outputs of a
+/// controller just initialised.
+#[test]
+fn a_copied_storage_is_an_independent_controller_and_reset_restarts_it() {
+    let s = defaults3();
+    let input = |k: u32| {
+        let t = k as f32 * 1e-4;
+        let w = std::f32::consts::TAU;
+        // the reference of Fig. 4 and a measurement 1 um behind it
+        let x_d = (w * t).sin();
+        let v_d = w * (w * t).cos();
+        (x_d, v_d, -w * w * x_d, x_d - 1e-3, v_d * 0.99)
+    };
+    let step = |c: &mut IsmcNn3, k: u32| {
+        let (x_d, v_d, a_d, x, v) = input(k);
+        let mut out = IsmcNn3Output::default();
+        let st = unsafe { ismc_nn3_step(c, x_d, v_d, a_d, x, v, &mut out) };
+        assert_eq!(st, IsmcNnStatus::Ok, "sample {k}");
+        out
+    };
+    let state = |c: &IsmcNn3| {
+        let mut view = IsmcNn3State::default();
+        assert_eq!(unsafe { ismc_nn3_state(c, &mut view) }, IsmcNnStatus::Ok);
+        view
+    };
+    let mut original = zeroed3();
+    assert_eq!(init3(&mut original, &s).0, IsmcNnStatus::Ok);
+    for k in 0..500 {
+        step(&mut original, k);
+    }
+    let mut copy = zeroed3();
+    // what C's memcpy(&copy, &original, sizeof copy) does
+    unsafe { std::ptr::copy_nonoverlapping(&*original, &mut *copy, 1) };
+    assert_eq!(state(&copy), state(&original));
+    assert_ne!(state(&original).w, [0.0; 3], "the weights have learned");
+    for k in 500..1000 {
+        let (a, b) = (step(&mut original, k), step(&mut copy, k));
+        assert_eq!(format!("{a:?}"), format!("{b:?}"), "sample {k}");
+    }
+    // independent: stepping the copy alone does not move the original
+    let before = state(&original);
+    for k in 1000..1100 {
+        step(&mut copy, k);
+    }
+    assert_eq!(state(&original), before);
+    assert_ne!(state(&copy), before);
+    // reset mid-run: the next samples are those of a fresh controller, the copy untouched
+    let copied = state(&copy);
+    assert_eq!(unsafe { ismc_nn3_reset(&mut *original) }, IsmcNnStatus::Ok);
+    assert_eq!(state(&copy), copied);
+    let mut fresh = zeroed3();
+    assert_eq!(init3(&mut fresh, &s).0, IsmcNnStatus::Ok);
+    for k in 0..300 {
+        let (a, b) = (step(&mut original, k), step(&mut fresh, k));
+        assert_eq!(
+            format!("{a:?}"),
+            format!("{b:?}"),
+            "sample {k} after the reset"
+        );
+    }
+}
+
+/// `init`'s message at every buffer size: nothing written for 0 bytes (or a NULL buffer of any
+/// size), else a NUL-terminated prefix of the whole message within the `message_size` bytes,
+/// nothing after them; the messages are ASCII, so a cut one is still valid UTF-8.
+#[test]
+fn messages_are_cut_to_any_buffer_size() {
+    let mut s = defaults3();
+    s.lambda[1] = 1e5; // the longest kind of message: the bound of ts * lambda
+    let mut c = zeroed3();
+    let (status, whole) = init3(&mut c, &s);
+    assert_eq!(status, IsmcNnStatus::BadSettings);
+    assert!(
+        whole.starts_with("`lambda[1]` = 100000: is too fast"),
+        "{whole}"
+    );
+    assert!(whole.is_ascii() && whole.len() > 90, "{whole}");
+    for size in 0..=whole.len() + 2 {
+        let mut m = [0x55u8; 160];
+        let st = unsafe { ismc_nn3_init(&mut *c, &s, m.as_mut_ptr().cast(), size) };
+        assert_eq!(st, IsmcNnStatus::BadSettings);
+        assert!(
+            m[size..].iter().all(|&b| b == 0x55),
+            "written past {size} bytes"
+        );
+        if size == 0 {
+            continue;
+        }
+        let text = CStr::from_bytes_until_nul(&m[..size]).expect("a NUL within the buffer");
+        let text = text.to_str().expect("UTF-8");
+        assert_eq!(text, &whole[..whole.len().min(size - 1)], "{size} bytes");
+    }
+    let st = unsafe { ismc_nn3_init(&mut *c, &s, std::ptr::null_mut(), 100) };
+    assert_eq!(st, IsmcNnStatus::BadSettings);
 }
