@@ -192,6 +192,11 @@ impl<'a> MessageBuf<'a> {
                 self.text(other);
                 self.text("`");
             }
+            Problem::Requires { other } => {
+                self.text("needs `");
+                self.text(other);
+                self.text("`, which is not set");
+            }
             Problem::NotAbove { other, bound } => {
                 self.text("must be greater than `");
                 self.text(other);

@@ -90,6 +90,7 @@ use crate::eigen::lambda_min;
 use crate::error::{ConfigError, Problem, check};
 use crate::ismc_nn::{IsmcNn, IsmcNnConfig, IsmcNnOutput, IsmcNnState};
 use crate::law::NominalModel;
+use crate::limits::{Clamp, Saturation};
 use crate::real::{Real, all_finite, c, sign, to_f64};
 use crate::velocity::LowPass;
 
@@ -197,8 +198,17 @@ pub struct CompositeConfig<T> {
     /// nominal model's own terms `-a1 x'`, `-a0 x`, `b0 u`, so that the errors of the
     /// controller's `a1`, `a0`, `b0` are estimated beside `W` instead of being learned as
     /// friction (docs/design.md §9). The estimates, plant less model, are reported (a trace's
-    /// `da1`, `da0`, `db0`); they do not enter the control law. Default false: `W` alone.
+    /// `da1`, `da0`, `db0`); they enter the control law only with
+    /// [`CompositeConfig::compensate_model_errors`]. Default false: `W` alone.
     pub model_errors: bool,
+    /// Model-error compensation, true or false; needs `model_errors = true`: whether the
+    /// estimated errors `da1`, `da0`, `db0` correct the output, so that the law's `u` acts on
+    /// the estimated plant as it would on the nominal model,
+    /// `u' = u + g_c ((b0 u + da1 x' + da0 x) / (b0 + db0) - u)` (V), blended in by the
+    /// excitation ramp `g_c` and with the estimates bounded to half the nominal coefficients
+    /// ([`model_error`], "Compensation"). Default false: the control law keeps its nominal
+    /// model.
+    pub compensate_model_errors: bool,
 }
 
 impl<T: Real> CompositeConfig<T> {
@@ -228,6 +238,7 @@ impl<T: Real> CompositeConfig<T> {
             form: CompositeForm::Newton { delta: c(1e-3) },
             residual: ResidualSource::Velocity,
             model_errors: false,
+            compensate_model_errors: false,
         }
     }
 
@@ -265,6 +276,15 @@ impl<T: Real> CompositeConfig<T> {
         let trace_floor = check::positive("trace_floor", self.trace_floor)?;
         if let CompositeForm::Newton { delta } = self.form {
             check::positive("delta", delta)?;
+        }
+        if self.compensate_model_errors && !self.model_errors {
+            return Err(ConfigError::new(
+                "compensate_model_errors",
+                1.0,
+                Problem::Requires {
+                    other: "model_errors = true",
+                },
+            ));
         }
         Ok(CompositeLaw {
             config: *self,
@@ -399,6 +419,9 @@ pub struct CompositeTelemetry<T> {
     /// plant less model: `[da1 (1/s), da0 (1/s^2), db0 (mm/(V s^2))]`
     /// ([`model_error`]); `None` without.
     pub model_errors: Option<[T; 3]>,
+    /// With [`CompositeConfig::compensate_model_errors`], the correction added to the law's
+    /// `u` before the limits (V): `u' - u` of [`CompositeLaw::compensation`]; `None` without.
+    pub compensation: Option<T>,
 }
 
 impl<T: Real, const N: usize> CompositeLaw<T, N> {
@@ -543,6 +566,7 @@ impl<T: Real, const N: usize> CompositeLaw<T, N> {
             trace,
             applied: false,
             model_errors: None,
+            compensation: None,
         };
         if gate == T::zero() {
             return (SVector::zeros(), telemetry);
@@ -597,6 +621,11 @@ pub struct CompositeIsmcNnState<T, const N: usize> {
 }
 
 /// One step of [`CompositeIsmcNn`]: the ISMC-NN output and what the composite law computed.
+///
+/// With [`CompositeConfig::compensate_model_errors`], `base.u` is the corrected output,
+/// `base.u_unlimited` the corrected `u` before the limits (`base.terms`' total plus
+/// [`CompositeTelemetry::compensation`]), and `base.flags` say whether the corrected output
+/// saturated.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CompositeIsmcNnOutput<T, const N: usize> {
     /// The ISMC-NN output: `u`, its parts, the weights `W_k` used.
@@ -670,11 +699,11 @@ impl<T: Real, const N: usize> Controller<T> for CompositeIsmcNn<T, N> {
                 composite: None,
             };
         }
+        let mut base = base;
         let mut memory = state.memory;
         let mut model = state.model;
         let residual = law.residual_parts(&memory, measurement.x, base.v, reference.v);
         let mut telemetry = None;
-        let mut w_next = state.base.w;
         if let Some(parts) = residual {
             let (sy, phi) = parts.sign_removed();
             law.accumulate(&mut memory, sy, &phi);
@@ -685,17 +714,32 @@ impl<T: Real, const N: usize> Controller<T> for CompositeIsmcNn<T, N> {
             } else {
                 law.data_term(&memory, &base.w)
             };
+            if law.config.compensate_model_errors {
+                let correction = t.model_errors.map_or(T::zero(), |errors| {
+                    law.compensation(
+                        errors,
+                        t.lambda_min,
+                        base.u_unlimited,
+                        measurement.x,
+                        base.v,
+                    )
+                });
+                self.limit_corrected(state, &before, &mut base, correction);
+                t.compensation = Some(correction);
+            }
             let adapted = !base
                 .flags
                 .intersects(Flags::DEAD_ZONE | Flags::AT_REST | Flags::ADAPTATION_HELD);
             if adapted && t.gate > T::zero() {
                 // W_(k+1) = [eq. (20) step] - Ts L g kappa M zeta
-                w_next -= law.ts_l.component_mul(&direction);
+                state.base.w -= law.ts_l.component_mul(&direction);
                 t.applied = true;
             }
             telemetry = Some(t);
         }
+        let w_next = state.base.w;
         if !(all_finite(w_next.as_slice())
+            && all_finite(&[base.u, base.u_unlimited])
             && all_finite(memory.q.as_slice())
             && all_finite(memory.r.as_slice())
             && model.is_finite())
@@ -708,7 +752,6 @@ impl<T: Real, const N: usize> Controller<T> for CompositeIsmcNn<T, N> {
             };
         }
         law.remember(&mut memory, measurement.x, base.v, reference.v, base.u);
-        state.base.w = w_next;
         state.memory = memory;
         if law.config.model_errors {
             state.model = model;
@@ -717,6 +760,48 @@ impl<T: Real, const N: usize> Controller<T> for CompositeIsmcNn<T, N> {
             base,
             composite: telemetry,
         }
+    }
+}
+
+impl<T: Real, const N: usize> CompositeIsmcNn<T, N> {
+    /// The output limits and anti-windup on the corrected `u` (model-error compensation):
+    /// `u_unlimited + correction` limited to `[u_min, u_max]`, the saturation flags those of
+    /// the corrected output, and the base step's integral and adaptation undone where they
+    /// would push the corrected `u` further past the limit it crossed.
+    fn limit_corrected(
+        &self,
+        state: &mut CompositeIsmcNnState<T, N>,
+        before: &IsmcNnState<T, N>,
+        base: &mut IsmcNnOutput<T, N>,
+        correction: T,
+    ) {
+        let config = self.base.config();
+        let unlimited = base.u_unlimited + correction;
+        let (u, saturation) = match Clamp::new(config.u_min, config.u_max) {
+            Ok(clamp) => clamp.apply(unlimited),
+            // the limits were checked when the controller was built
+            Err(_) => (unlimited, Saturation::None),
+        };
+        let mut flags =
+            (base.flags - (Flags::SATURATED_HIGH | Flags::SATURATED_LOW)) | saturation.flags();
+        // u' increases with u (its slope is positive: |db0| <= b0 / 2), so dz and theta move
+        // u' in the direction they move u: -sign(b0) dz and -sign(b0) theta
+        let input_sign = sign(self.composite.as_ref().map_or(T::one(), |l| l.model.b0));
+        let dz = state.base.z - before.z;
+        if Clamp::pushes_out(saturation, -input_sign * dz) {
+            state.base.z = before.z;
+            flags |= Flags::INTEGRAL_HELD;
+        }
+        let adapted = !flags.intersects(Flags::DEAD_ZONE | Flags::AT_REST | Flags::ADAPTATION_HELD);
+        if adapted && Clamp::pushes_out(saturation, -input_sign * base.sliding.theta) {
+            state.base.w = before.w;
+            state.base.km = before.km;
+            flags |= Flags::ADAPTATION_HELD;
+        }
+        state.base.u_prev = u;
+        base.u = u;
+        base.u_unlimited = unlimited;
+        base.flags = flags;
     }
 }
 
@@ -756,5 +841,8 @@ impl<T: Real, const N: usize> Telemetry<T> for CompositeIsmcNnOutput<T, N> {
     }
     fn model_errors(&self) -> Option<[T; 3]> {
         self.composite.and_then(|t| t.model_errors)
+    }
+    fn model_compensation(&self) -> Option<T> {
+        self.composite.and_then(|t| t.compensation)
     }
 }

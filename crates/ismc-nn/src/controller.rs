@@ -124,6 +124,11 @@ pub trait Telemetry<T> {
     fn model_errors(&self) -> Option<[T; 3]> {
         None
     }
+    /// The composite law's model-error compensation: the correction added to the law's `u`
+    /// before the limits (V) ([`crate::composite::model_error`], "Compensation").
+    fn model_compensation(&self) -> Option<T> {
+        None
+    }
 }
 
 /// A discrete controller at a fixed sample time: settings (`self`, validated once when built)

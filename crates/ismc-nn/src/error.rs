@@ -47,6 +47,11 @@ pub enum Problem {
         /// The other setting, as it is written (e.g. `velocity = estimated`).
         other: &'static str,
     },
+    /// The parameter needs another setting, which is not given.
+    Requires {
+        /// The setting it needs, as it is written (e.g. `model_errors = true`).
+        other: &'static str,
+    },
     /// The value must be strictly greater than another parameter's.
     NotAbove {
         /// The other parameter's name.
@@ -122,6 +127,7 @@ impl fmt::Display for Problem {
                 write!(f, "must lie in [{}, {}]", Number(lo), Number(hi))
             }
             Problem::Excludes { other } => write!(f, "cannot be set together with `{other}`"),
+            Problem::Requires { other } => write!(f, "needs `{other}`, which is not set"),
             Problem::NotAbove { other, bound } => {
                 write!(f, "must be greater than `{other}` = {}", Number(bound))
             }

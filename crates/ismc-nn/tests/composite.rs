@@ -503,6 +503,7 @@ fn f32_composite_law_identifies_the_friction() {
         form: CompositeForm::Newton { delta: 1e-3 },
         residual: ResidualSource::Velocity,
         model_errors: false,
+        compensate_model_errors: false,
     };
     let controller = CompositeIsmcNn::new(&config, Some(&cc)).expect("valid settings");
     let mut state = controller.initial_state();

@@ -56,10 +56,58 @@
 //! ```
 //!
 //! The estimates ([`crate::CompositeTelemetry::model_errors`]) do not enter the control law
-//! (22), which keeps its nominal model: fed back, they would make the loop's model a moving
-//! estimate whose errors the stability argument of eq. (23) does not cover, and ISMC's robust
-//! term already covers the model error. So `theta` stays what the nominal model gives, and eq.
-//! (20)'s own term keeps `W` within about `|theta| / kappa` of `W_S`.
+//! (22) unless [`CompositeConfig::compensate_model_errors`] says so (below): by default it
+//! keeps its nominal model, ISMC's robust term covers the model error, and `theta` stays what
+//! the nominal model gives, so eq. (20)'s own term keeps `W` within about `|theta| / kappa` of
+//! `W_S`.
+//!
+//! [`CompositeConfig::compensate_model_errors`]: super::CompositeConfig::compensate_model_errors
+//!
+//! # Compensation
+//!
+//! With [`CompositeConfig::compensate_model_errors`], the step corrects the law's output `u`
+//! (eq. (22) before the limits) so that it acts on the estimated plant as it would on the
+//! nominal model: `(b0 + db0) u' - da1 x' - da0 x = b0 u`. At sample `k`, after steps 1 to 8'
+//! and before the update of `W`:
+//!
+//! ```text
+//! 9'.  the estimates bounded:  db0_c = clamp(db0, -|b0| / 2, |b0| / 2),
+//!        da1_c = clamp(da1, -|a1| / 2, |a1| / 2),  da0_c likewise with a0
+//!        (COMPENSATION_BOUND; a nominal coefficient of 0 is not compensated)
+//!      g_c = clamp(lambda_min(S) / gate_threshold, 0, 1)   (the ramp, whatever the gate shape)
+//!      u_c = (b0 u + da1_c x' + da0_c x) / (b0 + db0_c)
+//!      u'  = u + g_c (u_c - u),   limited to [u_min, u_max]
+//! ```
+//!
+//! `x'` is the feedback velocity, `x` the sample. The bound keeps `b0 + db0_c` at least
+//! `|b0| / 2` from 0 and of `b0`'s sign, so that a poor early estimate can neither divide by
+//! nearly 0 nor turn the loop's sign; the ramp brings the correction in as the memory fills
+//! (with the gate's [`GateShape::Step`] the data term switches on at once, the correction does
+//! not). `u' - u` is reported ([`crate::CompositeTelemetry::compensation`], a trace's
+//! `u_model`), and `u'` is what is applied, so it is also the `u` of the next residual.
+//!
+//! Limits and anti-windup: [`crate::IsmcNn`]'s own step limits and conditionally integrates on
+//! the nominal `u`, as without compensation. The corrected `u'` is then limited again and its
+//! own saturation replaces the nominal one in the step's flags; since `u'` increases with `u`
+//! (slope `1 - g_c + g_c b0 / (b0 + db0_c) > 0`), the integral `z` and the adaptation of `W`,
+//! `km` move `u'` as they move `u`, and where they would push `u'` further past the limit it
+//! crossed the base step's increment is undone (`INTEGRAL_HELD`, `ADAPTATION_HELD`; the data
+//! term is then held too, as it is whenever eq. (20) is). What this does not know: where the
+//! nominal `u` saturated and `u'` did not, the base step has already held `z` (or `W`) on the
+//! nominal output, which is conservative; and the held sample's `u'` was formed with the
+//! increment before it was undone (the base step instead re-evaluates `u` with `z` held), so
+//! it differs from a fully consistent one by the single step's `dz` term, which the limit
+//! absorbs while it binds.
+//!
+//! Stability: with exact estimates (and `g_c = 1`) the corrected plant is the nominal one,
+//! `x'' = -a1 x' - a0 x + b0 u + F`, so the argument of eq. (23) applies as it stands, with
+//! `F = W*.Phi s(x')` the friction alone. With estimation errors (and `g_c = 1`) the plant
+//! under `u'` is the nominal one under `u` plus the residual model error
+//! `-(da1 - da1_c) x' - (da0 - da0_c) x + (db0 - db0_c) u'`, which enters `V3'` as the whole
+//! model error does without compensation (within what the robust term `km` covers), only
+//! smaller. The estimates move with the memory and no term of `V3` covers their motion, so
+//! this is the nominal argument with a slowly varying bounded perturbation, not a proof for
+//! the estimates' transient; the ramp `g_c` and the bound keep that transient small.
 //!
 //! Why it is exact: with `r = Q [W*; rho'*]` (both blocks), `r_S = Q_ww W* + Q_wm rho'* - Q_wm
 //! P^-1 (Q_mw W* + Q_mm rho'*) = S W* + Q_wm (I - P^-1 Q_mm) rho'*`, so `zeta_S = S (W - W*)`
@@ -118,6 +166,10 @@ fn regularised_cholesky<T: Real, const M: usize>(
         (a + SMatrix::<T, M, M>::identity() * (trace * c::<T>(FALLBACK_REGULARISATION))).cholesky()
     })
 }
+
+/// The bound of the compensated estimates (step 9'), relative to the nominal coefficient:
+/// `|da1_c| <= COMPENSATION_BOUND |a1|`, likewise `da0`, `db0`.
+pub const COMPENSATION_BOUND: f64 = 0.5;
 
 /// What the model-error columns add to [`CompositeMemory`]: `3 N + 15` numbers.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -253,6 +305,30 @@ impl<T: Real, const N: usize> CompositeLaw<T, N> {
         let (direction, mut telemetry) = self.data_term_for(&e.s, &e.r_s, w);
         telemetry.model_errors = Some(self.model_errors(&e));
         (direction, telemetry)
+    }
+
+    /// Step 9': the correction `u' - u` (V) of the law's output `u` (V) for the estimated errors
+    /// `[da1, da0, db0]` (1/s, 1/s^2, mm/(V s^2)), the excitation `lambda_min` (s) of the
+    /// eliminated memory (which gives the ramp `g_c`), the sample `x` (mm) and the feedback
+    /// velocity `v` (mm/s):
+    /// `g_c ((b0 u + da1_c v + da0_c x) / (b0 + db0_c) - u)`, the estimates bounded by
+    /// [`COMPENSATION_BOUND`] times the nominal coefficients.
+    #[inline]
+    pub fn compensation(&self, errors: [T; 3], lambda_min: T, u: T, x: T, v: T) -> T {
+        let blend = (lambda_min * self.inv_gate_threshold).clamp(T::zero(), T::one());
+        if blend == T::zero() {
+            return T::zero();
+        }
+        let bound = |d: T, nominal: T| {
+            let b = nominal.abs() * c::<T>(COMPENSATION_BOUND);
+            d.clamp(-b, b)
+        };
+        let m = &self.model;
+        let [da1, da0, db0] = errors;
+        let (da1, da0, db0) = (bound(da1, m.a1), bound(da0, m.a0), bound(db0, m.b0));
+        // u_c = (b0 u + da1 x' + da0 x) / (b0 + db0)
+        let u_c = (m.b0 * u + da1 * v + da0 * x) / (m.b0 + db0);
+        (u_c - u) * blend
     }
 
     /// Step 8': the joint least-squares estimate of the model errors,
