@@ -79,6 +79,7 @@ fn paper_records() -> Vec<StepRecord> {
                 da1: opt("da1"),
                 da0: opt("da0"),
                 db0: opt("db0"),
+                u_model: opt("u_model"),
                 faults: Faults(get("faults") as u8),
             }
         })

@@ -204,7 +204,7 @@ pub struct CompositeConfig<T> {
     /// Model-error compensation, true or false; needs `model_errors = true`: whether the
     /// estimated errors `da1`, `da0`, `db0` correct the output, so that the law's `u` acts on
     /// the estimated plant as it would on the nominal model,
-    /// `u' = u + g_c ((b0 u + da1 x' + da0 x) / (b0 + db0) - u)` (V), blended in by the
+    /// `u' = u + g_c ((b0 u + da1 x' + da0 x) / (b0 + db0) - u)`, blended in by the
     /// excitation ramp `g_c` and with the estimates bounded to half the nominal coefficients
     /// ([`model_error`], "Compensation"). Default false: the control law keeps its nominal
     /// model.

@@ -13,6 +13,9 @@
 //! `model_errors = true` adds the model-error regressors ([`ismc_nn::composite::model_error`]):
 //! the errors of the controller's `a1`, `a0`, `b0` are estimated beside `W`, and a trace
 //! carries them as `da1`, `da0`, `db0` (plant less model, in 1/s, 1/s^2 and mm/(V s^2)).
+//! `compensate_model_errors = true` (which needs `model_errors = true`) feeds them back into
+//! the output (`ismc_nn::composite::model_error`, "Compensation"), and a trace carries the
+//! correction as `u_model` (V).
 //!
 //! The settings stay beside [`IsmcNnConfig`] rather than in it, so that the controller the
 //! firmware builds ([`ismc_nn::IsmcNn`]) keeps its size and its code. Without the table a run

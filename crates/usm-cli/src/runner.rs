@@ -198,7 +198,10 @@ fn controller_error(source: &Source, section: &str, err: ismc_nn::ConfigError) -
     if let Some(i) = err.index {
         path.push_str(&format!("[{i}]"));
     }
-    let message = if err.problem == ismc_nn::Problem::Missing {
+    let message = if matches!(
+        err.problem,
+        ismc_nn::Problem::Missing | ismc_nn::Problem::Requires { .. }
+    ) {
         err.problem.to_string()
     } else {
         format!("found {}, {}", ismc_nn::Number(err.found), err.problem)
@@ -314,7 +317,7 @@ fn every_within(samples: u64, max: u64) -> u64 {
 /// v, the measured x, e, u, u_cmd, the friction and the disturbance; the velocity estimate when
 /// the controller estimates one; ISMC's sigma1, theta and km; ISMC-NN's N weights and F_NN,
 /// and with the composite law its lambda_min, gate and zeta (and da1, da0, db0 with its
-/// model-error regressors).
+/// model-error regressors, u_model with their compensation).
 fn record_numbers<const N: usize>(scenario: &Scenario<N>, kind: ControllerKind) -> u64 {
     let estimated = |velocity: Option<&ismc_nn::VelocitySource<f64>>| {
         u64::from(matches!(
@@ -334,6 +337,7 @@ fn record_numbers<const N: usize>(scenario: &Scenario<N>, kind: ControllerKind) 
                 + 1
                 + 3 * u64::from(composite.is_some())
                 + 3 * u64::from(model_errors)
+                + u64::from(composite.is_some_and(|c| c.compensate_model_errors))
         }
         ControllerKind::Ismc => estimated(ismc) + 3,
         ControllerKind::Pid => estimated(pid),
@@ -986,6 +990,17 @@ impl<const N: usize> Loop<'_, N> {
             Some(d) if !missing => Reported::Value(d[i]),
             _ => Reported::Missing,
         };
+        // u_model likewise, with their compensation
+        let compensated = matches!(
+            self.controller,
+            Built::Composite(c)
+                if c.composite().is_some_and(|law| law.config().compensate_model_errors)
+        );
+        let compensation = move |correction: Option<f64>, missing: bool| match correction {
+            _ if !compensated => Reported::Absent,
+            Some(x) if !missing => Reported::Value(x),
+            _ => Reported::Missing,
+        };
         let mut last_w: Option<Vec<f64>> = None;
         let mut last_km = None;
         for k in 0..self.samples {
@@ -1085,6 +1100,7 @@ impl<const N: usize> Loop<'_, N> {
                     da1: model_value(out.model_errors(), 0, missing),
                     da0: model_value(out.model_errors(), 1, missing),
                     db0: model_value(out.model_errors(), 2, missing),
+                    u_model: compensation(out.model_compensation(), missing),
                     faults,
                 };
                 trace.push(time_ns(k, self.ts), record)?;

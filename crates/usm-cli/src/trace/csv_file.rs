@@ -74,6 +74,7 @@ struct Columns {
     gate: bool,
     zeta: bool,
     model_errors: bool,
+    u_model: bool,
 }
 
 impl Columns {
@@ -91,6 +92,7 @@ impl Columns {
             model_errors: !(record.da1.is_absent()
                 && record.da0.is_absent()
                 && record.db0.is_absent()),
+            u_model: !record.u_model.is_absent(),
         }
     }
 
@@ -107,6 +109,7 @@ impl Columns {
                 "gate" => self.gate,
                 "zeta" => self.zeta,
                 "da1" | "da0" | "db0" => self.model_errors,
+                "u_model" => self.u_model,
                 "w" => {
                     for i in 0..self.w.unwrap_or(0) {
                         names.push(format!("w{i}"));
@@ -192,6 +195,7 @@ impl CsvTrace {
                 (columns.model_errors, r.da1),
                 (columns.model_errors, r.da0),
                 (columns.model_errors, r.db0),
+                (columns.u_model, r.u_model),
             ] {
                 if present {
                     row.value(x.value())?;

@@ -116,6 +116,10 @@ pub struct StepRecord {
     /// Likewise for `b0` (mm/(V s^2)).
     #[serde(skip_serializing_if = "Reported::is_absent")]
     pub db0: Reported,
+    /// With the composite law's model-error compensation, the correction it added to the
+    /// law's `u` before the limits (V); absent without it.
+    #[serde(skip_serializing_if = "Reported::is_absent")]
+    pub u_model: Reported,
     /// The faults at this sample; omitted when there are none.
     #[serde(skip_serializing_if = "Faults::is_empty")]
     pub faults: Faults,
@@ -261,7 +265,7 @@ impl Serialize for Weights {
 }
 
 /// The field names of [`StepRecord`], in order (`w` stands for the array).
-pub const STEP_FIELDS: [&str; 25] = [
+pub const STEP_FIELDS: [&str; 26] = [
     "t",
     "x_ref",
     "v_ref",
@@ -286,6 +290,7 @@ pub const STEP_FIELDS: [&str; 25] = [
     "da1",
     "da0",
     "db0",
+    "u_model",
     "faults",
 ];
 
@@ -334,6 +339,9 @@ pub fn step_schema() -> serde_json::Value {
             "db0": nullable("composite law's model-error regressors: estimated error of the \
                 controller's b0, plant less model (mm/(V s^2)), omitted without them; null: \
                 not computed at this sample"),
+            "u_model": nullable("composite law's model-error compensation: the correction \
+                added to the law's u before the limits (V), omitted without it; null: not \
+                computed at this sample"),
             "faults": { "type": "integer", "minimum": 1, "maximum": 255,
                         "description": "faults at this sample, bits (omitted when none): \
                             1 encoder stuck, 2 spike, 4 measurement NaN, 8 measurement missing, \
@@ -553,6 +561,7 @@ mod tests {
             da1: Reported::Absent,
             da0: Reported::Absent,
             db0: Reported::Absent,
+            u_model: Reported::Absent,
             faults: Faults::default(),
         }
     }
@@ -671,6 +680,7 @@ mod tests {
             r.da1 = ternary(4, pick(13));
             r.da0 = ternary(5, pick(14));
             r.db0 = ternary(6, pick(15));
+            r.u_model = ternary(0, pick(16));
             r.x_meas = (k % 5 != 0).then(|| pick(9));
             if k >> 5 & 1 == 1 {
                 r.w = None;

@@ -63,6 +63,9 @@ pub struct TraceStep {
     pub da0: Option<f64>,
     /// Likewise for `b0` (mm/(V s^2)).
     pub db0: Option<f64>,
+    /// With the composite law's model-error compensation, the correction added to the law's
+    /// `u` before the limits (V).
+    pub u_model: Option<f64>,
 }
 
 /// A trace read back.
