@@ -82,8 +82,8 @@
 //! `x'` is the feedback velocity, `x` the sample. The bound keeps `b0 + db0_c` at least
 //! `|b0| / 2` from 0 and of `b0`'s sign, so that a poor early estimate can neither divide by
 //! nearly 0 nor turn the loop's sign; the ramp brings the correction in as the memory fills
-//! (with the gate's [`GateShape::Step`] the data term switches on at once, the correction does
-//! not). `u' - u` is reported ([`crate::CompositeTelemetry::compensation`], a trace's
+//! (with the gate's [`GateShape::Step`](super::GateShape::Step) the data term switches on at
+//! once, the correction does not). `u' - u` is reported ([`crate::CompositeTelemetry::compensation`], a trace's
 //! `u_model`), and `u'` is what is applied, so it is also the `u` of the next residual.
 //!
 //! Limits and anti-windup: [`crate::IsmcNn`]'s own step limits and conditionally integrates on
