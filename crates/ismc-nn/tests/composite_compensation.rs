@@ -101,6 +101,9 @@ struct Run {
     flags_moved: usize,
     /// Samples at which the correction was non-zero.
     corrected: usize,
+    /// Samples whose integral was held although the law's own `u` was inside the limits: held
+    /// for the corrected output.
+    held_for_correction: usize,
     w: SVector<f64, 3>,
 }
 
@@ -126,16 +129,37 @@ fn closed_loop(
         saturated: 0,
         flags_moved: 0,
         corrected: 0,
+        held_for_correction: 0,
         w: SVector::zeros(),
     };
     for k in 0..(seconds / TS).round() as usize {
         let t = k as f64 * TS;
+        let (z_before, km_before) = (state.base.z, state.base.km);
         let out = controller.step(
             &mut state,
             &multisine(t),
             &Measurement::full(plant.x, plant.v),
         );
         let b = &out.base;
+        // anti-windup on the corrected output (b0 > 0: z and theta raise u): saturated high,
+        // z does not fall and W, km do not adapt on theta < 0; low, the mirror image
+        let dz = state.base.z - z_before;
+        let theta = b.sliding.theta;
+        let adapting = !b.flags.intersects(Flags::DEAD_ZONE | Flags::AT_REST);
+        if b.flags.contains(Flags::SATURATED_HIGH) {
+            assert!(dz >= 0.0, "t = {t}: dz = {dz:e} with u at u_max");
+            if adapting && theta < 0.0 {
+                assert!(b.flags.contains(Flags::ADAPTATION_HELD), "t = {t}");
+                assert_eq!(state.base.km, km_before, "t = {t}");
+            }
+        }
+        if b.flags.contains(Flags::SATURATED_LOW) {
+            assert!(dz <= 0.0, "t = {t}: dz = {dz:e} with u at u_min");
+            if adapting && theta > 0.0 {
+                assert!(b.flags.contains(Flags::ADAPTATION_HELD), "t = {t}");
+                assert_eq!(state.base.km, km_before, "t = {t}");
+            }
+        }
         assert!(!b.flags.is_fault(), "t = {t}: {:?}", b.flags);
         // the output inside the limits, the flags those of the corrected u
         assert!(lo <= b.u && b.u <= hi, "t = {t}: u = {}", b.u);
@@ -158,6 +182,9 @@ fn closed_loop(
         }
         if b.flags.is_saturated() != nominal_saturates {
             run.flags_moved += 1;
+        }
+        if b.flags.contains(Flags::INTEGRAL_HELD) && !nominal_saturates {
+            run.held_for_correction += 1;
         }
         if t >= settle {
             run.worst_w = run.worst_w.max((b.w - w_star).amax());
@@ -219,8 +246,10 @@ fn compensation_brings_the_weights_to_the_friction() {
 /// With output limits that bind (`|u| <= 0.08` V; the multisine needs about 0.1 V at its
 /// peaks), the corrected output never leaves them, the saturation flags are the corrected
 /// output's (checked at every step, and they differ from the law's own `u`'s on some samples:
-/// measured 78 of 30000), no step faults, and the weights still end within 1e-2 of `W*`
-/// (measured: 1.7e-3 after 3 s).
+/// measured 78 of 30000), the integral and the adaptation never move the saturated output
+/// further out (the integral held on samples where only the corrected output saturated:
+/// measured 66), no step faults, and the weights still end within 1e-2 of `W*` (measured:
+/// 1.7e-3 after 3 s).
 #[test]
 fn corrected_output_respects_binding_limits() {
     let config = IsmcNnConfig::<f64, 3> {
@@ -232,6 +261,7 @@ fn corrected_output_respects_binding_limits() {
     println!("{run:?}");
     assert!(run.saturated > 100, "the limits bind: {run:?}");
     assert!(run.flags_moved > 0, "{run:?}");
+    assert!(run.held_for_correction > 0, "{run:?}");
     let w_star = SVector::from(W_STAR);
     assert!((run.w - w_star).amax() <= 1e-2, "W = {}", run.w);
 }
