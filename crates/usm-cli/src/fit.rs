@@ -759,6 +759,8 @@ struct FromTrace {
     w: Vec<Option<Vec<f64>>>,
     /// The time of the sample scored (s).
     t_scored: f64,
+    /// The samples left out for want of a finite time or velocity (a `null` in the trace).
+    skipped: usize,
 }
 
 /// A time in seconds, for `--at` and `--after`: a finite number.
@@ -878,7 +880,9 @@ fn read_from(path: &Path, at: Option<f64>) -> Result<FromTrace, FitError> {
         .filter(|s| s.t.is_finite() && s.v.is_finite())
         .map(|s| s.w.clone())
         .collect();
+    let skipped = steps.len() - t.len();
     Ok(FromTrace {
+        skipped,
         friction,
         t,
         v,
@@ -970,10 +974,15 @@ pub fn run(args: &FitArgs) -> Result<FitOutcome, FitError> {
                 v: tr.v.clone(),
             },
             format!(
-                "the {} velocities the run visited, t in [{}, {}] s",
+                "the {} velocities the run visited, t in [{}, {}] s{}",
                 tr.v.len(),
                 tr.t.first().copied().unwrap_or(0.0),
-                tr.t.last().copied().unwrap_or(0.0)
+                tr.t.last().copied().unwrap_or(0.0),
+                match tr.skipped {
+                    0 => String::new(),
+                    1 => " (1 sample without a finite time or velocity left out)".to_owned(),
+                    k => format!(" ({k} samples without a finite time or velocity left out)"),
+                }
             ),
         ),
         (None, Some(r)) => (

@@ -13,32 +13,45 @@ pub const MAX_TRACE_FILE_BYTES: u64 = 1 << 30;
 
 /// One sample of a trace as read back: the fields of [`super::StepRecord`] that plots and fits
 /// use. A value the controller does not have, or did not compute at that sample, is `None`.
+/// JSON has no NaN: a number written as `null` (a NaN or an infinity, or a writer's missing
+/// value) reads as NaN, so that one such sample does not refuse the whole trace; each reader
+/// decides what to do with a sample that is not finite where it needs it.
 #[derive(Clone, Debug, Default, PartialEq, Deserialize)]
 #[serde(default)]
 pub struct TraceStep {
     /// Simulated time `t_k` (s).
+    #[serde(deserialize_with = "null_as_nan")]
     pub t: f64,
     /// Reference position `x_d` (mm).
+    #[serde(deserialize_with = "null_as_nan")]
     pub x_ref: f64,
     /// Reference velocity `x_d'` (mm/s).
+    #[serde(deserialize_with = "null_as_nan")]
     pub v_ref: f64,
     /// True position `x` (mm).
+    #[serde(deserialize_with = "null_as_nan")]
     pub x: f64,
     /// True velocity `x'` (mm/s).
+    #[serde(deserialize_with = "null_as_nan")]
     pub v: f64,
     /// Measured position (mm), `None` when no measurement arrived.
     pub x_meas: Option<f64>,
     /// The controller's velocity estimate (mm/s), when it estimates one.
     pub v_est: Option<f64>,
     /// Tracking error `e = x - x_d` of eq. (7) (mm).
+    #[serde(deserialize_with = "null_as_nan")]
     pub e: f64,
     /// The control applied to the plant (V).
+    #[serde(deserialize_with = "null_as_nan")]
     pub u: f64,
     /// The controller's command, before the actuator (V).
+    #[serde(deserialize_with = "null_as_nan")]
     pub u_cmd: f64,
     /// True friction `F` as it enters eq. (1) (mm/s^2).
+    #[serde(deserialize_with = "null_as_nan")]
     pub friction: f64,
     /// Disturbance `d` (mm/s^2).
+    #[serde(deserialize_with = "null_as_nan")]
     pub disturbance: f64,
     /// Sliding variable `sigma1` of eq. (8) (mm).
     pub sigma1: Option<f64>,
@@ -46,7 +59,8 @@ pub struct TraceStep {
     pub theta: Option<f64>,
     /// Robust gain `km` (mm/s^2).
     pub km: Option<f64>,
-    /// Network weights `W` (mm/s^2).
+    /// Network weights `W` (mm/s^2); a weight written as `null` reads as NaN.
+    #[serde(deserialize_with = "weights_null_as_nan")]
     pub w: Option<Vec<f64>>,
     /// Network output `F_NN = W.Phi` of eq. (19) (mm/s^2).
     pub f_nn: Option<f64>,
@@ -63,6 +77,19 @@ pub struct TraceStep {
     pub da0: Option<f64>,
     /// Likewise for `b0` (mm/(V s^2)).
     pub db0: Option<f64>,
+}
+
+/// A number of a sample, `null` read as NaN.
+fn null_as_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+/// The weights of a sample, a `null` weight read as NaN.
+fn weights_null_as_nan<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> Result<Option<Vec<f64>>, D::Error> {
+    Ok(Option::<Vec<Option<f64>>>::deserialize(d)?
+        .map(|w| w.into_iter().map(|x| x.unwrap_or(f64::NAN)).collect()))
 }
 
 /// A trace read back.

@@ -1,0 +1,132 @@
+//! Composite learning used as the README and `--help` describe it, at its edges: traces with
+//! samples a writer left `null`, traces of the wrong kind, `--at` before a fit has two samples,
+//! and a staircase the run is too short for.
+
+mod support;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use support::{configs, json_stdout, mcap_messages, mcap_scenario, text, usm};
+
+/// 0.2 s of configs/composite.toml traced every 10th sample (201 samples) into `dir`: the MCAP
+/// and the CSV trace.
+fn short_composite_run(dir: &Path) -> (PathBuf, PathBuf) {
+    let mcap = dir.join("c.mcap");
+    let csv = dir.join("c.csv");
+    let out = usm(
+        &[
+            "run",
+            configs()
+                .join("composite.toml")
+                .to_str()
+                .expect("UTF-8 path"),
+            "--set",
+            "duration=0.2",
+            "--set",
+            "trace.every=10",
+            "-o",
+            mcap.to_str().expect("UTF-8 path"),
+            "--csv",
+            csv.to_str().expect("UTF-8 path"),
+        ],
+        dir,
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    (mcap, csv)
+}
+
+/// Writes an MCAP file at `path` with the scenario `scenario` (JSON text) and `steps` on
+/// `/usm/step`, as `run` lays them out (the reader needs no more).
+fn write_trace(path: &Path, scenario: &str, steps: &[serde_json::Value]) {
+    let file = std::fs::File::create(path).expect("create the trace");
+    let mut w = mcap::Writer::new(std::io::BufWriter::new(file)).expect("an MCAP writer");
+    let channel = w
+        .add_channel(0, "/usm/step", "json", &BTreeMap::new())
+        .expect("a channel");
+    w.write_metadata(&mcap::records::Metadata {
+        name: "scenario".to_owned(),
+        metadata: BTreeMap::from([("json".to_owned(), scenario.to_owned())]),
+    })
+    .expect("the scenario");
+    for (k, step) in steps.iter().enumerate() {
+        let t_ns = (k as u64) * 1_000_000;
+        let header = mcap::records::MessageHeader {
+            channel_id: channel,
+            sequence: k as u32,
+            log_time: t_ns,
+            publish_time: t_ns,
+        };
+        w.write_to_known_channel(&header, step.to_string().as_bytes())
+            .expect("a step");
+    }
+    w.finish().expect("the file finished");
+}
+
+/// The parts of `fit --json` that do not name the file or count its rows.
+fn fit_numbers(v: &serde_json::Value) -> serde_json::Value {
+    serde_json::json!({
+        "weights": v["weights"],
+        "rms_error": v["rms_error"],
+        "max_error": v["max_error"],
+        "learned": v["learned"],
+        "range": v["range"],
+    })
+}
+
+/// A sample whose `u`, `u_cmd` and `x_meas` are `null` (a writer's missing values: the fit
+/// uses none of them) does not refuse the trace: the fit is that of the trace as written. A
+/// sample whose velocity is `null` is left out, and the text says so: the fit is then exactly
+/// that of the trace without the sample.
+#[test]
+fn null_values_in_a_sample_do_not_refuse_the_trace() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let (mcap, _) = short_composite_run(dir.path());
+    let bytes = std::fs::read(&mcap).expect("the trace");
+    let scenario = mcap_scenario(&bytes);
+    let steps = mcap_messages(&bytes, "/usm/step");
+    assert_eq!(steps.len(), 201);
+
+    let mut nulls = steps.clone();
+    for key in ["u", "u_cmd", "x_meas"] {
+        nulls[4][key] = serde_json::Value::Null;
+    }
+    let with_null_u = dir.path().join("null-u.mcap");
+    write_trace(&with_null_u, &scenario, &nulls);
+    nulls[7]["v"] = serde_json::Value::Null;
+    let with_null_v = dir.path().join("null-v.mcap");
+    write_trace(&with_null_v, &scenario, &nulls);
+    let mut without = steps.clone();
+    without.remove(7);
+    let without_7 = dir.path().join("without-7.mcap");
+    write_trace(&without_7, &scenario, &without);
+
+    let fit = |path: &Path, json: bool| {
+        let mut args = vec!["fit", "--from", path.to_str().expect("UTF-8 path")];
+        if json {
+            args.push("--json");
+        }
+        let out = usm(&args, dir.path());
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{}: {}",
+            path.display(),
+            text(&out.stderr)
+        );
+        out
+    };
+    let original = fit_numbers(&json_stdout(&fit(&mcap, true)));
+    assert_eq!(
+        fit_numbers(&json_stdout(&fit(&with_null_u, true))),
+        original
+    );
+    let null_v = fit_numbers(&json_stdout(&fit(&with_null_v, true)));
+    assert_eq!(null_v, fit_numbers(&json_stdout(&fit(&without_7, true))));
+    assert_ne!(null_v, original, "the velocity of sample 7 counts");
+    let shown = text(&fit(&with_null_v, false).stdout);
+    assert!(
+        shown.contains("200 velocities")
+            && shown.contains("1 sample without a finite time or velocity left out"),
+        "{shown}"
+    );
+}
