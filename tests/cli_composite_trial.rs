@@ -130,3 +130,24 @@ fn null_values_in_a_sample_do_not_refuse_the_trace() {
         "{shown}"
     );
 }
+
+/// The CSV trace given where the MCAP trace is expected is named as such, with what to give.
+#[test]
+fn a_csv_trace_given_to_fit_from_is_named() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let (_, csv) = short_composite_run(dir.path());
+    for args in [
+        &["fit", "--from", csv.to_str().expect("UTF-8 path")][..],
+        &["plot", csv.to_str().expect("UTF-8 path")],
+    ] {
+        let out = usm(args, dir.path());
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains("c.csv")
+                && err.contains("is a CSV trace")
+                && err.contains("-o TRACE.mcap"),
+            "{args:?}: {err}"
+        );
+    }
+}

@@ -199,6 +199,14 @@ impl BytesError {
     }
 }
 
+/// Whether `bytes` start as the CSV trace `run --csv` writes: its header line begins with `t,`
+/// and names `x_ref`.
+fn looks_like_csv_trace(bytes: &[u8]) -> bool {
+    let head = &bytes[..bytes.len().min(4096)];
+    let line = head.split(|&b| b == b'\n').next().unwrap_or_default();
+    line.starts_with(b"t,") && line.windows(6).any(|w| w == b",x_ref")
+}
+
 /// Reads a trace from the bytes of an MCAP file.
 fn parse_trace(bytes: &[u8]) -> Result<TraceFile, BytesError> {
     // A file that starts as MCAP but does not read as one was cut short or altered: say so
@@ -210,6 +218,11 @@ fn parse_trace(bytes: &[u8]) -> Result<TraceFile, BytesError> {
                 "it starts as an MCAP file but is cut short or damaged (a run writes its trace \
                  whole or not at all, so the file was truncated or changed since; run the \
                  scenario again): {e}"
+            )
+        } else if looks_like_csv_trace(bytes) {
+            format!(
+                "it is a CSV trace (`run --csv`), which holds no scenario: expected the MCAP \
+                 trace of the same run (`usm-cli run SCENARIO -o TRACE.mcap`) ({e})"
             )
         } else {
             e.to_string()
