@@ -151,3 +151,41 @@ fn a_csv_trace_given_to_fit_from_is_named() {
         );
     }
 }
+
+/// `--at` between the first and the second sample leaves one sample to fit over: the error
+/// names --at and the earliest time that works (the second sample, t = 1 ms with every = 10
+/// at Ts = 0.1 ms); at that time the fit runs. `--at` at the first and last samples, and
+/// `--after` equal to `--at`, are fine.
+#[test]
+fn at_before_the_second_sample_names_the_second_sample() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let (mcap, _) = short_composite_run(dir.path());
+    let from = mcap.to_str().expect("UTF-8 path");
+    for at in ["0", "0.0005"] {
+        let out = usm(&["fit", "--from", from, "--at", at], dir.path());
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{at}: {err}");
+        assert!(
+            err.contains(&format!("--at {at}:")) && err.contains("expected --at 0.001 or later"),
+            "{at}: {err}"
+        );
+    }
+    for args in [
+        &["--at", "0.001"][..],
+        &["--at", "0.2"],
+        &["--at", "0.1", "--after", "0.1"],
+    ] {
+        let mut all = vec!["fit", "--from", from, "--json"];
+        all.extend_from_slice(args);
+        let out = usm(&all, dir.path());
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{args:?}: {}",
+            text(&out.stderr)
+        );
+        let j = json_stdout(&out);
+        let t = args[1].parse::<f64>().expect("a time");
+        assert_eq!(j["at"]["t"], t, "{args:?}: {j}");
+    }
+}

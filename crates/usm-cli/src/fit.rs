@@ -798,6 +798,16 @@ fn samples_up_to<'a>(
         )));
     }
     let n = steps.partition_point(|s| s.t <= at);
+    if n < 2
+        && let Some(second) = steps.get(1)
+    {
+        return Err(FitError::usage(format!(
+            "--at {at}: up to t = {at} s the trace {shown} holds only its first sample (t = \
+             {first} s), and a fit needs the velocities of two or more: expected --at {} or \
+             later (its second sample)",
+            second.t
+        )));
+    }
     Ok(&steps[..n])
 }
 
