@@ -189,3 +189,58 @@ fn at_before_the_second_sample_names_the_second_sample() {
         assert_eq!(j["at"]["t"], t, "{args:?}: {j}");
     }
 }
+
+/// A staircase whose round trips do not all fit in the run is warned about (`check` and
+/// `run`), naming the speeds never completed and the time the last round trip ends, by hand:
+/// at 1 and 2 mm/s with a_max = 100 mm/s^2, j_max = 1e4 mm/s^3 (A^2 / J = 1 mm/s), T_a = 0.02
+/// and 0.03 s; round trips of 2 (2 T_a + 0.04 + 0.01) s = 0.18 and 0.22 s end at 0.17 s and
+/// 0.39 s (the last hold not counted). The shipped staircase (1.35 s cycle, 10 s) is not warned
+/// about.
+#[test]
+fn a_staircase_longer_than_the_run_is_warned_about() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let file = configs().join("composite-staircase.toml");
+    let file = file.to_str().expect("UTF-8 path");
+    let out = usm(
+        &[
+            "check",
+            file,
+            "--set",
+            "reference.speeds=[1.0, 2.0]",
+            "--set",
+            "duration=0.3",
+        ],
+        dir.path(),
+    );
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert!(
+        err.contains("warning: `reference.speeds`")
+            && err.contains("end at t = 0.39 s")
+            && err.contains("round trip at speeds[1] = 2 mm/s")
+            && err.contains("duration at least 0.39 s"),
+        "{err}"
+    );
+    // 1e9 mm/s (a speed in nm/s?) is never reached in 10 s at 100 mm/s^2
+    let out = usm(
+        &[
+            "run",
+            file,
+            "--set",
+            "reference.speeds=[1e9]",
+            "--set",
+            "duration=0.01",
+            "--no-trace",
+        ],
+        dir.path(),
+    );
+    let err = text(&out.stderr);
+    assert!(
+        err.contains("warning: `reference.speeds`") && err.contains("speeds[0] = 1000000000 mm/s"),
+        "{err}"
+    );
+    let out = usm(&["check", file], dir.path());
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert!(!err.contains("reference.speeds"), "{err}");
+}

@@ -4,6 +4,8 @@
 //! `warning:`, before it runs (never on stdout, so that `--json` stays clean). They are:
 //!
 //! - a point-to-point move that ends after the run's `duration` (it never reaches its target);
+//! - a staircase whose first cycle of round trips ends after the run's `duration` (the run
+//!   never completes the round trips at its later speeds);
 //! - `metrics.t_settle >= duration` (`e_ss` is scored over one sample or none);
 //! - a controller's `u_min` / `u_max` wider than the actuator's (its anti-windup never acts
 //!   while the amplifier limits the drive);
@@ -84,6 +86,12 @@ pub fn warnings<const N: usize>(
             ),
         ));
     }
+    if finite_duration
+        && let ReferenceConfig::Staircase(p) = &scenario.reference
+        && let Ok(plan) = p.build()
+    {
+        out.extend(staircase_warning(&p.speeds, &plan, duration));
+    }
     let t_settle = scenario.metrics.t_settle;
     if finite_duration && t_settle >= duration {
         out.push(Warning::new(
@@ -130,6 +138,39 @@ pub fn warnings<const N: usize>(
     out.extend(friction_warning(scenario));
     out.extend(resolution_warning(scenario, base_dir));
     out
+}
+
+/// A staircase whose first cycle of round trips ends after the run: the run never completes
+/// the round trips at its later speeds (a speed in the wrong unit, or too many speeds).
+fn staircase_warning(
+    speeds: &[f64],
+    plan: &usm_plant::reference::Staircase,
+    duration: f64,
+) -> Option<Warning> {
+    let ends: Vec<f64> = plan.round_trip_ends().collect();
+    let first_cut = ends.iter().position(|&end| end > duration)?;
+    let last = ends.last().copied().unwrap_or(duration);
+    let cut = if first_cut + 1 == speeds.len() {
+        format!("speeds[{first_cut}] = {} mm/s", speeds[first_cut])
+    } else {
+        format!(
+            "speeds[{first_cut}] to speeds[{}] ({} mm/s to {} mm/s)",
+            speeds.len() - 1,
+            speeds[first_cut],
+            speeds[speeds.len() - 1]
+        )
+    };
+    Some(Warning::new(
+        "reference.speeds",
+        format!(
+            "the staircase's round trips end at t = {} s, after the run's duration = {duration} \
+             s: the run never completes the round trip at {cut} (the round trip at speed v \
+             takes 2 (2 T_a + cruise + hold), T_a >= v / a_max the time to reach v; make \
+             duration at least {} s, or use fewer or lower speeds, a shorter cruise or hold)",
+            round(last),
+            round(last),
+        ),
+    ))
 }
 
 /// A number for a message: six significant digits.

@@ -206,6 +206,16 @@ impl Staircase {
     pub fn period(&self) -> f64 {
         self.period
     }
+
+    /// The time at which each speed's round trip of the first cycle is back at `start` (s,
+    /// from t = 0, `t_start` included; the hold after it not), in the order of `speeds`.
+    pub fn round_trip_ends(&self) -> impl Iterator<Item = f64> + '_ {
+        self.moves
+            .iter()
+            .skip(1)
+            .step_by(2)
+            .map(|m| self.t_start + m.t_end())
+    }
 }
 
 impl Reference for Staircase {
@@ -280,6 +290,21 @@ mod tests {
             let r = s.sample(t);
             assert!((r.x - 1.0).abs() < 1e-12 && r.v.abs() < 1e-9, "{t}: {r:?}");
         }
+    }
+
+    /// Each round trip ends 2 (2 T_a + 0.2) + 0.1 s after its start (the hold between its two
+    /// moves), the next one starts a hold of 0.1 s later; all from t_start = 0.5 s.
+    #[test]
+    fn round_trips_end_by_hand() {
+        let s = params().build().expect("valid");
+        let ta1 = 2.0 * (0.5_f64 / 1e4).sqrt();
+        let ta2 = 0.04;
+        let end1 = 0.5 + 2.0 * (2.0 * ta1 + 0.2) + 0.1;
+        let end2 = end1 + 0.1 + 2.0 * (2.0 * ta2 + 0.2) + 0.1;
+        let ends: Vec<f64> = s.round_trip_ends().collect();
+        assert_eq!(ends.len(), 2);
+        assert!((ends[0] - end1).abs() < 1e-12, "{ends:?}");
+        assert!((ends[1] - end2).abs() < 1e-12, "{ends:?}");
     }
 
     /// During each move's cruise the speed is the one asked for, in the direction of the trip's
