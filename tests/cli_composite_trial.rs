@@ -123,6 +123,19 @@ fn null_values_in_a_sample_do_not_refuse_the_trace() {
     let null_v = fit_numbers(&json_stdout(&fit(&with_null_v, true)));
     assert_eq!(null_v, fit_numbers(&json_stdout(&fit(&without_7, true))));
     assert_ne!(null_v, original, "the velocity of sample 7 counts");
+    // the figures of the trace draw too, around the samples without a value
+    let figures = dir.path().join("figures");
+    std::fs::create_dir(&figures).expect("a folder");
+    let out = usm(
+        &[
+            "plot",
+            with_null_v.to_str().expect("UTF-8 path"),
+            "-o",
+            figures.to_str().expect("UTF-8 path"),
+        ],
+        dir.path(),
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
     let shown = text(&fit(&with_null_v, false).stdout);
     assert!(
         shown.contains("200 velocities")
