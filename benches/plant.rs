@@ -90,5 +90,25 @@ fn plant_steps(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, plant_steps);
+/// One sample of a staircase reference of 1000 speeds (2000 moves), at times spread over its
+/// cycle: the move that holds a time is found by a binary search, not a scan of the moves.
+fn staircase_samples(c: &mut Criterion) {
+    use usm_plant::reference::{Reference, StaircaseParams};
+    let params = StaircaseParams {
+        speeds: (1..=1000).map(|i| 0.01 * f64::from(i)).collect(),
+        ..StaircaseParams::default()
+    };
+    let staircase = params.build().expect("a valid staircase");
+    let period = staircase.period();
+    let times: Vec<f64> = (0..1000).map(|k| period * f64::from(k) / 1000.0).collect();
+    let mut k = 0;
+    c.bench_function("reference/staircase-1000-speeds", |b| {
+        b.iter(|| {
+            k = (k + 1) % times.len();
+            black_box(staircase.sample(black_box(times[k])))
+        })
+    });
+}
+
+criterion_group!(benches, plant_steps, staircase_samples);
 criterion_main!(benches);

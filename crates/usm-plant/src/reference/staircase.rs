@@ -235,10 +235,11 @@ impl Reference for Staircase {
             }
             tau %= self.period;
         }
-        // the last move begun by tau: in it, or in the hold after it (where it holds its target)
-        match self.moves.iter().rev().find(|m| tau >= m.t_start()) {
-            Some(m) => m.sample(tau),
-            None => rest,
+        // the last move begun by tau: in it, or in the hold after it (where it holds its target);
+        // the moves are in time order, so a binary search finds it among up to 2000
+        match self.moves.partition_point(|m| m.t_start() <= tau) {
+            0 => rest,
+            n => self.moves[n - 1].sample(tau),
         }
     }
 }
@@ -305,6 +306,38 @@ mod tests {
         assert_eq!(ends.len(), 2);
         assert!((ends[0] - end1).abs() < 1e-12, "{ends:?}");
         assert!((ends[1] - end2).abs() < 1e-12, "{ends:?}");
+    }
+
+    /// The move that holds a time is the last one begun by it, as a scan of every move from
+    /// the last finds it, over 1000 speeds and with holds of 0 (moves end to end) too.
+    #[test]
+    fn the_move_found_is_the_last_begun() {
+        for hold in [0.0, 0.01] {
+            let s = StaircaseParams {
+                speeds: (1..=1000).map(|i| 0.003 * f64::from(i)).collect(),
+                hold,
+                t_start: 0.0,
+                ..params()
+            }
+            .build()
+            .expect("valid");
+            for k in 0..20_000 {
+                let tau = s.period() * f64::from(k) / 20_000.0 + 1e-7;
+                let expected = match s.moves.iter().rev().find(|m| tau >= m.t_start()) {
+                    Some(m) => m.sample(tau),
+                    None => RefSample {
+                        x: s.start,
+                        v: 0.0,
+                        a: 0.0,
+                    },
+                };
+                assert_eq!(s.sample(tau), expected, "{tau}");
+            }
+            // every move's start itself
+            for m in &s.moves {
+                assert_eq!(s.sample(m.t_start()), m.sample(m.t_start()));
+            }
+        }
     }
 
     /// During each move's cruise the speed is the one asked for, in the direction of the trip's
