@@ -252,6 +252,19 @@ fn a_staircase_longer_than_the_run_is_warned_about() {
         err.contains("warning: `reference.speeds`") && err.contains("speeds[0] = 1000000000 mm/s"),
         "{err}"
     );
+    // 1000 speeds of 0.01 i mm/s: the round trips from 0.7 mm/s on end after 10 s, and the
+    // speeds are named in six digits (0.7, not 0.7000000000000001)
+    let speeds: Vec<String> = (1..=1000)
+        .map(|i| format!("{}", 0.01 * f64::from(i)))
+        .collect();
+    let set = format!("reference.speeds=[{}]", speeds.join(","));
+    let out = usm(&["check", file, "--set", &set], dir.path());
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert!(
+        err.contains("speeds[69] to speeds[999] (0.7 mm/s to 10 mm/s)"),
+        "{err}"
+    );
     let out = usm(&["check", file], dir.path());
     let err = text(&out.stderr);
     assert_eq!(out.status.code(), Some(0), "{err}");

@@ -151,13 +151,13 @@ fn staircase_warning(
     let first_cut = ends.iter().position(|&end| end > duration)?;
     let last = ends.last().copied().unwrap_or(duration);
     let cut = if first_cut + 1 == speeds.len() {
-        format!("speeds[{first_cut}] = {} mm/s", speeds[first_cut])
+        format!("speeds[{first_cut}] = {} mm/s", round(speeds[first_cut]))
     } else {
         format!(
             "speeds[{first_cut}] to speeds[{}] ({} mm/s to {} mm/s)",
             speeds.len() - 1,
-            speeds[first_cut],
-            speeds[speeds.len() - 1]
+            round(speeds[first_cut]),
+            round(speeds[speeds.len() - 1])
         )
     };
     Some(Warning::new(
