@@ -270,3 +270,36 @@ fn a_staircase_longer_than_the_run_is_warned_about() {
     assert_eq!(out.status.code(), Some(0), "{err}");
     assert!(!err.contains("reference.speeds"), "{err}");
 }
+
+/// A trace of one sample (`trace.every` longer than the run) is refused naming the file, its
+/// sample count, and what would give more: the run's 101 samples (0.01 s at Ts = 0.1 ms) kept
+/// every 1000th, i.e. the first alone.
+#[test]
+fn a_trace_of_one_sample_names_trace_every() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = usm(
+        &[
+            "run",
+            configs()
+                .join("composite.toml")
+                .to_str()
+                .expect("UTF-8 path"),
+            "--set",
+            "duration=0.01",
+            "--set",
+            "trace.every=1000",
+            "-o",
+            "one.mcap",
+        ],
+        dir.path(),
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let out = usm(&["fit", "--from", "one.mcap"], dir.path());
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--from one.mcap: the trace holds 1 sample(s) (trace.every = 1000: one sample in 1000 kept)")
+            && err.contains("smaller `trace.every`"),
+        "{err}"
+    );
+}

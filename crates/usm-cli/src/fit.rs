@@ -891,6 +891,22 @@ fn read_from(path: &Path, at: Option<f64>) -> Result<FromTrace, FitError> {
         .map(|s| s.w.clone())
         .collect();
     let skipped = steps.len() - t.len();
+    if t.len() < 2 && at.is_none() {
+        let every = trace
+            .scenario
+            .pointer("/trace/every")
+            .and_then(serde_json::Value::as_u64)
+            .map_or(String::new(), |every| {
+                format!(" (trace.every = {every}: one sample in {every} kept)")
+            });
+        return Err(FitError::usage(format!(
+            "--from {shown}: the trace holds {} sample(s){every}, {} with a finite time and \
+             velocity, and a fit needs the velocities of two or more: expected a trace of more \
+             samples (run again with a smaller `trace.every`, or a longer `duration`)",
+            steps.len(),
+            t.len()
+        )));
+    }
     Ok(FromTrace {
         skipped,
         friction,
