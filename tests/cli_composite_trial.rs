@@ -303,3 +303,64 @@ fn a_trace_of_one_sample_names_trace_every() {
         "{err}"
     );
 }
+
+/// `composite = {}` at a 1 kHz loop (ts = 1e-3 s) is refused for the recommended 500 Hz
+/// filter, a value the file never wrote: the error says where it came from and what to set
+/// (below the 500 Hz Nyquist frequency, e.g. 250 Hz), and the value it suggests is accepted.
+/// Likewise kappa = 2 s with max(l) = 6000 at ts = 1e-4 s: kappa <= 1 / (1e-4 * 6000) =
+/// 1.667 s, the suggestion 1.66 (three digits, rounded down).
+#[test]
+fn a_recommended_value_refused_says_it_is_the_recommended_one() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let paper = configs().join("paper.toml");
+    let composite = configs().join("composite.toml");
+    for (file, sets, key, says, fix) in [
+        (
+            &paper,
+            &[
+                "controller.ismc-nn.composite={}",
+                "controller.ismc-nn.ts=1e-3",
+            ][..],
+            "filter_hz",
+            "500 Hz is the recommended value, which the table takes when it does not set \
+             `filter_hz`; at ts = 0.001 s, set `filter_hz` below 500 Hz, e.g. filter_hz = 250)",
+            "controller.ismc-nn.composite.filter_hz=250",
+        ),
+        (
+            &composite,
+            &["controller.ismc-nn.l=[100.0, 200.0, 6000.0]"][..],
+            "kappa",
+            "2 s is the recommended value, which the table takes when it does not set `kappa`; \
+             at these ts and l, set `kappa` = 1.66 or less)",
+            "controller.ismc-nn.composite.kappa=1.66",
+        ),
+    ] {
+        let mut args = vec!["check", file.to_str().expect("UTF-8 path")];
+        for set in sets {
+            args.extend(["--set", set]);
+        }
+        let out = usm(&args, dir.path());
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{key}: {err}");
+        assert!(
+            err.contains(&format!("`controller.ismc-nn.composite.{key}`")) && err.contains(says),
+            "{key}: {err}"
+        );
+        args.extend(["--set", fix]);
+        let out = usm(&args, dir.path());
+        assert_eq!(out.status.code(), Some(0), "{key}: {}", text(&out.stderr));
+    }
+    // a value the file set itself gets the error's own words only
+    let out = usm(
+        &[
+            "check",
+            composite.to_str().expect("UTF-8 path"),
+            "--set",
+            "controller.ismc-nn.composite.filter_hz=6000",
+        ],
+        dir.path(),
+    );
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(!err.contains("recommended"), "{err}");
+}

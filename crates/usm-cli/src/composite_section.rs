@@ -83,6 +83,54 @@ pub fn build<const N: usize>(
     CompositeIsmcNn::new(config, Some(composite))
 }
 
+/// A note for an error of the composite settings whose value is the recommended one
+/// ([`CompositeConfig::recommended`]), which a table takes for every key it leaves out: the
+/// user may never have written it (`composite = {}`), so the note says where the value came
+/// from and what to set instead. `ts` is the controller's sample time (s). `None` when the
+/// value is not the recommended one (the error's own words then suffice).
+pub fn recommended_note(
+    composite: &CompositeConfig<f64>,
+    err: &ConfigError,
+    ts: f64,
+) -> Option<String> {
+    let recommended = CompositeConfig::<f64>::recommended();
+    let (key, value, unit) = match err.parameter {
+        "filter_hz" if composite.filter_hz == recommended.filter_hz => {
+            ("filter_hz", recommended.filter_hz, "Hz")
+        }
+        "kappa" if composite.kappa == recommended.kappa => ("kappa", recommended.kappa, "s"),
+        _ => return None,
+    };
+    let instead = match err.problem {
+        ismc_nn::Problem::AboveNyquist { nyquist_hz } => format!(
+            "at ts = {ts} s, set `{key}` below {nyquist_hz} Hz, e.g. {key} = {}",
+            ismc_nn::Number(nyquist_hz / 2.0)
+        ),
+        ismc_nn::Problem::TooLargeForSampleTime { max, .. } => {
+            // three digits, rounded down so that the value given is admissible
+            // (dividing by a power of ten, exact, so that 1.66 prints as 1.66)
+            let digits = max.log10().floor() - 2.0;
+            let below = if digits < 0.0 {
+                let scale = 10f64.powf(-digits);
+                (max * scale).floor() / scale
+            } else {
+                let scale = 10f64.powf(digits);
+                (max / scale).floor() * scale
+            };
+            format!(
+                "at these ts and l, set `{key}` = {} or less",
+                ismc_nn::Number(below)
+            )
+        }
+        _ => format!("set `{key}` in the table"),
+    };
+    Some(format!(
+        " ({} {unit} is the recommended value, which the table takes when it does not set \
+         `{key}`; {instead})",
+        ismc_nn::Number(value)
+    ))
+}
+
 /// Adds the `composite` key to the JSON Schema of `[controller.ismc-nn]`.
 pub fn add_to_schema(schema: &mut schemars::Schema, generator: &mut schemars::SchemaGenerator) {
     let mut composite = generator.subschema_for::<CompositeConfig<f64>>();

@@ -513,8 +513,13 @@ fn build<const N: usize>(
             // the composite law, for ISMC-NN only (ISMC's weights never move)
             let built = match section.composite {
                 Some(composite) if kind == ControllerKind::IsmcNn => Built::Composite(
-                    crate::composite_section::build(&config, &composite)
-                        .map_err(|e| controller_error(source, "controller.ismc-nn.composite", e))?,
+                    crate::composite_section::build(&config, &composite).map_err(|e| {
+                        let note =
+                            crate::composite_section::recommended_note(&composite, &e, config.ts);
+                        let mut err = controller_error(source, "controller.ismc-nn.composite", e);
+                        err.message.push_str(&note.unwrap_or_default());
+                        err
+                    })?,
                 ),
                 _ => Built::IsmcNn(built),
             };
