@@ -207,11 +207,26 @@ pub fn worst_ratio(
     for k in first..n {
         vmax = vmax.max(v[k].abs());
         if too_slow(vmax) {
+            // the first sample by which the run had moved, if it ever did
+            let mut moved = vmax;
+            let earliest = (k..n).find(|&j| {
+                moved = moved.max(v[j].abs());
+                !too_slow(moved)
+            });
             return Err(FitError::usage(format!(
                 "--after {after}: the run had not moved by t = {} s (max |v| = {vmax:e} mm/s), \
-                 so there is no range [0, max |v|] to score the curve over: expected a time \
-                 after the run started moving",
-                t[k]
+                 so there is no range [0, max |v|] to score the curve over: expected {}",
+                t[k],
+                match earliest {
+                    Some(j) => format!(
+                        "--after {} or later (the first sample by which the run had moved)",
+                        t[j]
+                    ),
+                    None => format!(
+                        "a trace in which the run moves (up to t = {} s it never did)",
+                        t[n - 1]
+                    ),
+                }
             )));
         }
         let weights = w[k]
@@ -308,6 +323,22 @@ mod tests {
         let still = worst_ratio(&f, &t, &[0.0; 3], &w, 1.0, (1, 1.0), 0.0).expect_err("still");
         assert_eq!(still.code, 2);
         assert!(still.message.contains("had not moved"), "{}", still.message);
+        assert!(
+            still.message.contains("up to t = 2 s it never did"),
+            "{}",
+            still.message
+        );
+        // at rest at 0 and 1 s, moving at 2 s: --after 2 is the earliest that works
+        let starts = worst_ratio(&f, &t, &[0.0, 0.0, 1.0], &w, 1.0, (1, 1.0), 0.0)
+            .expect_err("at rest first");
+        assert!(
+            starts.message.contains(
+                "expected --after 2 or later (the first sample by which the run had moved)"
+            ),
+            "{}",
+            starts.message
+        );
+        assert!(worst_ratio(&f, &t, &[0.0, 0.0, 1.0], &w, 1.0, (1, 1.0), 2.0).is_ok());
         let late = worst_ratio(&f, &t, &[1.0; 3], &w, 1.0, (1, 1.0), 3.0).expect_err("late");
         assert!(
             late.message.contains("last sample is at t = 2 s"),
