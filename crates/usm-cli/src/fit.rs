@@ -759,6 +759,8 @@ struct FromTrace {
     w: Vec<Option<Vec<f64>>>,
     /// The time of the sample scored (s).
     t_scored: f64,
+    /// The samples left out for want of a finite time or velocity (a `null` in the trace).
+    skipped: usize,
 }
 
 /// A time in seconds, for `--at` and `--after`: a finite number.
@@ -796,6 +798,16 @@ fn samples_up_to<'a>(
         )));
     }
     let n = steps.partition_point(|s| s.t <= at);
+    if n < 2
+        && let Some(second) = steps.get(1)
+    {
+        return Err(FitError::usage(format!(
+            "--at {at}: up to t = {at} s the trace {shown} holds only its first sample (t = \
+             {first} s), and a fit needs the velocities of two or more: expected --at {} or \
+             later (its second sample)",
+            second.t
+        )));
+    }
     Ok(&steps[..n])
 }
 
@@ -878,7 +890,25 @@ fn read_from(path: &Path, at: Option<f64>) -> Result<FromTrace, FitError> {
         .filter(|s| s.t.is_finite() && s.v.is_finite())
         .map(|s| s.w.clone())
         .collect();
+    let skipped = steps.len() - t.len();
+    if t.len() < 2 && at.is_none() {
+        let every = trace
+            .scenario
+            .pointer("/trace/every")
+            .and_then(serde_json::Value::as_u64)
+            .map_or(String::new(), |every| {
+                format!(" (trace.every = {every}: one sample in {every} kept)")
+            });
+        return Err(FitError::usage(format!(
+            "--from {shown}: the trace holds {} sample(s){every}, {} with a finite time and \
+             velocity, and a fit needs the velocities of two or more: expected a trace of more \
+             samples (run again with a smaller `trace.every`, or a longer `duration`)",
+            steps.len(),
+            t.len()
+        )));
+    }
     Ok(FromTrace {
+        skipped,
         friction,
         t,
         v,
@@ -970,10 +1000,15 @@ pub fn run(args: &FitArgs) -> Result<FitOutcome, FitError> {
                 v: tr.v.clone(),
             },
             format!(
-                "the {} velocities the run visited, t in [{}, {}] s",
+                "the {} velocities the run visited, t in [{}, {}] s{}",
                 tr.v.len(),
                 tr.t.first().copied().unwrap_or(0.0),
-                tr.t.last().copied().unwrap_or(0.0)
+                tr.t.last().copied().unwrap_or(0.0),
+                match tr.skipped {
+                    0 => String::new(),
+                    1 => " (1 sample without a finite time or velocity left out)".to_owned(),
+                    k => format!(" ({k} samples without a finite time or velocity left out)"),
+                }
             ),
         ),
         (None, Some(r)) => (

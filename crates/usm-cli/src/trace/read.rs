@@ -13,32 +13,45 @@ pub const MAX_TRACE_FILE_BYTES: u64 = 1 << 30;
 
 /// One sample of a trace as read back: the fields of [`super::StepRecord`] that plots and fits
 /// use. A value the controller does not have, or did not compute at that sample, is `None`.
+/// JSON has no NaN: a number written as `null` (a NaN or an infinity, or a writer's missing
+/// value) reads as NaN, so that one such sample does not refuse the whole trace; each reader
+/// decides what to do with a sample that is not finite where it needs it.
 #[derive(Clone, Debug, Default, PartialEq, Deserialize)]
 #[serde(default)]
 pub struct TraceStep {
     /// Simulated time `t_k` (s).
+    #[serde(deserialize_with = "null_as_nan")]
     pub t: f64,
     /// Reference position `x_d` (mm).
+    #[serde(deserialize_with = "null_as_nan")]
     pub x_ref: f64,
     /// Reference velocity `x_d'` (mm/s).
+    #[serde(deserialize_with = "null_as_nan")]
     pub v_ref: f64,
     /// True position `x` (mm).
+    #[serde(deserialize_with = "null_as_nan")]
     pub x: f64,
     /// True velocity `x'` (mm/s).
+    #[serde(deserialize_with = "null_as_nan")]
     pub v: f64,
     /// Measured position (mm), `None` when no measurement arrived.
     pub x_meas: Option<f64>,
     /// The controller's velocity estimate (mm/s), when it estimates one.
     pub v_est: Option<f64>,
     /// Tracking error `e = x - x_d` of eq. (7) (mm).
+    #[serde(deserialize_with = "null_as_nan")]
     pub e: f64,
     /// The control applied to the plant (V).
+    #[serde(deserialize_with = "null_as_nan")]
     pub u: f64,
     /// The controller's command, before the actuator (V).
+    #[serde(deserialize_with = "null_as_nan")]
     pub u_cmd: f64,
     /// True friction `F` as it enters eq. (1) (mm/s^2).
+    #[serde(deserialize_with = "null_as_nan")]
     pub friction: f64,
     /// Disturbance `d` (mm/s^2).
+    #[serde(deserialize_with = "null_as_nan")]
     pub disturbance: f64,
     /// Sliding variable `sigma1` of eq. (8) (mm).
     pub sigma1: Option<f64>,
@@ -46,7 +59,8 @@ pub struct TraceStep {
     pub theta: Option<f64>,
     /// Robust gain `km` (mm/s^2).
     pub km: Option<f64>,
-    /// Network weights `W` (mm/s^2).
+    /// Network weights `W` (mm/s^2); a weight written as `null` reads as NaN.
+    #[serde(deserialize_with = "weights_null_as_nan")]
     pub w: Option<Vec<f64>>,
     /// Network output `F_NN = W.Phi` of eq. (19) (mm/s^2).
     pub f_nn: Option<f64>,
@@ -66,6 +80,19 @@ pub struct TraceStep {
     /// With the composite law's model-error compensation, the correction added to the law's
     /// `u` before the limits (V).
     pub u_model: Option<f64>,
+}
+
+/// A number of a sample, `null` read as NaN.
+fn null_as_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+/// The weights of a sample, a `null` weight read as NaN.
+fn weights_null_as_nan<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> Result<Option<Vec<f64>>, D::Error> {
+    Ok(Option::<Vec<Option<f64>>>::deserialize(d)?
+        .map(|w| w.into_iter().map(|x| x.unwrap_or(f64::NAN)).collect()))
 }
 
 /// A trace read back.
@@ -175,6 +202,14 @@ impl BytesError {
     }
 }
 
+/// Whether `bytes` start as the CSV trace `run --csv` writes: its header line begins with `t,`
+/// and names `x_ref`.
+fn looks_like_csv_trace(bytes: &[u8]) -> bool {
+    let head = &bytes[..bytes.len().min(4096)];
+    let line = head.split(|&b| b == b'\n').next().unwrap_or_default();
+    line.starts_with(b"t,") && line.windows(6).any(|w| w == b",x_ref")
+}
+
 /// Reads a trace from the bytes of an MCAP file.
 fn parse_trace(bytes: &[u8]) -> Result<TraceFile, BytesError> {
     // A file that starts as MCAP but does not read as one was cut short or altered: say so
@@ -186,6 +221,11 @@ fn parse_trace(bytes: &[u8]) -> Result<TraceFile, BytesError> {
                 "it starts as an MCAP file but is cut short or damaged (a run writes its trace \
                  whole or not at all, so the file was truncated or changed since; run the \
                  scenario again): {e}"
+            )
+        } else if looks_like_csv_trace(bytes) {
+            format!(
+                "it is a CSV trace (`run --csv`), which holds no scenario: expected the MCAP \
+                 trace of the same run (`usm-cli run SCENARIO -o TRACE.mcap`) ({e})"
             )
         } else {
             e.to_string()

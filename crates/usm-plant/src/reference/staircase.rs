@@ -206,6 +206,16 @@ impl Staircase {
     pub fn period(&self) -> f64 {
         self.period
     }
+
+    /// The time at which each speed's round trip of the first cycle is back at `start` (s,
+    /// from t = 0, `t_start` included; the hold after it not), in the order of `speeds`.
+    pub fn round_trip_ends(&self) -> impl Iterator<Item = f64> + '_ {
+        self.moves
+            .iter()
+            .skip(1)
+            .step_by(2)
+            .map(|m| self.t_start + m.t_end())
+    }
 }
 
 impl Reference for Staircase {
@@ -225,10 +235,11 @@ impl Reference for Staircase {
             }
             tau %= self.period;
         }
-        // the last move begun by tau: in it, or in the hold after it (where it holds its target)
-        match self.moves.iter().rev().find(|m| tau >= m.t_start()) {
-            Some(m) => m.sample(tau),
-            None => rest,
+        // the last move begun by tau: in it, or in the hold after it (where it holds its target);
+        // the moves are in time order, so a binary search finds it among up to 2000
+        match self.moves.partition_point(|m| m.t_start() <= tau) {
+            0 => rest,
+            n => self.moves[n - 1].sample(tau),
         }
     }
 }
@@ -279,6 +290,53 @@ mod tests {
         for t in [0.0, 0.5, 0.5 + period - 1e-9, 0.5 + 2.0 * period - 1e-9] {
             let r = s.sample(t);
             assert!((r.x - 1.0).abs() < 1e-12 && r.v.abs() < 1e-9, "{t}: {r:?}");
+        }
+    }
+
+    /// Each round trip ends 2 (2 T_a + 0.2) + 0.1 s after its start (the hold between its two
+    /// moves), the next one starts a hold of 0.1 s later; all from t_start = 0.5 s.
+    #[test]
+    fn round_trips_end_by_hand() {
+        let s = params().build().expect("valid");
+        let ta1 = 2.0 * (0.5_f64 / 1e4).sqrt();
+        let ta2 = 0.04;
+        let end1 = 0.5 + 2.0 * (2.0 * ta1 + 0.2) + 0.1;
+        let end2 = end1 + 0.1 + 2.0 * (2.0 * ta2 + 0.2) + 0.1;
+        let ends: Vec<f64> = s.round_trip_ends().collect();
+        assert_eq!(ends.len(), 2);
+        assert!((ends[0] - end1).abs() < 1e-12, "{ends:?}");
+        assert!((ends[1] - end2).abs() < 1e-12, "{ends:?}");
+    }
+
+    /// The move that holds a time is the last one begun by it, as a scan of every move from
+    /// the last finds it, over 1000 speeds and with holds of 0 (moves end to end) too.
+    #[test]
+    fn the_move_found_is_the_last_begun() {
+        for hold in [0.0, 0.01] {
+            let s = StaircaseParams {
+                speeds: (1..=1000).map(|i| 0.003 * f64::from(i)).collect(),
+                hold,
+                t_start: 0.0,
+                ..params()
+            }
+            .build()
+            .expect("valid");
+            for k in 0..20_000 {
+                let tau = s.period() * f64::from(k) / 20_000.0 + 1e-7;
+                let expected = match s.moves.iter().rev().find(|m| tau >= m.t_start()) {
+                    Some(m) => m.sample(tau),
+                    None => RefSample {
+                        x: s.start,
+                        v: 0.0,
+                        a: 0.0,
+                    },
+                };
+                assert_eq!(s.sample(tau), expected, "{tau}");
+            }
+            // every move's start itself
+            for m in &s.moves {
+                assert_eq!(s.sample(m.t_start()), m.sample(m.t_start()));
+            }
         }
     }
 
