@@ -26,7 +26,8 @@
 //!      x_m   = x_(k-1) + d2 / 12
 //!      y_k   = d2 / Ts^2 + a1 v_m + a0 x_m - b0 (u_(k-1) + u_(k-2)) / 2
 //!      phi_k = Phi(x_d'(t_(k-1))),   s_k = s(x_d'(t_(k-1)))   if the three s(x_d') agree, != 0
-//!    and y_k = 0, phi_k = 0 on an interval where the sign changes (a reversal) or is 0 (rest);
+//!    and y_k = 0, phi_k = 0 on an interval where the sign changes (a reversal) or is 0 (rest),
+//!    and, with a residual_limit, where |s_k y_k - W_k.phi_k| exceeds it (a rejected interval);
 //! 2. the sign removed, then one low-pass on both (the ZOH-exact discretisation of
 //!    f' = w (input - f), a = exp(-2 pi filter_hz Ts)):
 //!      y_f,k   = a y_f,(k-1)   + (1 - a) s_k y_k
@@ -209,6 +210,18 @@ pub struct CompositeConfig<T> {
     /// ([`model_error`], "Compensation"). Default false: the control law keeps its nominal
     /// model.
     pub compensate_model_errors: bool,
+    /// Limit of the prediction error `|s_k y_k - W_k.phi_k|` of one interval (mm/s^2), > 0, or
+    /// absent: an interval whose residual the current network misses by more is left out of
+    /// the memory, as a reversal is (step 1). The residual is formed from the output the
+    /// controller commanded; an actuator that does not deliver it (a dead or stuck amplifier
+    /// the controller is not told of) makes `y` off by `b0` times the difference, thousands of
+    /// mm/s^2, which would otherwise stay in `Q` and `r` for seconds. Choose it above the
+    /// largest friction and, without `model_errors`, the largest model error the residual
+    /// holds (`|da1 x'| + |da0 x| + |db0 u|`), and below `b0` times the smallest fault of `u`
+    /// to reject. With `model_errors`, the limit applies to the network's part alone, so it
+    /// must allow for the model error too. Default: absent, every interval is taken.
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
+    pub residual_limit: Option<T>,
 }
 
 impl<T: Real> CompositeConfig<T> {
@@ -239,6 +252,7 @@ impl<T: Real> CompositeConfig<T> {
             residual: ResidualSource::Velocity,
             model_errors: false,
             compensate_model_errors: false,
+            residual_limit: None,
         }
     }
 
@@ -276,6 +290,9 @@ impl<T: Real> CompositeConfig<T> {
         let trace_floor = check::positive("trace_floor", self.trace_floor)?;
         if let CompositeForm::Newton { delta } = self.form {
             check::positive("delta", delta)?;
+        }
+        if let Some(limit) = self.residual_limit {
+            check::positive("residual_limit", limit)?;
         }
         if self.compensate_model_errors && !self.model_errors {
             return Err(ConfigError::new(
@@ -422,6 +439,9 @@ pub struct CompositeTelemetry<T> {
     /// With [`CompositeConfig::compensate_model_errors`], the correction added to the law's
     /// `u` before the limits (V): `u' - u` of [`CompositeLaw::compensation`]; `None` without.
     pub compensation: Option<T>,
+    /// Whether this sample's interval was left out of the memory because its prediction error
+    /// exceeded [`CompositeConfig::residual_limit`].
+    pub rejected: bool,
 }
 
 impl<T: Real, const N: usize> CompositeLaw<T, N> {
@@ -467,6 +487,22 @@ impl<T: Real, const N: usize> CompositeLaw<T, N> {
     ) -> Option<(T, SVector<T, N>)> {
         self.residual_parts(memory, x, v, v_ref)
             .map(|parts| parts.sign_removed())
+    }
+
+    /// The residual limit of step 1 ([`CompositeConfig::residual_limit`]): leaves the interval
+    /// out (as a reversal) when the weights `w` this step used miss its sign-removed residual
+    /// by more than the limit; whether it did.
+    #[inline]
+    fn reject(&self, parts: &mut Residual<T, N>, w: &SVector<T, N>) -> bool {
+        let (Some(limit), Some(phi)) = (self.config.residual_limit, parts.phi) else {
+            return false;
+        };
+        // |s_k y_k - W_k.phi_k| > limit
+        let miss = (parts.s * parts.y - w.dot(&phi)).abs() > limit;
+        if miss {
+            parts.phi = None;
+        }
+        miss
     }
 
     /// Step 1 with the means of `x'`, `x` and `u` that the residual used (for the
@@ -567,6 +603,7 @@ impl<T: Real, const N: usize> CompositeLaw<T, N> {
             applied: false,
             model_errors: None,
             compensation: None,
+            rejected: false,
         };
         if gate == T::zero() {
             return (SVector::zeros(), telemetry);
@@ -704,7 +741,8 @@ impl<T: Real, const N: usize> Controller<T> for CompositeIsmcNn<T, N> {
         let mut model = state.model;
         let residual = law.residual_parts(&memory, measurement.x, base.v, reference.v);
         let mut telemetry = None;
-        if let Some(parts) = residual {
+        if let Some(mut parts) = residual {
+            let rejected = law.reject(&mut parts, &base.w);
             let (sy, phi) = parts.sign_removed();
             law.accumulate(&mut memory, sy, &phi);
             let (direction, mut t) = if law.config.model_errors {
@@ -714,6 +752,7 @@ impl<T: Real, const N: usize> Controller<T> for CompositeIsmcNn<T, N> {
             } else {
                 law.data_term(&memory, &base.w)
             };
+            t.rejected = rejected;
             if law.config.compensate_model_errors {
                 let correction = t.model_errors.map_or(T::zero(), |errors| {
                     law.compensation(

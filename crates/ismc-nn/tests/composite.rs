@@ -504,6 +504,7 @@ fn f32_composite_law_identifies_the_friction() {
         residual: ResidualSource::Velocity,
         model_errors: false,
         compensate_model_errors: false,
+        residual_limit: None,
     };
     let controller = CompositeIsmcNn::new(&config, Some(&cc)).expect("valid settings");
     let mut state = controller.initial_state();

@@ -272,6 +272,7 @@ fn corrected_output_respects_binding_limits() {
 fn compensation_needs_the_model_errors() {
     let cc = CompositeConfig::<f64> {
         compensate_model_errors: true,
+        residual_limit: None,
         ..CompositeConfig::recommended()
     };
     let err = CompositeIsmcNn::<f64, 3>::new(&IsmcNnConfig::paper(), Some(&cc))
