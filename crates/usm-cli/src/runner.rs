@@ -403,7 +403,7 @@ fn check_trace_size<const N: usize>(
 enum Built<const N: usize> {
     IsmcNn(ismc_nn::IsmcNn<f64, N>),
     /// ISMC-NN with the composite law of `[controller.ismc-nn.composite]`.
-    Composite(ismc_nn::CompositeIsmcNn<f64, N>),
+    Composite(Box<ismc_nn::CompositeIsmcNn<f64, N>>),
     Pid(ismc_nn::Pid<f64>),
 }
 
@@ -516,7 +516,7 @@ fn build<const N: usize>(
             check_velocity(source, scenario, "controller.ismc-nn", &config.velocity)?;
             // the composite law, for ISMC-NN only (ISMC's weights never move)
             let built = match section.composite {
-                Some(composite) if kind == ControllerKind::IsmcNn => Built::Composite(
+                Some(composite) if kind == ControllerKind::IsmcNn => Built::Composite(Box::new(
                     crate::composite_section::build(&config, &composite).map_err(|e| {
                         let note =
                             crate::composite_section::recommended_note(&composite, &e, config.ts);
@@ -524,7 +524,7 @@ fn build<const N: usize>(
                         err.message.push_str(&note.unwrap_or_default());
                         err
                     })?,
-                ),
+                )),
                 _ => Built::IsmcNn(built),
             };
             (built, config.ts)
@@ -931,7 +931,7 @@ impl<const N: usize> Specialised for Loop<'_, N> {
     fn call<F: Friction>(mut self, mut sim: Simulator<F>) -> Self::Output {
         let metrics = match self.controller {
             Built::IsmcNn(c) => self.drive(&mut sim, c)?,
-            Built::Composite(c) => self.drive(&mut sim, c)?,
+            Built::Composite(c) => self.drive(&mut sim, c.as_ref())?,
             Built::Pid(c) => self.drive(&mut sim, c)?,
         };
         Ok((metrics, self.records))
