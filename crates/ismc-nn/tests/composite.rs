@@ -3,27 +3,18 @@
 //! the memory against their closed forms, and a closed loop whose friction is exactly a
 //! network's, simulated here by RK4.
 
+mod common;
+use common::{Plant, Rng, TS, multisine};
+
 use ismc_nn::{
     CompositeConfig, CompositeForm, CompositeIsmcNn, CompositeMemory, Controller, GateShape,
-    IsmcNnConfig, JumpBasis, Measurement, Problem, Reference, ResidualSource, SVector, Telemetry,
+    IsmcNnConfig, Measurement, Problem, Reference, ResidualSource, SVector, Telemetry,
     VelocitySource, lambda_min,
 };
 use nalgebra::{SMatrix, SVector as Vector};
 
 // ---------------------------------------------------------------------------------------------
 // The smallest eigenvalue
-
-/// xorshift64*: a fixed stream of uniform numbers in [0, 1), the same on every run.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
 
 /// A random orthogonal matrix: a product of plane rotations by random angles, two in every
 /// plane.
@@ -144,8 +135,6 @@ fn lambda_min_5x5_against_matrices_built_from_their_eigenvalues() {
 
 // ---------------------------------------------------------------------------------------------
 // The filter and the memory
-
-const TS: f64 = 1e-4;
 
 fn law(cc: &CompositeConfig<f64>) -> ismc_nn::CompositeLaw<f64, 3> {
     cc.build(&IsmcNnConfig::<f64, 3>::paper())
@@ -271,67 +260,12 @@ fn memory_is_the_closed_form_sum_for_a_constant_regressor() {
 // ---------------------------------------------------------------------------------------------
 // The closed loop
 
-/// The paper's nominal plant (26), `x'' = -a1 x' - a0 x + b0 u + F`, whose friction is exactly
-/// a network's, `F = W*.Phi(x') sign(x')` (`v_s` = 1, the paper's sign), integrated by RK4 with
-/// 10 steps per sample under the held `u`.
-struct Plant {
-    x: f64,
-    v: f64,
-    w_star: SVector<f64, 3>,
-    basis: JumpBasis<f64>,
-}
-
-impl Plant {
-    fn new(w_star: [f64; 3]) -> Self {
-        Self {
-            x: 0.0,
-            v: 0.0,
-            w_star: SVector::from(w_star),
-            basis: JumpBasis::new(1.0).expect("v_s = 1"),
-        }
-    }
-
-    fn accel(&self, x: f64, v: f64, u: f64) -> f64 {
-        let f = self.basis.output(&self.w_star, v) * ismc_nn::sign(v);
-        -202.0 * v - 248.4 * x + 4940.0 * u + f
-    }
-
-    fn advance(&mut self, u: f64) {
-        let h = TS / 10.0;
-        for _ in 0..10 {
-            let (x, v) = (self.x, self.v);
-            let (k1x, k1v) = (v, self.accel(x, v, u));
-            let (k2x, k2v) = (
-                v + 0.5 * h * k1v,
-                self.accel(x + 0.5 * h * k1x, v + 0.5 * h * k1v, u),
-            );
-            let (k3x, k3v) = (
-                v + 0.5 * h * k2v,
-                self.accel(x + 0.5 * h * k2x, v + 0.5 * h * k2v, u),
-            );
-            let (k4x, k4v) = (v + h * k3v, self.accel(x + h * k3x, v + h * k3v, u));
-            self.x += h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x);
-            self.v += h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
-        }
-    }
-}
-
-/// A sum of sines `sum A_i sin(2 pi f_i t)` (mm, Hz) and its derivatives.
-fn multisine(t: f64, parts: &[(f64, f64)]) -> Reference<f64> {
-    let mut r = Reference::default();
-    for &(a, f) in parts {
-        let w = 2.0 * std::f64::consts::PI * f;
-        r.x += a * (w * t).sin();
-        r.v += a * w * (w * t).cos();
-        r.a -= a * w * w * (w * t).sin();
-    }
-    r
-}
-
 /// Persistently exciting for three nodes: three sines whose velocities (0.75, 1.2, 1.1 mm/s)
 /// add up to about 3 mm/s, so `|v|` visits the whole range over which the basis varies.
 const EXCITING: [(f64, f64); 3] = [(0.3, 0.4), (0.15, 1.3), (0.06, 2.9)];
 const W_STAR: [f64; 3] = [1.0, 1.5, -0.8];
+/// The paper's nominal plant (26): a1 (1/s), a0 (1/s^2), b0 (mm/(V s^2)).
+const NOMINAL: [f64; 3] = [202.0, 248.4, 4940.0];
 
 struct Run {
     /// The largest `|W - W*|` (any element) over `t >= settle`.
@@ -350,7 +284,7 @@ fn closed_loop(
 ) -> Run {
     let controller = CompositeIsmcNn::new(config, composite).expect("valid settings");
     let mut state = controller.initial_state();
-    let mut plant = Plant::new(W_STAR);
+    let mut plant = Plant::new(NOMINAL, W_STAR);
     let w_star = SVector::from(W_STAR);
     let (mut worst, mut gate_min) = (0.0f64, 1.0f64);
     for k in 0..(seconds / TS).round() as usize {
@@ -508,7 +442,7 @@ fn f32_composite_law_identifies_the_friction() {
     };
     let controller = CompositeIsmcNn::new(&config, Some(&cc)).expect("valid settings");
     let mut state = controller.initial_state();
-    let mut plant = Plant::new(W_STAR);
+    let mut plant = Plant::new(NOMINAL, W_STAR);
     let mut worst = 0.0f64;
     for k in 0..60_000 {
         let t = k as f64 * TS;
@@ -555,7 +489,7 @@ fn law_off_is_the_papers_controller_bit_for_bit() {
         off.initial_state(),
         on.initial_state(),
     );
-    let mut plant = Plant::new(W_STAR);
+    let mut plant = Plant::new(NOMINAL, W_STAR);
     let mut first_difference = None;
     for k in 0..20_000 {
         let t = k as f64 * TS;
@@ -789,7 +723,7 @@ fn weights_hold_while_the_reference_rests() {
         let config = IsmcNnConfig::<f64, 3>::paper();
         let controller = CompositeIsmcNn::new(&config, composite.as_ref()).expect("valid");
         let mut state = controller.initial_state();
-        let mut plant = Plant::new(W_STAR);
+        let mut plant = Plant::new(NOMINAL, W_STAR);
         let hold = multisine(3.0, &EXCITING).x;
         let mut w_hold = None;
         for k in 0..41_000 {

@@ -3,12 +3,14 @@
 //! differ from the controller's nominal model and whose friction is exactly a network's
 //! (simulated here by RK4), output limits that bind, and the setting's validation.
 
+mod common;
+use common::{Plant, TS, multisine};
+
 use ismc_nn::{
-    CompositeConfig, CompositeIsmcNn, Controller, Flags, IsmcNnConfig, JumpBasis, Measurement,
-    Reference, SVector, Telemetry,
+    CompositeConfig, CompositeIsmcNn, Controller, Flags, IsmcNnConfig, Measurement, SVector,
+    Telemetry,
 };
 
-const TS: f64 = 1e-4;
 /// The paper's nominal model (26), the controller's `a1`, `a0`, `b0`.
 const NOMINAL: [f64; 3] = [202.0, 248.4, 4940.0];
 /// The plant's errors, plant less model: `a1` 5 % high, `a0` 5 % low, `b0` 1 % low.
@@ -17,67 +19,8 @@ const W_STAR: [f64; 3] = [1.0, 1.5, -0.8];
 /// Persistently exciting for three nodes and for the model: three sines (0.4, 1.3, 2.9 Hz).
 const EXCITING: [(f64, f64); 3] = [(0.3, 0.4), (0.15, 1.3), (0.06, 2.9)];
 
-/// `x'' = -a1 x' - a0 x + b0 u + F`, with the given `a1`, `a0`, `b0` and `F = W*.Phi(x')
-/// sign(x')` (`v_s` = 1), integrated by RK4 with 10 steps per sample under the held `u`.
-struct Plant {
-    x: f64,
-    v: f64,
-    model: [f64; 3],
-    w_star: SVector<f64, 3>,
-    basis: JumpBasis<f64>,
-}
-
-impl Plant {
-    fn new(model: [f64; 3]) -> Self {
-        Self {
-            x: 0.0,
-            v: 0.0,
-            model,
-            w_star: SVector::from(W_STAR),
-            basis: JumpBasis::new(1.0).expect("v_s = 1"),
-        }
-    }
-
-    fn accel(&self, x: f64, v: f64, u: f64) -> f64 {
-        let f = self.basis.output(&self.w_star, v) * ismc_nn::sign(v);
-        let [a1, a0, b0] = self.model;
-        -a1 * v - a0 * x + b0 * u + f
-    }
-
-    fn advance(&mut self, u: f64) {
-        let h = TS / 10.0;
-        for _ in 0..10 {
-            let (x, v) = (self.x, self.v);
-            let (k1x, k1v) = (v, self.accel(x, v, u));
-            let (k2x, k2v) = (
-                v + 0.5 * h * k1v,
-                self.accel(x + 0.5 * h * k1x, v + 0.5 * h * k1v, u),
-            );
-            let (k3x, k3v) = (
-                v + 0.5 * h * k2v,
-                self.accel(x + 0.5 * h * k2x, v + 0.5 * h * k2v, u),
-            );
-            let (k4x, k4v) = (v + h * k3v, self.accel(x + h * k3x, v + h * k3v, u));
-            self.x += h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x);
-            self.v += h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
-        }
-    }
-}
-
 fn mismatched_plant() -> Plant {
-    Plant::new([0, 1, 2].map(|i| NOMINAL[i] + ERRORS[i]))
-}
-
-/// A sum of sines `sum A_i sin(2 pi f_i t)` (mm, Hz) and its derivatives.
-fn multisine(t: f64) -> Reference<f64> {
-    let mut r = Reference::default();
-    for &(a, f) in &EXCITING {
-        let w = 2.0 * std::f64::consts::PI * f;
-        r.x += a * (w * t).sin();
-        r.v += a * w * (w * t).cos();
-        r.a -= a * w * w * (w * t).sin();
-    }
-    r
+    Plant::new([0, 1, 2].map(|i| NOMINAL[i] + ERRORS[i]), W_STAR)
 }
 
 fn settings(compensate: bool) -> CompositeConfig<f64> {
@@ -137,7 +80,7 @@ fn closed_loop(
         let (z_before, km_before) = (state.base.z, state.base.km);
         let out = controller.step(
             &mut state,
-            &multisine(t),
+            &multisine(t, &EXCITING),
             &Measurement::full(plant.x, plant.v),
         );
         let b = &out.base;
@@ -294,7 +237,7 @@ fn compensation_off_leaves_the_law_s_output() {
     let mut state = controller.initial_state();
     let mut plant = mismatched_plant();
     for k in 0..20_000 {
-        let r = multisine(k as f64 * TS);
+        let r = multisine(k as f64 * TS, &EXCITING);
         let m = Measurement::full(plant.x, plant.v);
         let mut base = state.base;
         let b = plain.step(&mut base, &r, &m);
