@@ -129,10 +129,21 @@ pub enum GateShape {
 /// The metric `M` of the data term (step 6 of [`crate::composite`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 #[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[cfg_attr(
+    feature = "schema",
+    schemars(bound = "T: Real + schemars::JsonSchema + serde::Serialize")
+)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(
     feature = "serde",
-    serde(rename_all = "kebab-case", deny_unknown_fields)
+    serde(
+        rename_all = "kebab-case",
+        deny_unknown_fields,
+        bound(
+            serialize = "T: serde::Serialize",
+            deserialize = "T: Real + serde::Deserialize<'de>"
+        )
+    )
 )]
 pub enum CompositeForm<T> {
     /// `M = I / max(tr Q, trace_floor)`: a normalised gradient; the weakly excited directions
@@ -143,7 +154,16 @@ pub enum CompositeForm<T> {
     /// direction converges at the rate `L kappa / (1 + delta ...)`.
     Newton {
         /// Regularisation `delta` (dimensionless), > 0: relative to `tr Q`, what is added to
-        /// `Q`'s diagonal before it is inverted.
+        /// `Q`'s diagonal before it is inverted. Read from a table that leaves it out
+        /// (`form = { newton = {} }`): 1e-3, the recommended value.
+        #[cfg_attr(
+            feature = "serde",
+            serde(default = "crate::serde_defaults::newton_delta")
+        )]
+        #[cfg_attr(
+            feature = "schema",
+            schemars(default = "crate::serde_defaults::newton_delta::<T>")
+        )]
         delta: T,
     },
 }
@@ -248,7 +268,9 @@ impl<T: Real> CompositeConfig<T> {
             gate_threshold: c(1e-4),
             gate: GateShape::Ramp,
             trace_floor: c(1e-3),
-            form: CompositeForm::Newton { delta: c(1e-3) },
+            form: CompositeForm::Newton {
+                delta: crate::serde_defaults::newton_delta(),
+            },
             residual: ResidualSource::Velocity,
             model_errors: false,
             compensate_model_errors: false,

@@ -172,6 +172,16 @@ fn composite_settings_from_toml() {
     assert_eq!(cc.kappa, 2.0);
     assert_eq!(cc.form, CompositeForm::Newton { delta: 1e-3 });
     assert_eq!(cc.forgetting, 0.5);
+    // the Newton form without its delta takes the recommended delta; another delta is kept
+    let cc: CompositeConfig<f64> =
+        toml::from_str("form = { newton = {} }").expect("the Newton form, delta left out");
+    assert_eq!(cc.form, CompositeForm::Newton { delta: 1e-3 });
+    let cc: CompositeConfig<f32> =
+        toml::from_str("form = { newton = { delta = 0.25 } }").expect("a delta");
+    assert_eq!(cc.form, CompositeForm::Newton { delta: 0.25 });
+    let err = toml::from_str::<CompositeConfig<f64>>("form = { newton = { detla = 1.0 } }")
+        .expect_err("a typo in the Newton form");
+    assert!(err.to_string().contains("detla"), "{err}");
     let err = toml::from_str::<CompositeConfig<f64>>("forgeting = 1.0").expect_err("a typo");
     assert!(err.to_string().contains("forgeting"), "{err}");
 }
