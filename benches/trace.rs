@@ -80,6 +80,7 @@ fn paper_records() -> Vec<StepRecord> {
                 da0: opt("da0"),
                 db0: opt("db0"),
                 u_model: opt("u_model"),
+                rejected: opt("rejected"),
                 faults: Faults(get("faults") as u8),
             }
         })

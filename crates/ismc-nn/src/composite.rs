@@ -462,7 +462,7 @@ pub struct CompositeTelemetry<T> {
     /// `u` before the limits (V): `u' - u` of [`CompositeLaw::compensation`]; `None` without.
     pub compensation: Option<T>,
     /// Whether this sample's interval was left out of the memory because its prediction error
-    /// exceeded [`CompositeConfig::residual_limit`].
+    /// exceeded [`CompositeConfig::residual_limit`] (always false without a limit).
     pub rejected: bool,
 }
 
@@ -905,5 +905,8 @@ impl<T: Real, const N: usize> Telemetry<T> for CompositeIsmcNnOutput<T, N> {
     }
     fn model_compensation(&self) -> Option<T> {
         self.composite.and_then(|t| t.compensation)
+    }
+    fn residual_rejected(&self) -> Option<bool> {
+        self.composite.map(|t| t.rejected)
     }
 }

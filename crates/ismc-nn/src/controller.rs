@@ -129,6 +129,13 @@ pub trait Telemetry<T> {
     fn model_compensation(&self) -> Option<T> {
         None
     }
+    /// The composite law's outlier test at this sample: `Some(true)` when the interval's
+    /// prediction error `|s_k y_k - W_k.phi_k|` exceeded the law's `residual_limit` and the
+    /// interval was left out of the memory, `Some(false)` when it was taken
+    /// ([`crate::composite`], step 1). `None` without the law.
+    fn residual_rejected(&self) -> Option<bool> {
+        None
+    }
 }
 
 /// A discrete controller at a fixed sample time: settings (`self`, validated once when built)

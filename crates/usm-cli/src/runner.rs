@@ -317,7 +317,7 @@ fn every_within(samples: u64, max: u64) -> u64 {
 /// v, the measured x, e, u, u_cmd, the friction and the disturbance; the velocity estimate when
 /// the controller estimates one; ISMC's sigma1, theta and km; ISMC-NN's N weights and F_NN,
 /// and with the composite law its lambda_min, gate and zeta (and da1, da0, db0 with its
-/// model-error regressors, u_model with their compensation).
+/// model-error regressors, u_model with their compensation, rejected with a residual_limit).
 fn record_numbers<const N: usize>(scenario: &Scenario<N>, kind: ControllerKind) -> u64 {
     let estimated = |velocity: Option<&ismc_nn::VelocitySource<f64>>| {
         u64::from(matches!(
@@ -1006,6 +1006,17 @@ impl<const N: usize> Loop<'_, N> {
             Some(x) if !missing => Reported::Value(x),
             _ => Reported::Missing,
         };
+        // rejected likewise, with a residual_limit: 1 for an interval left out, 0 taken
+        let limited = matches!(
+            self.controller,
+            Built::Composite(c)
+                if c.composite().is_some_and(|law| law.config().residual_limit.is_some())
+        );
+        let rejection = move |rejected: Option<bool>, missing: bool| match rejected {
+            _ if !limited => Reported::Absent,
+            Some(r) if !missing => Reported::Value(if r { 1.0 } else { 0.0 }),
+            _ => Reported::Missing,
+        };
         let mut last_w: Option<Vec<f64>> = None;
         let mut last_km = None;
         for k in 0..self.samples {
@@ -1106,6 +1117,7 @@ impl<const N: usize> Loop<'_, N> {
                     da0: model_value(out.model_errors(), 1, missing),
                     db0: model_value(out.model_errors(), 2, missing),
                     u_model: compensation(out.model_compensation(), missing),
+                    rejected: rejection(out.residual_rejected(), missing),
                     faults,
                 };
                 trace.push(time_ns(k, self.ts), record)?;

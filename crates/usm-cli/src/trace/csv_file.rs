@@ -75,6 +75,7 @@ struct Columns {
     zeta: bool,
     model_errors: bool,
     u_model: bool,
+    rejected: bool,
 }
 
 impl Columns {
@@ -93,6 +94,7 @@ impl Columns {
                 && record.da0.is_absent()
                 && record.db0.is_absent()),
             u_model: !record.u_model.is_absent(),
+            rejected: !record.rejected.is_absent(),
         }
     }
 
@@ -110,6 +112,7 @@ impl Columns {
                 "zeta" => self.zeta,
                 "da1" | "da0" | "db0" => self.model_errors,
                 "u_model" => self.u_model,
+                "rejected" => self.rejected,
                 "w" => {
                     for i in 0..self.w.unwrap_or(0) {
                         names.push(format!("w{i}"));
@@ -196,6 +199,7 @@ impl CsvTrace {
                 (columns.model_errors, r.da0),
                 (columns.model_errors, r.db0),
                 (columns.u_model, r.u_model),
+                (columns.rejected, r.rejected),
             ] {
                 if present {
                     row.value(x.value())?;

@@ -194,6 +194,7 @@ pub fn encode_step(record: &StepRecord, out: &mut Vec<u8>) -> Result<(), TraceEr
     json.reported(b",\"da0\":", r.da0);
     json.reported(b",\"db0\":", r.db0);
     json.reported(b",\"u_model\":", r.u_model);
+    json.reported(b",\"rejected\":", r.rejected);
     if !r.faults.is_empty() {
         json.out.extend_from_slice(b",\"faults\":");
         // An integer below 256: at most three digits.

@@ -120,6 +120,11 @@ pub struct StepRecord {
     /// law's `u` before the limits (V); absent without it.
     #[serde(skip_serializing_if = "Reported::is_absent")]
     pub u_model: Reported,
+    /// With the composite law's `residual_limit`, 1 when this sample's interval was left out
+    /// of the memory (its prediction error `|s y - W.phi|` exceeded the limit), 0 when it was
+    /// taken (dimensionless); absent without a limit.
+    #[serde(skip_serializing_if = "Reported::is_absent")]
+    pub rejected: Reported,
     /// The faults at this sample; omitted when there are none.
     #[serde(skip_serializing_if = "Faults::is_empty")]
     pub faults: Faults,
@@ -265,7 +270,7 @@ impl Serialize for Weights {
 }
 
 /// The field names of [`StepRecord`], in order (`w` stands for the array).
-pub const STEP_FIELDS: [&str; 26] = [
+pub const STEP_FIELDS: [&str; 27] = [
     "t",
     "x_ref",
     "v_ref",
@@ -291,6 +296,7 @@ pub const STEP_FIELDS: [&str; 26] = [
     "da0",
     "db0",
     "u_model",
+    "rejected",
     "faults",
 ];
 
@@ -342,6 +348,11 @@ pub fn step_schema() -> serde_json::Value {
             "u_model": nullable("composite law's model-error compensation: the correction \
                 added to the law's u before the limits (V), omitted without it; null: not \
                 computed at this sample"),
+            "rejected": { "type": ["number", "null"], "enum": [0.0, 1.0, null],
+                "description": "composite law's residual_limit: 1 when the sample's interval was \
+                left out of the memory (its prediction error exceeded the limit), 0 when it was \
+                taken (dimensionless), omitted without a limit; null: not computed at this \
+                sample" },
             "faults": { "type": "integer", "minimum": 1, "maximum": 255,
                         "description": "faults at this sample, bits (omitted when none): \
                             1 encoder stuck, 2 spike, 4 measurement NaN, 8 measurement missing, \
@@ -562,6 +573,7 @@ mod tests {
             da0: Reported::Absent,
             db0: Reported::Absent,
             u_model: Reported::Absent,
+            rejected: Reported::Absent,
             faults: Faults::default(),
         }
     }
@@ -681,6 +693,7 @@ mod tests {
             r.da0 = ternary(5, pick(14));
             r.db0 = ternary(6, pick(15));
             r.u_model = ternary(0, pick(16));
+            r.rejected = ternary(7, [0.0, 1.0][k % 2]);
             r.x_meas = (k % 5 != 0).then(|| pick(9));
             if k >> 5 & 1 == 1 {
                 r.w = None;

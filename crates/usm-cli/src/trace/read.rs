@@ -80,6 +80,9 @@ pub struct TraceStep {
     /// With the composite law's model-error compensation, the correction added to the law's
     /// `u` before the limits (V).
     pub u_model: Option<f64>,
+    /// With the composite law's `residual_limit`, 1 when the sample's interval was left out
+    /// of the memory, 0 when it was taken.
+    pub rejected: Option<f64>,
 }
 
 /// A number of a sample, `null` read as NaN.
