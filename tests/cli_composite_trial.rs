@@ -364,3 +364,66 @@ fn a_recommended_value_refused_says_it_is_the_recommended_one() {
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(!err.contains("recommended"), "{err}");
 }
+
+/// On a plant without friction the least-squares floor is exactly 0, so the learned curve has
+/// no ratio to it: the text says so (and gives the learned curve's error, which is not 0)
+/// instead of printing `inf x the floor`; the JSON's ratios are `null`.
+#[test]
+fn a_floor_of_zero_has_no_ratio() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    let mcap = d.join("free.mcap");
+    let run = usm(
+        &[
+            "run",
+            configs()
+                .join("composite.toml")
+                .to_str()
+                .expect("UTF-8 path"),
+            "--set",
+            "duration=0.5",
+            "--set",
+            "trace.every=10",
+            "--set",
+            "plant.friction={ model = \"none\" }",
+            "-o",
+            mcap.to_str().expect("UTF-8 path"),
+        ],
+        d,
+    );
+    assert_eq!(run.status.code(), Some(0), "{}", text(&run.stderr));
+    let args = |json: bool| {
+        let mut a = vec![
+            "fit",
+            "--from",
+            mcap.to_str().expect("UTF-8 path"),
+            "--at",
+            "0.5",
+            "--after",
+            "0.2",
+        ];
+        if json {
+            a.push("--json");
+        }
+        usm(&a, d)
+    };
+    let out = args(false);
+    let report = text(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert!(!report.contains("inf"), "{report}");
+    assert_eq!(
+        report.matches("no ratio to a floor of 0").count(),
+        2,
+        "the range measure and the worst from --after: {report}"
+    );
+    let out = args(true);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let v = json_stdout(&out);
+    assert_eq!(v["range"]["floor"]["rms_error"], 0.0, "{v}");
+    assert!(
+        v["range"]["learned"]["rms_error"].as_f64() > Some(0.0),
+        "{v}"
+    );
+    assert!(v["range"]["ratio"].is_null(), "{v}");
+    assert!(v["after"]["ratio"].is_null(), "{v}");
+}

@@ -1290,22 +1290,29 @@ pub fn text(o: &FitOutcome) -> String {
     if let Some(r) = &o.range {
         s.push_str(&format!(
             "\nover |v| uniform in [0, {}] mm/s (the largest speed visited), the floor is {} \
-             mm/s^2 RMS\nand the learned curve {} mm/s^2 RMS: {} x the floor (the range \
-             measure)\n",
+             mm/s^2 RMS\nand the learned curve {} mm/s^2 RMS: {} (the range measure)\n",
             sig(r.vmax),
             num(r.floor.errors.rms_error),
             num(r.learned.rms_error),
-            ratio_text(r.ratio)
+            if r.ratio.is_finite() {
+                format!("{:.4} x the floor", r.ratio)
+            } else {
+                NO_RATIO.to_owned()
+            }
         ));
     }
     if let Some(w) = &o.worst {
         s.push_str(&format!(
-            "from t = {} s to {} s ({} samples), the learned curve is at worst {} x the floor\n\
+            "from t = {} s to {} s ({} samples), {}\n\
              (range measure), at t = {} s: {} mm/s^2 RMS against {} over [0, {}] mm/s\n",
             sig(w.after),
             sig(w.until),
             w.samples,
-            ratio_text(w.ratio),
+            if w.ratio.is_finite() {
+                format!("the learned curve is at worst {:.4} x the floor", w.ratio)
+            } else {
+                format!("the learned curve has {NO_RATIO} at some sample")
+            },
             sig(w.t),
             num(w.learned_rms_error),
             num(w.floor_rms_error),
@@ -1315,14 +1322,9 @@ pub fn text(o: &FitOutcome) -> String {
     s
 }
 
-/// A ratio to 4 decimals, `inf` for a floor of 0.
-fn ratio_text(r: f64) -> String {
-    if r.is_finite() {
-        format!("{r:.4}")
-    } else {
-        "inf".to_owned()
-    }
-}
+/// What the text says for a ratio to a floor of 0: a network of these nodes fits the friction
+/// exactly (as with no friction at all), so there is no ratio, rather than `inf`.
+const NO_RATIO: &str = "no ratio to a floor of 0 (these nodes fit the friction exactly)";
 
 /// The fit's report as JSON: `weights`, `vs`, `max_error`, `rms_error` of the least-squares
 /// network, then `nodes`, `friction`, `domain`, `rows`, `vs_search`, `paper` and `learned`;
