@@ -66,6 +66,65 @@ fn an_empty_composite_table_is_the_recommended_law() {
     assert!(v["controller"]["ismc-nn"].get("composite").is_none(), "{v}");
 }
 
+/// A `--set` of one composite key on a file without the table adds the table, and with it
+/// the law, every other key at its recommended value: stderr says so (a user tuning a key may
+/// not know that the file had the law off). No note when the file has the table, when a
+/// `--set` gives the whole table first, or for other keys; the same holds for JSON.
+#[test]
+fn a_set_that_turns_the_law_on_says_so() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    let paper = configs().join("paper.toml");
+    let paper = paper.to_str().expect("UTF-8 path");
+    let with_table = scenario_with(d, "c.toml", Some(""), &[]);
+    let check = |file: &str, sets: &[&str]| {
+        let mut args = vec!["check", file, "--json"];
+        for s in sets {
+            args.extend(["--set", s]);
+        }
+        let out = usm(&args, d);
+        assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+        let on = json_stdout(&out)["controller"]["ismc-nn"]
+            .get("composite")
+            .is_some();
+        (text(&out.stderr), on)
+    };
+    let (err, on) = check(paper, &["controller.ismc-nn.composite.kappa=3"]);
+    assert!(on, "the law is on");
+    assert!(
+        err.contains("note: --set controller.ismc-nn.composite.kappa:")
+            && err.contains("has no [controller.ismc-nn.composite] table")
+            && err.contains("turns the composite law on"),
+        "{err}"
+    );
+    for (file, sets) in [
+        (
+            with_table.as_str(),
+            &["controller.ismc-nn.composite.kappa=3"][..],
+        ),
+        (
+            paper,
+            &[
+                "controller.ismc-nn.composite={}",
+                "controller.ismc-nn.composite.kappa=3",
+            ][..],
+        ),
+        (paper, &["controller.ismc-nn.k1=6"][..]),
+    ] {
+        let (err, _) = check(file, sets);
+        assert!(!err.contains("note: --set"), "{file} {sets:?}: {err}");
+    }
+    // the resolved paper scenario as JSON, without the table: the same note
+    let out = usm(&["check", paper, "--json"], d);
+    let json = d.join("paper.json");
+    std::fs::write(&json, &out.stdout).expect("write JSON");
+    let (err, on) = check(
+        json.to_str().expect("UTF-8 path"),
+        &["controller.ismc-nn.composite.kappa=3"],
+    );
+    assert!(on && err.contains("turns the composite law on"), "{err}");
+}
+
 /// A bad composite setting is refused with exit 2, at its key's full path, saying what it
 /// found and what it takes.
 #[test]

@@ -134,6 +134,47 @@ pub fn recommended_note(
     ))
 }
 
+/// The key of the first `--set` in `overrides` that adds `[controller.ismc-nn.composite]` to a
+/// scenario (`bytes`, in `format`) that has no such table by setting a key inside it
+/// (`--set controller.ismc-nn.composite.kappa=3`): since the table's presence turns the
+/// composite law on, with every other key at its recommended value, the caller says so. `None`
+/// when the file has the table, when an earlier `--set` gives the table itself
+/// (`controller.ismc-nn.composite={}`, which says what it does), or when the file does not
+/// parse (its own error is reported then).
+pub fn added_by_override(
+    bytes: &[u8],
+    format: crate::parse::Format,
+    overrides: &[crate::parse::Override],
+) -> Option<String> {
+    const TABLE: [&str; 3] = ["controller", "ismc-nn", COMPOSITE_KEY];
+    let text = std::str::from_utf8(bytes).ok()?;
+    let has_table = match format {
+        crate::parse::Format::Toml => {
+            let doc: toml::Table = toml::from_str(text).ok()?;
+            doc.get(TABLE[0])
+                .and_then(|c| c.get(TABLE[1]))
+                .and_then(|c| c.get(TABLE[2]))
+                .is_some()
+        }
+        crate::parse::Format::Json => {
+            let doc: serde_json::Value = serde_json::from_str(text).ok()?;
+            doc.get(TABLE[0])
+                .and_then(|c| c.get(TABLE[1]))
+                .and_then(|c| c.get(TABLE[2]))
+                .is_some()
+        }
+    };
+    if has_table {
+        return None;
+    }
+    for o in overrides {
+        if o.path.len() >= TABLE.len() && o.path[..TABLE.len()] == TABLE {
+            return (o.path.len() > TABLE.len()).then(|| o.key());
+        }
+    }
+    None
+}
+
 /// Adds the `composite` key to the JSON Schema of `[controller.ismc-nn]`.
 pub fn add_to_schema(schema: &mut schemars::Schema, generator: &mut schemars::SchemaGenerator) {
     let mut composite = generator.subschema_for::<CompositeConfig<f64>>();

@@ -464,8 +464,15 @@ fn execute(command: Command, stop: &AtomicBool) -> Result<(), Failure> {
         file: path.clone(),
         stop,
     };
-    parse::parse(&bytes, Format::from_path(&path), &set, task)
-        .map_err(|e| Failure::scenario(e, &path))?
+    let format = Format::from_path(&path);
+    if let Some(key) = usm_cli::composite_section::added_by_override(&bytes, format, &set) {
+        note(&format!(
+            "note: --set {key}: {} has no [controller.ismc-nn.composite] table, so this adds \
+             one and turns the composite law on, every other key of it at its recommended value",
+            path.display()
+        ));
+    }
+    parse::parse(&bytes, format, &set, task).map_err(|e| Failure::scenario(e, &path))?
 }
 
 /// The exit status of a failed sweep or merge: 2 bad input, 1 I/O, 128 + the signal.
