@@ -50,6 +50,16 @@ fn steps_do_not_allocate() {
     };
     let c5m = CompositeIsmcNn::new(&config5, Some(&joint)).expect("valid");
     let mut s5m = c5m.initial_state();
+    // and with their compensation in the output and a residual limit (3 nodes)
+    let compensated = CompositeConfig {
+        model_errors: true,
+        compensate_model_errors: true,
+        residual_limit: Some(50.0),
+        ..newton
+    };
+    let c3c = CompositeIsmcNn::new(&config, Some(&compensated)).expect("valid");
+    let mut s3c = c3c.initial_state();
+    let mut corrected = 0;
     let (mut s3, mut s5) = (c3.initial_state(), c5.initial_state());
     let (mut s1, mut s2) = (ismc.initial_state(), pid.initial_state());
     let mut sum = 0.0;
@@ -67,6 +77,9 @@ fn steps_do_not_allocate() {
         sum += ismc.step(&mut s1, &r, &m).u + pid.step(&mut s2, &r, &m).u;
         sum += c3.step(&mut s3, &r, &m).base.u + c5.step(&mut s5, &r, &m).base.u;
         sum += c5m.step(&mut s5m, &r, &m).base.u;
+        let out = c3c.step(&mut s3c, &r, &m);
+        sum += out.base.u;
+        corrected += usize::from(out.composite.and_then(|t| t.compensation).is_some());
         // The fault path too.
         sum += ismc.step(&mut s1, &r, &Measurement::full(f64::NAN, 0.0)).u;
         if k % 100 == 0 {
@@ -81,6 +94,10 @@ fn steps_do_not_allocate() {
     assert!(
         s3.memory.q.trace() > 0.0 && s5.memory.q.trace() > 0.0 && s5m.model.q_mm.trace() > 0.0,
         "the memories filled"
+    );
+    assert!(
+        corrected > 9_000,
+        "the compensation ran at {corrected} samples"
     );
     assert_eq!(stats.allocations, 0, "{stats:?}");
     assert_eq!(stats.reallocations, 0, "{stats:?}");
