@@ -126,6 +126,10 @@ pub enum GateShape {
     Step,
 }
 
+/// The Newton form's recommended regularisation `delta` (dimensionless), of
+/// [`CompositeConfig::recommended`] and of a table that leaves it out.
+pub(crate) const RECOMMENDED_DELTA: f64 = 1e-3;
+
 /// The metric `M` of the data term (step 6 of [`crate::composite`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 #[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
@@ -269,7 +273,7 @@ impl<T: Real> CompositeConfig<T> {
             gate: GateShape::Ramp,
             trace_floor: c(1e-3),
             form: CompositeForm::Newton {
-                delta: crate::serde_defaults::newton_delta(),
+                delta: c(RECOMMENDED_DELTA),
             },
             residual: ResidualSource::Velocity,
             model_errors: false,
