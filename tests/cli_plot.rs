@@ -160,6 +160,69 @@ fn plot_draws_every_figure_of_an_ismc_nn_trace_with_its_series_and_labelled_axes
     }
 }
 
+/// A trace of the composite law has two figures more, `excitation` (lambda_min(Q) with the
+/// gate threshold) and `prediction-error` (|zeta|); a trace of the paper's law has neither and
+/// does not list them as left out, and asking for one by name says what the trace lacks and
+/// how to get it.
+#[test]
+fn a_composite_trace_has_its_excitation_and_prediction_error_figures() {
+    let scenario = format!(
+        "{MINIMAL_SCENARIO}v_s = 0.19\n[controller.ismc-nn.composite]\ngate_threshold = 2e-6\n"
+    );
+    let (dir, out) = run_in(
+        &scenario.replace("duration = 0.01", "duration = 0.6"),
+        &["-o", "c.mcap"],
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let out = usm(&["plot", "c.mcap", "-o", "figs"], dir.path());
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let stdout = text(&out.stdout);
+    assert!(!stdout.contains("left out"), "{stdout}");
+    let figs = dir.path().join("figs");
+    assert_eq!(sorted_names(&figs).len(), 8, "{:?}", sorted_names(&figs));
+    for (figure, y_label, legend) in [
+        (
+            "excitation",
+            "lambda_min(Q) (s)",
+            &[
+                "lambda_min(Q)",
+                "gate_threshold (the gate fully open above)",
+            ][..],
+        ),
+        ("prediction-error", "|zeta| = |Q W - r| (mm/s)", &[][..]),
+    ] {
+        let svg = Svg::parse(&std::fs::read(figs.join(format!("c-{figure}.svg"))).expect("read"));
+        assert!(svg.has_text(y_label), "{figure}: {:?}", svg.texts);
+        assert_eq!(svg.series(), legend.len().max(1), "{figure}");
+        for label in legend {
+            assert!(svg.has_text(label), "{figure}: legend {label}");
+        }
+    }
+
+    // the paper's law: six figures, none of the law's, and no word of them
+    let (dir, out) = run_in(MINIMAL_SCENARIO, &["-o", "s.mcap"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let out = usm(&["plot", "s.mcap", "-o", "figs"], dir.path());
+    let stdout = text(&out.stdout);
+    assert!(
+        out.status.success() && !stdout.contains("left out"),
+        "{stdout}"
+    );
+    assert_eq!(sorted_names(&dir.path().join("figs")).len(), 6);
+    let out = usm(
+        &["plot", "s.mcap", "--figures", "prediction-error"],
+        dir.path(),
+    );
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = text(&out.stderr);
+    assert!(
+        stderr.contains("`prediction-error` cannot be drawn")
+            && stderr.contains("without the composite law")
+            && stderr.contains("[controller.ismc-nn.composite]"),
+        "{stderr}"
+    );
+}
+
 #[test]
 fn a_pid_trace_has_no_network_figures_and_says_which_it_left_out() {
     let (dir, out) = run_in(PID_SCENARIO, &["-o", "p.mcap"]);

@@ -134,9 +134,10 @@ enum Command {
         set: Vec<Override>,
     },
     /// Draw the figures of an MCAP trace: tracking, error, control, friction against the
-    /// network's estimate, weights W and gain km (those its controller has).
+    /// network's estimate, weights W and gain km, and the composite law's excitation and
+    /// prediction error (those its controller has).
     #[command(
-        after_help = "Files: DIR/<trace-stem>-<figure>.svg (or .png), <figure> one of tracking, error,\ncontrol, friction, weights, km; written all together or none.\n\nExamples:\n  usm-cli plot paper.mcap -o figures\n  usm-cli plot paper.mcap --figures error,weights --format png --size 1200x600"
+        after_help = "Files: DIR/<trace-stem>-<figure>.svg (or .png), <figure> one of tracking, error,\ncontrol, friction, weights, km, excitation, prediction-error; written all together or none.\n\nExamples:\n  usm-cli plot paper.mcap -o figures\n  usm-cli plot paper.mcap --figures error,weights --format png --size 1200x600"
     )]
     Plot {
         /// The MCAP trace written by `usm-cli run`.

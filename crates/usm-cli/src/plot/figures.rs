@@ -1,7 +1,8 @@
 //! The figures of a trace (Figs. 5-7 of the paper) and of a comparison of controllers.
 //!
 //! A trace's figures are written as `DIR/<stem>-<figure>.<ext>`, `<figure>` one of
-//! [`Figure::name`]: `tracking`, `error`, `control`, `friction`, `weights`, `km`; a comparison's
+//! [`Figure::name`]: `tracking`, `error`, `control`, `friction`, `weights`, `km`, and with the
+//! composite law `excitation` and `prediction-error`; a comparison's
 //! as `DIR/<stem>-compare-error.<ext>`, `-compare-error-settled`, `-compare-tracking` and
 //! `-compare-control`.
 
@@ -26,17 +27,26 @@ pub enum Figure {
     Weights,
     /// Robust gain km (mm/s^2) against t (s); ISMC-NN and ISMC.
     Km,
+    /// The composite law's lambda_min(Q) (s), how well the data excite every direction of W,
+    /// with its gate_threshold (the gate is fully open above it), against t (s); composite
+    /// law only.
+    Excitation,
+    /// The composite law's prediction error |zeta| = |Q W - r| (mm/s) against t (s);
+    /// composite law only.
+    PredictionError,
 }
 
 impl Figure {
     /// Every figure, in the order they are written.
-    pub const ALL: [Self; 6] = [
+    pub const ALL: [Self; 8] = [
         Self::Tracking,
         Self::Error,
         Self::Control,
         Self::Friction,
         Self::Weights,
         Self::Km,
+        Self::Excitation,
+        Self::PredictionError,
     ];
 
     /// The figure's name, the last part of its file name.
@@ -48,7 +58,15 @@ impl Figure {
             Self::Friction => "friction",
             Self::Weights => "weights",
             Self::Km => "km",
+            Self::Excitation => "excitation",
+            Self::PredictionError => "prediction-error",
         }
+    }
+
+    /// Whether the figure is the composite law's: drawn, of every figure, only when the trace
+    /// has the law, and not listed as left out when it has not (most traces have not).
+    pub fn composite_only(self) -> bool {
+        matches!(self, Self::Excitation | Self::PredictionError)
     }
 }
 
@@ -181,7 +199,46 @@ pub fn trace_chart(trace: &TraceFile, figure: Figure) -> Result<Chart, String> {
                 vec![series("km", steps, |s| s.km)],
             )
         }
+        Figure::Excitation => {
+            if steps.iter().all(|s| s.lambda_min.is_none()) {
+                return Err(without_the_law(&controller, "lambda_min(Q)"));
+            }
+            let mut lines = vec![series("lambda_min(Q)", steps, |s| s.lambda_min)];
+            if let Some(threshold) = trace
+                .scenario
+                .pointer("/controller/ismc-nn/composite/gate_threshold")
+                .and_then(serde_json::Value::as_f64)
+            {
+                lines.push(series(
+                    "gate_threshold (the gate fully open above)",
+                    steps,
+                    |_| Some(threshold),
+                ));
+            }
+            chart(
+                "excitation of the composite law",
+                "lambda_min(Q) (s)",
+                lines,
+            )
+        }
+        Figure::PredictionError => {
+            if steps.iter().all(|s| s.zeta.is_none()) {
+                return Err(without_the_law(&controller, "prediction error zeta"));
+            }
+            chart(
+                "prediction error of the composite law",
+                "|zeta| = |Q W - r| (mm/s)",
+                vec![series("|zeta|", steps, |s| s.zeta)],
+            )
+        }
     })
+}
+
+/// Why a trace of `controller` has no composite figure of `what`.
+fn without_the_law(controller: &str, what: &str) -> String {
+    format!(
+        "{controller} without the composite law has no {what} (set [controller.ismc-nn.composite])"
+    )
 }
 
 /// What [`write_trace_figures`] did.
@@ -274,6 +331,9 @@ pub fn write_trace_figures(
                     ),
                 });
             }
+            // the composite law's figures are drawn where the law ran and left out silently
+            // elsewhere: most traces are of the paper's law
+            Err(_) if figure.composite_only() => {}
             Err(reason) => plots.left_out.push((figure, reason)),
         }
     }
@@ -452,6 +512,40 @@ mod tests {
         assert_eq!(chart.series[1].points[2], (0.2, 4.0));
         assert!(chart.series[0].points[1].1.is_nan());
         assert_eq!(chart.title, "t, ismc-nn: network weights");
+    }
+
+    /// The composite law's figures: lambda_min(Q) and |zeta| as the trace holds them (a
+    /// missing sample is a gap), and the scenario's gate_threshold as a constant line; without
+    /// the law's values, neither figure, with a reason that says how to get them.
+    #[test]
+    fn the_composite_figures_draw_the_law_s_values() {
+        let mut steps: Vec<TraceStep> = (0..3).map(step).collect();
+        for (s, (l, z)) in steps.iter_mut().zip([
+            (Some(0.0), Some(3.0)),
+            (None, None),
+            (Some(2e-4), Some(0.5)),
+        ]) {
+            s.lambda_min = l;
+            s.zeta = z;
+        }
+        let mut t = trace("ismc-nn", steps.clone());
+        t.scenario["controller"]["ismc-nn"] =
+            serde_json::json!({ "composite": { "gate_threshold": 1e-4 } });
+        let chart = trace_chart(&t, Figure::Excitation).expect("lambda_min");
+        assert_eq!(chart.series.len(), 2);
+        assert_eq!(chart.series[0].points[2], (0.2, 2e-4));
+        assert!(chart.series[0].points[1].1.is_nan());
+        assert!(chart.series[1].points.iter().all(|p| p.1 == 1e-4));
+        let chart = trace_chart(&t, Figure::PredictionError).expect("zeta");
+        let zeta: Vec<f64> = chart.series[0].points.iter().map(|p| p.1).collect();
+        assert_eq!((zeta[0], zeta[2]), (3.0, 0.5));
+        let plain = trace("ismc-nn", (0..3).map(step).collect());
+        for figure in [Figure::Excitation, Figure::PredictionError] {
+            let reason = trace_chart(&plain, figure).expect_err("no law");
+            assert!(reason.contains("without the composite law"), "{reason}");
+            assert!(figure.composite_only());
+        }
+        assert!(Figure::ALL.iter().filter(|f| f.composite_only()).count() == 2);
     }
 
     /// The command is drawn beside the applied control only where the actuator changed it.

@@ -1,6 +1,7 @@
 //! Figures: line charts of time series and distributions of a metric, written as SVG (the
 //! default) or PNG, and the figures of a trace (Figs. 5-7 of the paper: tracking, error,
-//! control, friction against the network's estimate, weights W and gain km).
+//! control, friction against the network's estimate, weights W and gain km; and the composite
+//! law's excitation lambda_min(Q) and prediction error |zeta|).
 //!
 //! Every figure has a title, labelled axes with their units, and a legend where it has several
 //! series. Text is laid out with a font bundled into the program (DejaVu Sans, cut down; see
