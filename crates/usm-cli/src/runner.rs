@@ -977,46 +977,19 @@ impl<const N: usize> Loop<'_, N> {
         controller: &C,
     ) -> Result<Metrics, RunError> {
         let mut state = controller.initial_state();
-        // The composite law's values: absent without the law; with it, missing at a sample
-        // where it computed none (the first, a fault), so that a CSV keeps their columns.
+        // The composite law's values are in the trace with the law (`Reported::when`); da1,
+        // da0, db0 with its model-error regressors, u_model with their compensation, rejected
+        // with a residual_limit.
         let composite = matches!(self.controller, Built::Composite(_));
-        let composite_value = move |x: Option<f64>, missing: bool| match x {
-            _ if !composite => Reported::Absent,
-            Some(x) if !missing => Reported::Value(x),
-            _ => Reported::Missing,
+        let with = |option: fn(&ismc_nn::CompositeConfig<f64>) -> bool| {
+            matches!(
+                &self.controller,
+                Built::Composite(c) if c.composite().is_some_and(|law| option(law.config()))
+            )
         };
-        // da1, da0, db0 likewise, with the law's model-error regressors
-        let model_errors = matches!(
-            self.controller,
-            Built::Composite(c) if c.composite().is_some_and(|law| law.config().model_errors)
-        );
-        let model_value = move |errors: Option<[f64; 3]>, i: usize, missing: bool| match errors {
-            _ if !model_errors => Reported::Absent,
-            Some(d) if !missing => Reported::Value(d[i]),
-            _ => Reported::Missing,
-        };
-        // u_model likewise, with their compensation
-        let compensated = matches!(
-            self.controller,
-            Built::Composite(c)
-                if c.composite().is_some_and(|law| law.config().compensate_model_errors)
-        );
-        let compensation = move |correction: Option<f64>, missing: bool| match correction {
-            _ if !compensated => Reported::Absent,
-            Some(x) if !missing => Reported::Value(x),
-            _ => Reported::Missing,
-        };
-        // rejected likewise, with a residual_limit: 1 for an interval left out, 0 taken
-        let limited = matches!(
-            self.controller,
-            Built::Composite(c)
-                if c.composite().is_some_and(|law| law.config().residual_limit.is_some())
-        );
-        let rejection = move |rejected: Option<bool>, missing: bool| match rejected {
-            _ if !limited => Reported::Absent,
-            Some(r) if !missing => Reported::Value(if r { 1.0 } else { 0.0 }),
-            _ => Reported::Missing,
-        };
+        let model_errors = with(|c| c.model_errors);
+        let compensated = with(|c| c.compensate_model_errors);
+        let limited = with(|c| c.residual_limit.is_some());
         let mut last_w: Option<Vec<f64>> = None;
         let mut last_km = None;
         for k in 0..self.samples {
@@ -1091,6 +1064,7 @@ impl<const N: usize> Loop<'_, N> {
                 // At a safe output the controller computed none of its values but its state
                 // (km, W): they are missing, not zeros.
                 let missing = flags.is_fault();
+                let model_error = |i: usize| out.model_errors().map(|d| d[i]);
                 let record = StepRecord {
                     t,
                     x_ref: r.x,
@@ -1110,14 +1084,19 @@ impl<const N: usize> Loop<'_, N> {
                     km: out.km(),
                     w: out.weights().and_then(Weights::new),
                     f_nn: Reported::new(out.f_nn(), missing),
-                    lambda_min: composite_value(out.lambda_min(), missing),
-                    gate: composite_value(out.gate(), missing),
-                    zeta: composite_value(out.prediction_error(), missing),
-                    da1: model_value(out.model_errors(), 0, missing),
-                    da0: model_value(out.model_errors(), 1, missing),
-                    db0: model_value(out.model_errors(), 2, missing),
-                    u_model: compensation(out.model_compensation(), missing),
-                    rejected: rejection(out.residual_rejected(), missing),
+                    lambda_min: Reported::when(composite, out.lambda_min(), missing),
+                    gate: Reported::when(composite, out.gate(), missing),
+                    zeta: Reported::when(composite, out.prediction_error(), missing),
+                    da1: Reported::when(model_errors, model_error(0), missing),
+                    da0: Reported::when(model_errors, model_error(1), missing),
+                    db0: Reported::when(model_errors, model_error(2), missing),
+                    u_model: Reported::when(compensated, out.model_compensation(), missing),
+                    // 1 for an interval left out, 0 taken
+                    rejected: Reported::when(
+                        limited,
+                        out.residual_rejected().map(|r| if r { 1.0 } else { 0.0 }),
+                        missing,
+                    ),
                     faults,
                 };
                 trace.push(time_ns(k, self.ts), record)?;

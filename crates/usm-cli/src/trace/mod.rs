@@ -153,6 +153,18 @@ impl Reported {
         }
     }
 
+    /// For a value only some runs have (the composite law's, or one of its options'): `Absent`
+    /// when the run has none (`present` false); else `Missing` where the controller computed
+    /// none at this sample (`None`, or `missing`), so that a CSV keeps the column, else the
+    /// value.
+    pub fn when(present: bool, value: Option<f64>, missing: bool) -> Self {
+        match value {
+            _ if !present => Self::Absent,
+            Some(x) if !missing => Self::Value(x),
+            _ => Self::Missing,
+        }
+    }
+
     /// Whether the controller has no such value.
     pub fn is_absent(&self) -> bool {
         matches!(self, Self::Absent)
@@ -544,6 +556,27 @@ impl Default for McapOptions {
 mod tests {
     use super::*;
     use crate::metrics::MetricsAccumulator;
+
+    /// A value only some runs have: absent in a run without it whatever the sample says;
+    /// in a run with it, missing where the controller computed none or was at fault.
+    #[test]
+    fn a_value_of_some_runs_is_absent_missing_or_itself() {
+        use Reported::{Absent, Missing, Value};
+        for (present, value, missing, expected) in [
+            (false, Some(2.0), false, Absent),
+            (false, None, true, Absent),
+            (true, Some(2.0), false, Value(2.0)),
+            (true, Some(2.0), true, Missing),
+            (true, None, false, Missing),
+            (true, None, true, Missing),
+        ] {
+            assert_eq!(
+                Reported::when(present, value, missing),
+                expected,
+                "{present} {value:?} {missing}"
+            );
+        }
+    }
 
     pub(super) fn record(k: usize, w: &[f64]) -> StepRecord {
         let t = k as f64 * 1e-3;
