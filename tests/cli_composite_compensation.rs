@@ -5,8 +5,8 @@
 
 mod support;
 
-use support::composite::{composite_with, learned_floor_and_errors};
-use support::{json_stdout, mcap_messages, text, usm};
+use support::composite::{composite_with, csv_and_steps, learned_floor_and_errors};
+use support::{json_stdout, text, usm};
 
 /// The composite table's `residual` line, after which the tests add their keys.
 const RESIDUAL: &str = "residual = \"velocity\"";
@@ -103,26 +103,7 @@ fn the_trace_carries_the_correction_only_with_the_compensation() {
         &with("residual = \"velocity\"\nmodel_errors = true\ncompensate_model_errors = false"),
     );
     let absent = composite_with(d, "absent.toml", &with(REGRESSORS));
-    let trace = |file: &str, name: &str| {
-        let path = d.join(name);
-        let mcap = d.join(format!("{name}.mcap"));
-        let run = usm(
-            &[
-                "run",
-                file,
-                "-o",
-                mcap.to_str().expect("UTF-8"),
-                "--csv",
-                path.to_str().expect("UTF-8"),
-            ],
-            d,
-        );
-        assert_eq!(run.status.code(), Some(0), "{}", text(&run.stderr));
-        (
-            std::fs::read_to_string(&path).expect("CSV trace"),
-            mcap_messages(&std::fs::read(&mcap).expect("MCAP trace"), "/usm/step"),
-        )
-    };
+    let trace = |file: &str, name: &str| csv_and_steps(d, file, name);
     let (on_csv, on_steps) = trace(&on, "on.csv");
     let (off_csv, off_steps) = trace(&off, "off.csv");
     let (absent_csv, _) = trace(&absent, "absent.csv");

@@ -4,8 +4,8 @@
 
 mod support;
 
-use support::composite::{composite_with, learned_floor_and_errors};
-use support::{json_stdout, mcap_messages, text, usm};
+use support::composite::{composite_with, csv_and_steps, learned_floor_and_errors};
+use support::{json_stdout, text, usm};
 
 /// The composite table's `residual` line, after which the tests add `model_errors`.
 const RESIDUAL: &str = "residual = \"velocity\"";
@@ -117,26 +117,7 @@ fn the_trace_carries_the_estimates_only_with_the_regressors() {
     let on = composite_with(d, "on.toml", &on_edits);
     let off = composite_with(d, "off.toml", &false_edits);
     let absent = composite_with(d, "absent.toml", &short);
-    let csv = |file: &str, name: &str| {
-        let path = d.join(name);
-        let mcap = d.join(format!("{name}.mcap"));
-        let run = usm(
-            &[
-                "run",
-                file,
-                "-o",
-                mcap.to_str().expect("UTF-8"),
-                "--csv",
-                path.to_str().expect("UTF-8"),
-            ],
-            d,
-        );
-        assert_eq!(run.status.code(), Some(0), "{}", text(&run.stderr));
-        (
-            std::fs::read_to_string(&path).expect("CSV trace"),
-            mcap_messages(&std::fs::read(&mcap).expect("MCAP trace"), "/usm/step"),
-        )
-    };
+    let csv = |file: &str, name: &str| csv_and_steps(d, file, name);
     let (on_csv, on_steps) = csv(&on, "on.csv");
     let (off_csv, off_steps) = csv(&off, "off.csv");
     let (absent_csv, _) = csv(&absent, "absent.csv");

@@ -8,29 +8,28 @@ use std::path::{Path, PathBuf};
 
 use support::{configs, json_stdout, mcap_messages, mcap_scenario, text, usm};
 
-/// 0.2 s of configs/composite.toml traced every 10th sample (201 samples) into `dir`: the MCAP
-/// and the CSV trace.
-fn short_composite_run(dir: &Path) -> (PathBuf, PathBuf) {
+/// 0.2 s of configs/composite.toml traced every 10th sample (201 samples) into `dir`, with the
+/// `--set` overrides `set`: the MCAP and the CSV trace.
+fn short_composite_run(dir: &Path, set: &[&str]) -> (PathBuf, PathBuf) {
+    let scenario = configs().join("composite.toml");
     let mcap = dir.join("c.mcap");
     let csv = dir.join("c.csv");
-    let out = usm(
-        &[
-            "run",
-            configs()
-                .join("composite.toml")
-                .to_str()
-                .expect("UTF-8 path"),
-            "--set",
-            "duration=0.2",
-            "--set",
-            "trace.every=10",
-            "-o",
-            mcap.to_str().expect("UTF-8 path"),
-            "--csv",
-            csv.to_str().expect("UTF-8 path"),
-        ],
-        dir,
-    );
+    let mut args = vec![
+        "run",
+        scenario.to_str().expect("UTF-8 path"),
+        "--set",
+        "duration=0.2",
+        "--set",
+        "trace.every=10",
+        "-o",
+        mcap.to_str().expect("UTF-8 path"),
+        "--csv",
+        csv.to_str().expect("UTF-8 path"),
+    ];
+    for s in set {
+        args.extend(["--set", s]);
+    }
+    let out = usm(&args, dir);
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
     (mcap, csv)
 }
@@ -80,7 +79,7 @@ fn fit_numbers(v: &serde_json::Value) -> serde_json::Value {
 #[test]
 fn null_values_in_a_sample_do_not_refuse_the_trace() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let (mcap, _) = short_composite_run(dir.path());
+    let (mcap, _) = short_composite_run(dir.path(), &[]);
     let bytes = std::fs::read(&mcap).expect("the trace");
     let scenario = mcap_scenario(&bytes);
     let steps = mcap_messages(&bytes, "/usm/step");
@@ -148,7 +147,7 @@ fn null_values_in_a_sample_do_not_refuse_the_trace() {
 #[test]
 fn a_csv_trace_given_to_fit_from_is_named() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let (_, csv) = short_composite_run(dir.path());
+    let (_, csv) = short_composite_run(dir.path(), &[]);
     for args in [
         &["fit", "--from", csv.to_str().expect("UTF-8 path")][..],
         &["plot", csv.to_str().expect("UTF-8 path")],
@@ -172,7 +171,7 @@ fn a_csv_trace_given_to_fit_from_is_named() {
 #[test]
 fn at_before_the_second_sample_names_the_second_sample() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let (mcap, _) = short_composite_run(dir.path());
+    let (mcap, _) = short_composite_run(dir.path(), &[]);
     let from = mcap.to_str().expect("UTF-8 path");
     for at in ["0", "0.0005"] {
         let out = usm(&["fit", "--from", from, "--at", at], dir.path());
@@ -372,35 +371,16 @@ fn a_recommended_value_refused_says_it_is_the_recommended_one() {
 fn a_floor_of_zero_has_no_ratio() {
     let dir = tempfile::tempdir().expect("temp dir");
     let d = dir.path();
-    let mcap = d.join("free.mcap");
-    let run = usm(
-        &[
-            "run",
-            configs()
-                .join("composite.toml")
-                .to_str()
-                .expect("UTF-8 path"),
-            "--set",
-            "duration=0.5",
-            "--set",
-            "trace.every=10",
-            "--set",
-            "plant.friction={ model = \"none\" }",
-            "-o",
-            mcap.to_str().expect("UTF-8 path"),
-        ],
-        d,
-    );
-    assert_eq!(run.status.code(), Some(0), "{}", text(&run.stderr));
+    let (mcap, _) = short_composite_run(d, &["plant.friction={ model = \"none\" }"]);
     let args = |json: bool| {
         let mut a = vec![
             "fit",
             "--from",
             mcap.to_str().expect("UTF-8 path"),
             "--at",
-            "0.5",
-            "--after",
             "0.2",
+            "--after",
+            "0.1",
         ];
         if json {
             a.push("--json");

@@ -3,7 +3,30 @@
 
 use std::path::Path;
 
-use super::configs;
+use super::{configs, mcap_messages, text, usm};
+
+/// Runs the scenario `file` in `dir` with a CSV trace `name` and an MCAP trace `name.mcap`
+/// beside it, and returns the CSV's text and the MCAP's step records.
+pub fn csv_and_steps(dir: &Path, file: &str, name: &str) -> (String, Vec<serde_json::Value>) {
+    let path = dir.join(name);
+    let mcap = dir.join(format!("{name}.mcap"));
+    let run = usm(
+        &[
+            "run",
+            file,
+            "-o",
+            mcap.to_str().expect("UTF-8"),
+            "--csv",
+            path.to_str().expect("UTF-8"),
+        ],
+        dir,
+    );
+    assert_eq!(run.status.code(), Some(0), "{}", text(&run.stderr));
+    (
+        std::fs::read_to_string(&path).expect("CSV trace"),
+        mcap_messages(&std::fs::read(&mcap).expect("MCAP trace"), "/usm/step"),
+    )
+}
 
 /// configs/composite.toml with `replace` pairs applied (each must match once), written into
 /// `dir` as `name`.
