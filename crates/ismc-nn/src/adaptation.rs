@@ -4,7 +4,6 @@
 use nalgebra::SVector;
 
 use crate::error::{ConfigError, Problem, check};
-use crate::ismc_nn::IsmcNnConfig;
 use crate::real::{Real, c, to_f64};
 
 /// The discrete adaptive laws, with every rate multiplied by `Ts` once:
@@ -33,9 +32,28 @@ pub(crate) struct Adaptation<T, const N: usize> {
     km_max: T,
 }
 
+/// The settings of the adaptive laws, as `IsmcNnConfig` holds them (its fields of the same
+/// names give their units).
+pub(crate) struct AdaptationSettings<T: Real, const N: usize> {
+    /// The adaptation rates `L` of eq. (20) (1/s^2).
+    pub l: SVector<T, N>,
+    /// The weights' leakage `Lambda` of eq. (25) (1/s).
+    pub lambda: SVector<T, N>,
+    /// The initial weights `W0` (mm/s^2).
+    pub w0: SVector<T, N>,
+    /// The robust gain's adaptation rate `gamma` of eq. (21) (1/s^2).
+    pub gamma: T,
+    /// The robust gain's leakage `km_leak` (1/s).
+    pub km_leak: T,
+    /// The initial robust gain `km0` (mm/s^2).
+    pub km0: T,
+    /// The projection bound on `km` (mm/s^2), if any.
+    pub km_max: Option<T>,
+}
+
 impl<T: Real, const N: usize> Adaptation<T, N> {
-    /// Validates the adaptation parameters of `config` at sample time `ts` (s).
-    pub(crate) fn new(config: &IsmcNnConfig<T, N>, ts: T) -> Result<Self, ConfigError> {
+    /// Validates the adaptation parameters `config` at sample time `ts` (s).
+    pub(crate) fn new(config: &AdaptationSettings<T, N>, ts: T) -> Result<Self, ConfigError> {
         for i in 0..N {
             check::non_negative("l", config.l[i]).map_err(|e| e.at(i))?;
             check::euler_rate("lambda", config.lambda[i], ts).map_err(|e| e.at(i))?;

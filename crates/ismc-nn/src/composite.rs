@@ -130,6 +130,13 @@ pub enum GateShape {
 /// [`CompositeConfig::recommended`] and of a table that leaves it out.
 pub(crate) const RECOMMENDED_DELTA: f64 = 1e-3;
 
+/// [`RECOMMENDED_DELTA`] as `T`: the default of `delta` when a scenario file's table leaves it
+/// out (`form = { newton = {} }`).
+#[cfg(feature = "serde")]
+fn newton_delta<T: Real>() -> T {
+    c(RECOMMENDED_DELTA)
+}
+
 /// The metric `M` of the data term (step 6 of [`crate::composite`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 #[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
@@ -160,14 +167,8 @@ pub enum CompositeForm<T> {
         /// Regularisation `delta` (dimensionless), > 0: relative to `tr Q`, what is added to
         /// `Q`'s diagonal before it is inverted. Read from a table that leaves it out
         /// (`form = { newton = {} }`): 1e-3, the recommended value.
-        #[cfg_attr(
-            feature = "serde",
-            serde(default = "crate::serde_defaults::newton_delta")
-        )]
-        #[cfg_attr(
-            feature = "schema",
-            schemars(default = "crate::serde_defaults::newton_delta::<T>")
-        )]
+        #[cfg_attr(feature = "serde", serde(default = "newton_delta"))]
+        #[cfg_attr(feature = "schema", schemars(default = "newton_delta::<T>"))]
         delta: T,
     },
 }

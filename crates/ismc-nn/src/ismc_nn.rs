@@ -3,7 +3,7 @@
 
 use nalgebra::SVector;
 
-use crate::adaptation::Adaptation;
+use crate::adaptation::{Adaptation, AdaptationSettings};
 use crate::basis::JumpBasis;
 use crate::controller::{Controller, Flags, Measurement, Reference, Telemetry};
 use crate::error::{ConfigError, Problem, check};
@@ -233,7 +233,18 @@ impl<T: Real, const N: usize> IsmcNnConfig<T, N> {
             .ok_or(ConfigError::new("model", f64::NAN, Problem::Missing))?;
         let law = BacksteppingLaw::new(self.gains(), model)?;
         let basis = JumpBasis::new(self.v_s)?;
-        let adaptation = Adaptation::new(self, ts)?;
+        let adaptation = Adaptation::new(
+            &AdaptationSettings {
+                l: self.l,
+                lambda: self.lambda,
+                w0: self.w0,
+                gamma: self.gamma,
+                km_leak: self.km_leak,
+                km0: self.km0,
+                km_max: self.km_max,
+            },
+            ts,
+        )?;
         let boundary_inv_phi = match self.boundary_layer {
             Some(phi) => Some(T::one() / check::positive("boundary_layer", phi)?),
             None => None,

@@ -9,12 +9,6 @@ pub(crate) fn ts<T: Real>() -> T {
     c(1e-4)
 }
 
-/// The Newton form's regularisation `delta` = 1e-3 (dimensionless) of
-/// [`crate::CompositeConfig::recommended`], also taken by `form = { newton = {} }`.
-pub(crate) fn newton_delta<T: Real>() -> T {
-    c(crate::composite::RECOMMENDED_DELTA)
-}
-
 pub(crate) fn one<T: Real>() -> T {
     T::one()
 }

@@ -13,8 +13,8 @@ use rand_chacha::ChaCha8Rng;
 use rand_core::Rng;
 
 use crate::error::{ConfigError, finite, non_negative, positive};
+use crate::measurement::Measurement;
 use crate::rng::{RandomStreams, StreamId, unit_open0};
-use crate::sensor::Measurement;
 
 /// A time interval `[t0, t0 + duration)` of a run.
 ///

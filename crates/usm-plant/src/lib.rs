@@ -65,6 +65,7 @@ pub mod error;
 pub mod faults;
 pub mod friction;
 pub mod integrate;
+pub mod measurement;
 pub mod plant;
 pub mod reference;
 pub mod rng;

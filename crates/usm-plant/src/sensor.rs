@@ -3,6 +3,7 @@
 use crate::delay::DelayLine;
 use crate::error::{ConfigError, non_negative};
 use crate::faults::SensorFaults;
+pub use crate::measurement::Measurement;
 use crate::rng::{Gaussian, RandomStreams, StreamId};
 
 /// Sensor parameters, `[sensor]`; every field optional. The defaults are an ideal sensor that
@@ -72,15 +73,6 @@ impl SensorParams {
         }
         Ok(())
     }
-}
-
-/// One measurement.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Measurement {
-    /// Measured position (mm).
-    pub x: f64,
-    /// Measured velocity (mm/s), if the sensor measures it.
-    pub v: Option<f64>,
 }
 
 /// The sensor, applied once per controller sample:
