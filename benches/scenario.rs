@@ -8,8 +8,9 @@ use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use ismc_usm::bare_loop;
-use usm_cli::parse::{self, Format};
-use usm_cli::runner::{Run, RunOutcome, TraceTargets};
+use usm_scenario::parse::{self, Format};
+use usm_scenario::plan::TraceTargets;
+use usm_sim::runner::{Run, RunOutcome};
 
 fn run(bytes: &[u8], base_dir: &Path, targets: &TraceTargets) -> RunOutcome {
     let stop = AtomicBool::new(false);
@@ -19,8 +20,7 @@ fn run(bytes: &[u8], base_dir: &Path, targets: &TraceTargets) -> RunOutcome {
         targets,
         stop: &stop,
     };
-    parse::parse(bytes, Format::Toml, &[], run)
-        .expect("configs/paper.toml parses")
+    run.on(&parse::parse(bytes, Format::Toml, &[]).expect("configs/paper.toml parses"))
         .expect("configs/paper.toml runs")
 }
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The README's table of what `cargo bench` measured, from criterion's estimates.
+"""docs/speed.md's table of what `cargo bench` measured, from criterion's estimates.
 
 Usage, from the repository's root, after `cargo bench`:
 

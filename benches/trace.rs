@@ -9,12 +9,13 @@ use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use usm_cli::metrics::MetricsAccumulator;
-use usm_cli::parse::{self, Format};
-use usm_cli::runner::{Run, TraceTargets};
-use usm_cli::trace::{
-    Compression, Faults, McapOptions, McapTrace, Reported, StepRecord, Weights, encode_step,
-};
+use usm_scenario::parse::{self, Format};
+use usm_scenario::plan::TraceTargets;
+use usm_scenario::trace_settings::{Compression, McapOptions};
+use usm_sim::faults::Faults;
+use usm_sim::metrics::MetricsAccumulator;
+use usm_sim::runner::Run;
+use usm_sim::trace::{McapTrace, Reported, StepRecord, Weights, encode_step};
 
 /// The paper scenario's trace records: `configs/paper.toml` run by the runner with a CSV trace,
 /// read back (the CSV holds every number exactly).
@@ -34,8 +35,7 @@ fn paper_records() -> Vec<StepRecord> {
         targets: &targets,
         stop: &stop,
     };
-    parse::parse(&bytes, Format::Toml, &[], run)
-        .expect("configs/paper.toml parses")
+    run.on(&parse::parse(&bytes, Format::Toml, &[]).expect("configs/paper.toml parses"))
         .expect("configs/paper.toml runs");
     let text = std::fs::read_to_string(&csv).expect("the CSV trace");
     let mut lines = text.lines();

@@ -10,7 +10,7 @@
 //!
 //! Each formula is evaluated in the same order as the product evaluates it, with the same
 //! functions (`exp` from the platform's libm, `sin_cos`), so that the two agree to the bit on
-//! the paper scenario; a test (`tests/bare_loop.rs`) holds them to the last printed digit of
+//! the paper scenario; a test (`tests/workspace/bare_loop.rs`) holds them to the last printed digit of
 //! `e_ss`.
 
 use core::f64::consts::TAU;

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# A one-machine Slurm cluster for trying deploy/slurm/sweep.sbatch (and for tests/slurm.rs):
+# A one-machine Slurm cluster for trying deploy/slurm/sweep.sbatch (and for tests/testsuite/slurm.rs):
 # this host is both the controller and the only compute node, with all its CPUs, in one default
 # partition, without accounting. For Debian (or a derivative), run as root, on a machine without
 # systemd or with Slurm not managed by it: the daemons are started directly.

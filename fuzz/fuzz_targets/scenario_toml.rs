@@ -3,7 +3,7 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use usm_cli::parse::Format;
+use usm_scenario::parse::Format;
 
 fuzz_target!(|bytes: &[u8]| {
     ismc_usm_fuzz::check_bytes(bytes, Format::Toml, &[]);

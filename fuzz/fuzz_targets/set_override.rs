@@ -6,25 +6,15 @@
 use std::sync::LazyLock;
 
 use libfuzzer_sys::fuzz_target;
-use usm_cli::parse::{self, Format, Override, Source, WithScenario};
-use usm_cli::scenario::Scenario;
+use usm_scenario::parse::{self, Format, Override};
 
 const PAPER: &[u8] = include_bytes!("../../configs/paper.toml");
 const REALISTIC: &[u8] = include_bytes!("../../configs/realistic.toml");
 
-/// A scenario's JSON form.
-struct ToJson;
-
-impl WithScenario for ToJson {
-    type Output = String;
-    fn call<const N: usize>(self, scenario: Scenario<N>, _: &Source) -> String {
-        serde_json::to_string_pretty(&scenario).expect("a shipped scenario serializes")
-    }
-}
-
 static JSON: LazyLock<[String; 2]> = LazyLock::new(|| {
     [PAPER, REALISTIC].map(|bytes| {
-        parse::parse(bytes, Format::Toml, &[], ToJson).expect("a shipped scenario parses")
+        let parsed = parse::parse(bytes, Format::Toml, &[]).expect("a shipped scenario parses");
+        serde_json::to_string_pretty(&parsed.scenario).expect("a shipped scenario serializes")
     })
 });
 

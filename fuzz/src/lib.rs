@@ -4,9 +4,9 @@
 use std::path::Path;
 
 use arbitrary::{Result, Unstructured};
-use usm_cli::parse::{self, Format, Override, ScenarioError, Source, WithScenario};
-use usm_cli::runner;
-use usm_cli::scenario::{ControllerKind, Scenario};
+use usm_scenario::parse::{self, Format, Override, ScenarioError, Source};
+use usm_scenario::plan::Plan;
+use usm_scenario::scenario::{ControllerKind, Scenario};
 
 /// A number as a fuzzer should try it: sometimes any bit pattern (NaN, infinities, subnormals,
 /// huge values), mostly a signed power of ten between 1e-9 and 1e9 times a mantissa, and
@@ -46,53 +46,34 @@ pub fn in_range(u: &mut Unstructured<'_>, lo: f64, hi: f64) -> Result<f64> {
 }
 
 /// Builds every part of a parsed scenario for each controller kind, as `usm-cli check` does
-/// (no simulation). Whatever the scenario, this must return, never panic; when the scenario
-/// checks, its JSON form (what `check --json` prints and a trace stores) must parse back to the
-/// same scenario.
-pub struct CheckAll<'a> {
-    /// Where a relative CSV reference path starts.
-    pub base_dir: &'a Path,
-}
-
-impl WithScenario for CheckAll<'_> {
-    type Output = ();
-
-    fn call<const N: usize>(self, scenario: Scenario<N>, source: &Source) {
+/// (no simulation); `base_dir` is where a relative CSV reference path starts. Whatever the
+/// scenario, this must return, never panic; when the scenario checks, its JSON form (what
+/// `check --json` prints and a trace stores) must parse back to the same scenario.
+pub fn check_all(scenario: &Scenario, source: &Source, base_dir: &Path) {
+    {
         let mut any_ok = false;
         for kind in [
             ControllerKind::IsmcNn,
             ControllerKind::Ismc,
             ControllerKind::Pid,
         ] {
-            if let Err(e) = runner::check(&scenario, source, kind, self.base_dir) {
+            if let Err(e) = Plan::new(scenario, source, kind, base_dir) {
                 assert_readable(&e);
             } else {
                 any_ok = true;
             }
         }
         if any_ok {
-            let json = serde_json::to_string(&scenario)
+            let json = serde_json::to_string(scenario)
                 .unwrap_or_else(|e| panic!("a checked scenario serializes: {e}"));
-            let back = parse::parse(json.as_bytes(), Format::Json, &[], Echo::<N>)
+            let back = parse::parse(json.as_bytes(), Format::Json, &[])
                 .unwrap_or_else(|e| panic!("a checked scenario's JSON parses back: {e}\n{json}"));
+            // the same node count too: it is the variant of the ISMC-NN section
             assert!(
-                back.as_ref() == Some(&scenario),
+                back.scenario == *scenario,
                 "the JSON form of a checked scenario parses to another scenario:\n{json}"
             );
         }
-    }
-}
-
-/// Returns the parsed scenario if it has `N` nodes.
-struct Echo<const N: usize>;
-
-impl<const N: usize> WithScenario for Echo<N> {
-    type Output = Option<Scenario<N>>;
-
-    fn call<const M: usize>(self, scenario: Scenario<M>, _: &Source) -> Option<Scenario<N>> {
-        // M == N when the node count survived the round trip.
-        let json = serde_json::to_value(&scenario).ok()?;
-        serde_json::from_value(json).ok()
     }
 }
 
@@ -123,14 +104,8 @@ pub fn check_bytes(bytes: &[u8], format: Format, overrides: &[Override]) {
         return;
     }
     let base_dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
-    if let Err(e) = parse::parse(
-        bytes,
-        format,
-        overrides,
-        CheckAll {
-            base_dir: &base_dir,
-        },
-    ) {
-        assert_readable(&e);
+    match parse::parse(bytes, format, overrides) {
+        Ok(parsed) => check_all(&parsed.scenario, &parsed.source, &base_dir),
+        Err(e) => assert_readable(&e),
     }
 }

@@ -2,7 +2,7 @@
 //!
 //! Built in this project's own workspace, where nothing turns on `std` in `ismc-nn` or
 //! nalgebra, the controller's `exp` is the `libm` crate's `expf`, as on the chip; so this line
-//! and the firmware's under QEMU must be identical (`tests/firmware.rs` checks it):
+//! and the firmware's under QEMU must be identical (`tests/workspace/firmware.rs` checks it):
 //!
 //! ```sh
 //! cargo run --release --example host --target x86_64-unknown-linux-gnu

@@ -119,7 +119,7 @@
 //! one direction of `[W; rho']` (a common scaling of the model together with the friction) is
 //! told apart only by the friction's harmonics and the transients; `S` then has a smaller
 //! eigenvalue along it, which the gate and the Newton metric see. (On the paper's sine with
-//! its Stribeck friction they suffice: the errors come out within 0.2 %, README.md.)
+//! its Stribeck friction they suffice: the errors come out within 0.2 %, docs/composite.md, "Model errors".)
 //!
 //! # Lyapunov
 //!

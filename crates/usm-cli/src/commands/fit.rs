@@ -1,0 +1,53 @@
+//! `usm-cli fit`: the least-squares weights of the jump-basis network for a friction model.
+
+use std::path::Path;
+
+use usm_studies::fit;
+
+use super::figures::{check_figure_path, write_figure};
+use crate::cli::FitArgs;
+use crate::output::{Failure, emit, note};
+
+/// Fits, prints the fit (text or JSON) and, with `--plot`, draws it: the figure's path and
+/// format are checked before the fit is computed.
+pub fn fit(args: FitArgs) -> Result<(), Failure> {
+    let study = fit::FitArgs {
+        scenario: args.scenario,
+        set: args.set,
+        nodes: args.nodes,
+        vs: args.vs,
+        range: args.range,
+        from: args.from,
+        at: args.at,
+        after: args.after,
+    };
+    if let Some(path) = &args.plot {
+        let inputs: Vec<(&str, &Path)> = [
+            ("the scenario", &study.scenario),
+            ("the trace", &study.from),
+        ]
+        .into_iter()
+        .filter_map(|(what, p)| p.as_deref().map(|p| (what, p)))
+        .collect();
+        check_figure_path(path, &inputs)?;
+    }
+    let outcome = fit::run(&study).map_err(|e| Failure {
+        code: e.code,
+        message: e.message,
+    })?;
+    let figure = args
+        .plot
+        .as_deref()
+        .map(|path| write_figure(path, &fit::chart(&outcome)))
+        .transpose()?;
+    if args.json {
+        emit(&format!("{:#}\n", fit::json(&outcome)), false)?;
+    } else {
+        emit(&fit::text(&outcome), false)?;
+    }
+    // On stderr: stdout holds the fit alone (its JSON parses as one document).
+    if let Some(path) = figure {
+        note(&format!("figure: {}", path.display()));
+    }
+    Ok(())
+}

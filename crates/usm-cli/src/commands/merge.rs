@@ -1,0 +1,46 @@
+//! `usm-cli merge`: the CSV files of a sweep's shards joined into the file of the whole sweep.
+
+use usm_sim::trace::WholeFile;
+use usm_studies::sweep::SweepError;
+
+use super::sweep::{failure, output_error, same_file};
+use crate::cli::MergeArgs;
+use crate::output::{Failure, emit};
+use crate::signals::Signals;
+
+/// Merges `args.files` into `args.output`, then says so on stdout.
+pub fn merge(args: MergeArgs, signals: &Signals) -> Result<(), Failure> {
+    let text = run_merge(args).map_err(|e| failure(e, signals))?;
+    emit(&text, false)
+}
+
+/// Runs `usm-cli merge`: writes the merged file; returns a line for stdout.
+fn run_merge(args: MergeArgs) -> Result<String, SweepError> {
+    let mut files = Vec::with_capacity(args.files.len());
+    for path in &args.files {
+        if same_file(&args.output, path) {
+            return Err(SweepError::Usage(format!(
+                "merge -o {}: it is one of the shard files being merged; give another name",
+                args.output.display()
+            )));
+        }
+        let text = std::fs::read(path)
+            .map_err(|e| SweepError::Io(format!("cannot read {}: {e}", path.display())))?;
+        let text = String::from_utf8(text).map_err(|_| {
+            SweepError::Usage(format!(
+                "{}: not a sweep's CSV file (it is not UTF-8 text)",
+                path.display()
+            ))
+        })?;
+        files.push((path.display().to_string(), text));
+    }
+    let merged = usm_studies::sweep::merge::merge(&files)?;
+    let out = WholeFile::create(&args.output).map_err(|e| output_error("merge -o", e))?;
+    out.write(merged.as_bytes())
+        .map_err(|e| SweepError::Io(e.to_string()))?;
+    Ok(format!(
+        "merged {} shards into {}\n",
+        files.len(),
+        args.output.display()
+    ))
+}

@@ -1,0 +1,107 @@
+//! What a command prints and how the program ends: stdout and stderr written in one place, and
+//! every failure mapped to its exit status (see `main`'s documentation).
+
+use std::io::Write;
+use std::path::Path;
+use std::process::ExitCode;
+
+use usm_scenario::parse::ScenarioError;
+use usm_sim::runner::RunError;
+use usm_sim::trace::TraceError;
+
+/// A failure and the exit status it gives.
+#[derive(Debug)]
+pub struct Failure {
+    /// The exit status.
+    pub code: u8,
+    /// What to print after `error: ` (nothing when empty).
+    pub message: String,
+}
+
+/// SIGPIPE's number, for the status of a closed stdout.
+const SIGPIPE_NUMBER: u8 = 13;
+
+impl Failure {
+    /// A bad scenario `file` (exit status 2).
+    pub fn scenario(err: ScenarioError, file: &Path) -> Self {
+        Self {
+            code: 2,
+            message: err.in_file(file.display().to_string()).to_string(),
+        }
+    }
+
+    /// A run of the scenario `file` that failed: a bad scenario 2, a signal `signal_status`
+    /// (128 + its number), a closed stdout 141, anything else 1.
+    pub fn run(err: RunError, file: &Path, signal_status: u8) -> Self {
+        match err {
+            RunError::Scenario(e) => Self::scenario(e, file),
+            RunError::Interrupted { .. } => Self {
+                code: signal_status,
+                message: err.to_string(),
+            },
+            // The CSV on stdout, whose reader has gone.
+            RunError::Trace(TraceError::Io { source, .. })
+                if source.kind() == std::io::ErrorKind::BrokenPipe =>
+            {
+                Self::closed_stdout()
+            }
+            other => Self::io(other.to_string()),
+        }
+    }
+
+    /// Bad arguments (exit status 2).
+    pub fn usage(message: String) -> Self {
+        Self { code: 2, message }
+    }
+
+    /// A file that cannot be read or written, or a run that failed (exit status 1).
+    pub fn io(message: String) -> Self {
+        Self { code: 1, message }
+    }
+
+    /// Stdout's reader has gone: end quietly with the status of a program ended by SIGPIPE.
+    pub fn closed_stdout() -> Self {
+        Self {
+            code: 128 + SIGPIPE_NUMBER,
+            message: String::new(),
+        }
+    }
+}
+
+/// Writes `text` to stdout (or stderr, when stdout carries a trace); a closed stdout is
+/// [`Failure::closed_stdout`], never a panic.
+pub fn emit(text: &str, to_stderr: bool) -> Result<(), Failure> {
+    let written = if to_stderr {
+        let mut err = std::io::stderr().lock();
+        err.write_all(text.as_bytes()).and_then(|()| err.flush())
+    } else {
+        let mut out = std::io::stdout().lock();
+        out.write_all(text.as_bytes()).and_then(|()| out.flush())
+    };
+    match written {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(Failure::closed_stdout()),
+        Err(e) => Err(Failure::io(format!(
+            "cannot write to {}: {e}",
+            if to_stderr { "stderr" } else { "stdout" }
+        ))),
+    }
+}
+
+/// A line on stderr; a stderr that cannot be written to is let be.
+pub fn note(text: &str) {
+    let _ = writeln!(std::io::stderr(), "{text}");
+}
+
+/// The program's exit: `error: MESSAGE` on stderr for a failure, and its status.
+pub fn exit(result: Result<(), Failure>) -> ExitCode {
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(failure) => {
+            if !failure.message.is_empty() {
+                note(&format!("error: {}", failure.message));
+            }
+            ExitCode::from(failure.code)
+        }
+    }
+}

@@ -1,0 +1,302 @@
+//! Warnings on a scenario: settings that are legal, and run, but are almost surely a mistake.
+//!
+//! Each names the key it is about and says why; the binary prints them on stderr, prefixed
+//! `warning:`, before it runs (never on stdout, so that `--json` stays clean). They are:
+//!
+//! - a point-to-point move that ends after the run's `duration` (it never reaches its target);
+//! - a staircase whose first cycle of round trips ends after the run's `duration` (the run
+//!   never completes the round trips at its later speeds);
+//! - `metrics.t_settle >= duration` (`e_ss` is scored over one sample or none);
+//! - a controller's `u_min` / `u_max` wider than the actuator's (its anti-windup never acts
+//!   while the amplifier limits the drive);
+//! - friction levels below 1 mV of drive, `level / |b0| < 1e-3` V, where the level is the larger
+//!   of the static level `alpha0 + alpha1` and the sliding level `alpha0 + alpha2` of eq. (2):
+//!   a real USM stage needs tens to hundreds of mV to move. The paper's own model (section IV,
+//!   `model = "stribeck"`, `sign = "paper"` and the paper's five parameters, 0.2 to 0.4 mV) is
+//!   what the paper simulates and is not warned about;
+//! - an encoder `resolution` coarser than 1/100 of the reference's amplitude (half the range
+//!   of `x_d` over the run): the motion is read in fewer than 100 counts per amplitude.
+
+use std::fmt;
+use std::path::Path;
+
+use usm_plant::{FrictionConfig, FrictionSign, ReferenceConfig, StribeckParams};
+
+use crate::scenario::{ControllerKind, Scenario};
+
+/// The drive (V) below which friction levels are warned about: 1 mV.
+pub const MIN_FRICTION_DRIVE: f64 = 1e-3;
+
+/// The fewest encoder counts per amplitude of the reference that are not warned about.
+pub const MIN_COUNTS_PER_AMPLITUDE: f64 = 100.0;
+
+/// Points at which the reference is sampled over the run to find its range.
+const REFERENCE_POINTS: u32 = 10_000;
+
+/// A setting that is legal but almost surely a mistake.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Warning {
+    /// The key path it is about, e.g. `metrics.t_settle`.
+    pub key: String,
+    /// What is suspicious, why, and what would be right.
+    pub message: String,
+}
+
+impl fmt::Display for Warning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "`{}`: {}", self.key, self.message)
+    }
+}
+
+impl Warning {
+    fn new(key: impl Into<String>, message: impl Into<String>) -> Self {
+        Self {
+            key: key.into(),
+            message: message.into(),
+        }
+    }
+}
+
+/// The warnings for `scenario` run with the controllers `kinds`; `base_dir` is where a CSV
+/// reference's relative path starts. A setting that is invalid is left to the scenario's check,
+/// which refuses it: no warning is made from it.
+pub fn warnings(scenario: &Scenario, kinds: &[ControllerKind], base_dir: &Path) -> Vec<Warning> {
+    let mut out = Vec::new();
+    let duration = scenario.duration;
+    let finite_duration = duration.is_finite() && duration > 0.0;
+    if finite_duration
+        && let ReferenceConfig::PointToPoint(p) = &scenario.reference
+        && let Ok(plan) = p.build()
+        && plan.t_end() > duration
+    {
+        out.push(Warning::new(
+            "reference",
+            format!(
+                "the move to target = {} mm ends at t = {} s, after the run's duration = {} s: \
+                 the run never sees it reach its target (make duration longer than {} s, or \
+                 the move faster with v_max, a_max, j_max, or start it earlier with t_start)",
+                p.target,
+                round(plan.t_end()),
+                duration,
+                round(plan.t_end()),
+            ),
+        ));
+    }
+    if finite_duration
+        && let ReferenceConfig::Staircase(p) = &scenario.reference
+        && let Ok(plan) = p.build()
+    {
+        out.extend(staircase_warning(&p.speeds, &plan, duration));
+    }
+    let t_settle = scenario.metrics.t_settle;
+    if finite_duration && t_settle >= duration {
+        out.push(Warning::new(
+            "metrics.t_settle",
+            format!(
+                "t_settle = {t_settle} s is not before the end of the run (duration = {duration} \
+                 s): e_ss, the error band from t_settle on, is scored over {} (set t_settle \
+                 below duration, after the start-up transient)",
+                if t_settle == duration {
+                    "the last sample alone"
+                } else {
+                    "no sample and is omitted"
+                }
+            ),
+        ));
+    }
+    let ismc = kinds
+        .iter()
+        .any(|k| matches!(k, ControllerKind::IsmcNn | ControllerKind::Ismc));
+    let pid = kinds.contains(&ControllerKind::Pid);
+    let sections = [
+        (
+            "controller.ismc-nn",
+            scenario
+                .controller
+                .ismc_nn
+                .as_ref()
+                .filter(|_| ismc)
+                .map(|c| c.limits()),
+        ),
+        (
+            "controller.pid",
+            scenario
+                .controller
+                .pid
+                .filter(|_| pid)
+                .map(|c| (c.u_min, c.u_max)),
+        ),
+    ];
+    for (section, limits) in sections {
+        if let Some(limits) = limits {
+            out.extend(limit_warnings(section, limits, scenario));
+        }
+    }
+    out.extend(friction_warning(scenario));
+    out.extend(resolution_warning(scenario, base_dir));
+    out
+}
+
+/// A staircase whose first cycle of round trips ends after the run: the run never completes
+/// the round trips at its later speeds (a speed in the wrong unit, or too many speeds).
+fn staircase_warning(
+    speeds: &[f64],
+    plan: &usm_plant::reference::Staircase,
+    duration: f64,
+) -> Option<Warning> {
+    let ends: Vec<f64> = plan.round_trip_ends().collect();
+    let first_cut = ends.iter().position(|&end| end > duration)?;
+    let last = ends.last().copied().unwrap_or(duration);
+    let cut = if first_cut + 1 == speeds.len() {
+        format!("speeds[{first_cut}] = {} mm/s", round(speeds[first_cut]))
+    } else {
+        format!(
+            "speeds[{first_cut}] to speeds[{}] ({} mm/s to {} mm/s)",
+            speeds.len() - 1,
+            round(speeds[first_cut]),
+            round(speeds[speeds.len() - 1])
+        )
+    };
+    Some(Warning::new(
+        "reference.speeds",
+        format!(
+            "the staircase's round trips end at t = {} s, after the run's duration = {duration} \
+             s: the run never completes the round trip at {cut} (the round trip at speed v \
+             takes 2 (2 T_a + cruise + hold), T_a >= v / a_max the time to reach v; make \
+             duration at least {} s, or use fewer or lower speeds, a shorter cruise or hold)",
+            round(last),
+            round(last),
+        ),
+    ))
+}
+
+/// A number for a message: six significant digits.
+fn round(x: f64) -> f64 {
+    format!("{x:.6e}").parse().unwrap_or(x)
+}
+
+/// A controller's limits against the actuator's (when the controller sets neither, it takes the
+/// actuator's: nothing to warn about).
+fn limit_warnings(
+    section: &str,
+    (u_min, u_max): (Option<f64>, Option<f64>),
+    scenario: &Scenario,
+) -> Vec<Warning> {
+    let actuator = &scenario.actuator;
+    if u_min.is_none() && u_max.is_none() {
+        return Vec::new();
+    }
+    let mut out = Vec::new();
+    let sides = [
+        ("u_min", u_min, actuator.u_min, "below", -1.0),
+        ("u_max", u_max, actuator.u_max, "above", 1.0),
+    ];
+    for (key, mine, theirs, beyond, direction) in sides {
+        let Some(theirs) = theirs.filter(|x| x.is_finite()) else {
+            continue;
+        };
+        let what = match mine {
+            None => format!("no {key} (unlimited)"),
+            Some(m) if m.is_finite() && (m - theirs) * direction > 0.0 => {
+                format!("{key} = {m} V, {beyond} the actuator's")
+            }
+            Some(_) => continue,
+        };
+        out.push(Warning::new(
+            format!("{section}.{key}"),
+            format!(
+                "{what} while the actuator limits at actuator.{key} = {theirs} V: the \
+                 controller's anti-windup does not act while the amplifier limits the drive, \
+                 so its integral winds up (set {key} = {theirs}, or leave out both u_min and \
+                 u_max: they then default to the actuator's)"
+            ),
+        ));
+    }
+    out
+}
+
+/// The paper's model of section IV: eq. (2) with the paper's literal sign and parameters.
+fn is_papers_friction(p: &StribeckParams) -> bool {
+    let paper = StribeckParams::default();
+    p.sign == FrictionSign::Paper
+        && (p.alpha0, p.alpha1, p.alpha2, p.beta1, p.beta2)
+            == (
+                paper.alpha0,
+                paper.alpha1,
+                paper.alpha2,
+                paper.beta1,
+                paper.beta2,
+            )
+}
+
+/// Friction levels below [`MIN_FRICTION_DRIVE`] of drive.
+fn friction_warning(scenario: &Scenario) -> Option<Warning> {
+    let (model, alpha0, alpha1, alpha2) = match &scenario.plant.friction {
+        FrictionConfig::None => return None,
+        FrictionConfig::Stribeck(p) if is_papers_friction(p) => return None,
+        FrictionConfig::Stribeck(p) => ("stribeck", p.alpha0, p.alpha1, p.alpha2),
+        FrictionConfig::Karnopp(p) => ("karnopp", p.alpha0, p.alpha1, p.alpha2),
+        FrictionConfig::Lugre(p) => ("lugre", p.alpha0, p.alpha1, p.alpha2),
+    };
+    let b0 = scenario.plant.b0.abs();
+    let level = (alpha0 + alpha1).max(alpha0 + alpha2);
+    if !(b0.is_finite() && b0 > 0.0 && level.is_finite() && level >= 0.0) {
+        return None;
+    }
+    let drive = level / b0;
+    if drive >= MIN_FRICTION_DRIVE {
+        return None;
+    }
+    let needed = MIN_FRICTION_DRIVE * b0;
+    Some(Warning::new(
+        "plant.friction",
+        format!(
+            "model = \"{model}\" with levels of at most {level} mm/s^2 (the larger of \
+             alpha0 + alpha1 and alpha0 + alpha2) is {} mV of drive at b0 = {} mm/(V s^2), \
+             below 1 mV: a real USM stage needs tens to hundreds of mV to move (1 mV is \
+             {} mm/s^2 here; configs/realistic.toml uses 500 mm/s^2, about 100 mV), and the \
+             paper's levels are 0.2 to 0.4 mV",
+            round(drive * 1e3),
+            scenario.plant.b0,
+            round(needed),
+        ),
+    ))
+}
+
+/// An encoder coarser than 1/[`MIN_COUNTS_PER_AMPLITUDE`] of the reference's amplitude.
+fn resolution_warning(scenario: &Scenario, base_dir: &Path) -> Option<Warning> {
+    let resolution = scenario.sensor.resolution;
+    let duration = scenario.duration;
+    if !(resolution.is_finite() && resolution > 0.0 && duration.is_finite() && duration > 0.0) {
+        return None;
+    }
+    let reference = scenario.reference.build_with_base(base_dir).ok()?;
+    let (lo, hi) = (0..=REFERENCE_POINTS)
+        .map(|i| {
+            use usm_plant::Reference;
+            reference
+                .sample(duration * f64::from(i) / f64::from(REFERENCE_POINTS))
+                .x
+        })
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+            (lo.min(x), hi.max(x))
+        });
+    let amplitude = (hi - lo) / 2.0;
+    if !(amplitude.is_finite() && amplitude > 0.0)
+        || resolution <= amplitude / MIN_COUNTS_PER_AMPLITUDE
+    {
+        return None;
+    }
+    Some(Warning::new(
+        "sensor.resolution",
+        format!(
+            "resolution = {resolution} mm is coarser than 1/100 of the reference's amplitude \
+             ({} mm, half the range of x_d over the run): the motion is read in {} counts per \
+             amplitude, and the error is mostly quantisation (expected at most {} mm; a \
+             resolution is in mm: 1e-4 is 0.1 um)",
+            round(amplitude),
+            round(amplitude / resolution),
+            round(amplitude / MIN_COUNTS_PER_AMPLITUDE),
+        ),
+    ))
+}

@@ -1,0 +1,294 @@
+//! A sweep's summary: percentiles of each controller's metrics over the samples, and how often
+//! each controller wins.
+//!
+//! Percentiles are nearest-rank: the p-th percentile of n values is the ceil(p n / 100)-th
+//! smallest (the first for p = 0), always one of the values; p50 of 1, 2, 3, 4 is 2, p95 of
+//! twenty values is the 19th smallest, p100 the largest. They are taken over the runs that
+//! ended (diverged and failed runs have no metrics, and are counted apart).
+//!
+//! A sample's winner is the controller with the lowest `e_ss` among those whose run ended; a
+//! sample in which two or more controllers share that lowest value exactly is a tie (no
+//! winner), and one in which no run ended has no winner either.
+
+use serde::Serialize;
+
+use usm_scenario::scenario::ControllerKind;
+
+use super::result::{RunStatus, SweepResult};
+
+/// The nearest-rank `p`-th percentile (0 <= p <= 100) of `values`; none when empty. NaN sorts
+/// last (a metric is finite for a run that ended).
+pub fn percentile(values: &[f64], p: f64) -> Option<f64> {
+    if values.is_empty() {
+        return None;
+    }
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let n = sorted.len();
+    let rank = ((p / 100.0) * n as f64).ceil() as usize;
+    Some(sorted[rank.clamp(1, n) - 1])
+}
+
+/// p50, p95 and the largest value of one metric.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Spread {
+    /// The median (nearest rank).
+    pub p50: f64,
+    /// The 95th percentile (nearest rank).
+    pub p95: f64,
+    /// The largest value.
+    pub max: f64,
+}
+
+impl Spread {
+    /// The spread of `values`; none when empty.
+    pub fn of(values: &[f64]) -> Option<Self> {
+        Some(Self {
+            p50: percentile(values, 50.0)?,
+            p95: percentile(values, 95.0)?,
+            max: percentile(values, 100.0)?,
+        })
+    }
+}
+
+/// One controller's results over the samples.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ControllerSummary {
+    /// The controller.
+    pub controller: ControllerKind,
+    /// Runs that ended, with metrics.
+    pub ended: usize,
+    /// Runs that diverged ([`usm_sim::runner::RunError::Diverged`]).
+    pub diverged: usize,
+    /// Runs that failed otherwise (a simulation error or an overflowing metric).
+    pub failed: usize,
+    /// Samples this controller won (lowest e_ss, alone).
+    pub wins: usize,
+    /// Steady-state error band (mm) over the runs that ended and scored one.
+    pub e_ss: Option<Spread>,
+    /// RMS error (mm).
+    pub e_rms: Option<Spread>,
+    /// Control total variation per second (V/s).
+    pub u_tv: Option<Spread>,
+}
+
+/// The summary of a sweep's samples.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Summary {
+    /// Per controller, in the sweep's order.
+    pub controllers: Vec<ControllerSummary>,
+    /// Samples in which two or more controllers shared the lowest e_ss.
+    pub ties: usize,
+    /// Samples in which no controller's run ended with an e_ss.
+    pub no_winner: usize,
+}
+
+/// Who won a sample.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Winner {
+    /// The controller at this index, alone with the lowest e_ss.
+    One(usize),
+    /// Two or more share the lowest e_ss exactly.
+    Tie,
+    /// No run ended with an e_ss.
+    Nobody,
+}
+
+/// The winner among `e_ss`, one per controller (none for a run without one).
+pub fn winner(e_ss: &[Option<f64>]) -> Winner {
+    let Some(best) = e_ss.iter().flatten().copied().min_by(f64::total_cmp) else {
+        return Winner::Nobody;
+    };
+    let at: Vec<usize> = (0..e_ss.len()).filter(|&i| e_ss[i] == Some(best)).collect();
+    match at[..] {
+        [one] => Winner::One(one),
+        _ => Winner::Tie,
+    }
+}
+
+/// The summary of `result`'s samples.
+pub fn summarize(result: &SweepResult) -> Summary {
+    let kinds = &result.controllers;
+    let mut wins = vec![0; kinds.len()];
+    let (mut ties, mut no_winner) = (0, 0);
+    for row in &result.rows {
+        let e_ss: Vec<Option<f64>> = row
+            .runs
+            .iter()
+            .map(|r| match r {
+                RunStatus::Ended(m) => m.e_ss.filter(|e| e.is_finite()),
+                _ => None,
+            })
+            .collect();
+        match winner(&e_ss) {
+            Winner::One(i) => wins[i] += 1,
+            Winner::Tie => ties += 1,
+            Winner::Nobody => no_winner += 1,
+        }
+    }
+    let controllers = kinds
+        .iter()
+        .enumerate()
+        .map(|(c, &controller)| {
+            let runs = result.rows.iter().map(|row| &row.runs[c]);
+            let ended: Vec<&usm_sim::metrics::Metrics> = runs
+                .clone()
+                .filter_map(|r| match r {
+                    RunStatus::Ended(m) => Some(m.as_ref()),
+                    _ => None,
+                })
+                .collect();
+            let metric = |f: &dyn Fn(&usm_sim::metrics::Metrics) -> Option<f64>| {
+                let values: Vec<f64> = ended.iter().filter_map(|m| f(m)).collect();
+                Spread::of(&values)
+            };
+            ControllerSummary {
+                controller,
+                ended: ended.len(),
+                diverged: runs
+                    .clone()
+                    .filter(|r| matches!(r, RunStatus::Diverged { .. }))
+                    .count(),
+                failed: runs
+                    .filter(|r| matches!(r, RunStatus::Failed { .. }))
+                    .count(),
+                wins: wins[c],
+                e_ss: metric(&|m| m.e_ss),
+                e_rms: metric(&|m| Some(m.e_rms)),
+                u_tv: metric(&|m| Some(m.u_tv)),
+            }
+        })
+        .collect();
+    Summary {
+        controllers,
+        ties,
+        no_winner,
+    }
+}
+
+/// A number for the table, as the metrics tables of `run` and `compare` print it.
+fn cell(x: Option<f64>) -> String {
+    usm_sim::report::number(x)
+}
+
+impl Summary {
+    /// The table `sweep` prints: one line per controller and metric with p50, p95 and max, then
+    /// the wins, ties and the runs that did not end.
+    pub fn table(&self, samples: usize) -> String {
+        let mut rows: Vec<[String; 5]> =
+            vec![["controller", "metric", "p50", "p95", "max"].map(str::to_owned)];
+        for c in &self.controllers {
+            for (name, spread) in [
+                ("e_ss (mm)", c.e_ss),
+                ("e_rms (mm)", c.e_rms),
+                ("u_tv (V/s)", c.u_tv),
+            ] {
+                rows.push([
+                    c.controller.name().to_owned(),
+                    name.to_owned(),
+                    cell(spread.map(|s| s.p50)),
+                    cell(spread.map(|s| s.p95)),
+                    cell(spread.map(|s| s.max)),
+                ]);
+            }
+        }
+        let widths: Vec<usize> = (0..5)
+            .map(|i| rows.iter().map(|r| r[i].len()).max().unwrap_or(0))
+            .collect();
+        let mut text = String::new();
+        for row in &rows {
+            let line: Vec<String> = row
+                .iter()
+                .enumerate()
+                .map(|(i, s)| {
+                    if i < 2 {
+                        format!("{s:<w$}", w = widths[i])
+                    } else {
+                        format!("{s:>w$}", w = widths[i])
+                    }
+                })
+                .collect();
+            text.push_str(line.join("  ").trim_end());
+            text.push('\n');
+        }
+        let share = |n: usize| {
+            if samples == 0 {
+                String::new()
+            } else {
+                format!(" ({:.0} %)", 100.0 * n as f64 / samples as f64)
+            }
+        };
+        let wins: Vec<String> = self
+            .controllers
+            .iter()
+            .map(|c| format!("{} {}{}", c.controller, c.wins, share(c.wins)))
+            .collect();
+        text.push_str(&format!(
+            "\nwins (lowest e_ss of a sample): {}; ties {}, no winner {}\n",
+            wins.join(", "),
+            self.ties,
+            self.no_winner
+        ));
+        let lost: Vec<String> = self
+            .controllers
+            .iter()
+            .filter(|c| c.diverged + c.failed > 0)
+            .map(|c| {
+                format!(
+                    "{} diverged in {} and failed in {} of {samples} samples",
+                    c.controller, c.diverged, c.failed
+                )
+            })
+            .collect();
+        if self.controllers.iter().all(|c| c.ended == 0) {
+            text.push_str(
+                "e_ss: none scored (no run ended: each diverged or failed), so no sample has a \
+                 winner\n",
+            );
+        } else if self.controllers.iter().all(|c| c.e_ss.is_none()) {
+            text.push_str(
+                "e_ss: none scored (the runs end before `metrics.t_settle`), so no sample has \
+                 a winner\n",
+            );
+        }
+        if lost.is_empty() {
+            text.push_str("diverged: none\n");
+        } else {
+            text.push_str(&format!("diverged: {}\n", lost.join("; ")));
+        }
+        text
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Nearest rank by hand: for 1..=20, p50 is the 10th value, p95 the 19th; for five values
+    /// 3, 1, 4, 1, 5 (sorted 1, 1, 3, 4, 5): p50 is the ceil(2.5) = 3rd, 3; p95 the
+    /// ceil(4.75) = 5th, 5; p20 the 1st, 1; p0 the smallest.
+    #[test]
+    fn percentiles_are_nearest_rank() {
+        let twenty: Vec<f64> = (1..=20).map(f64::from).collect();
+        assert_eq!(percentile(&twenty, 50.0), Some(10.0));
+        assert_eq!(percentile(&twenty, 95.0), Some(19.0));
+        assert_eq!(percentile(&twenty, 100.0), Some(20.0));
+        let five = [3.0, 1.0, 4.0, 1.0, 5.0];
+        assert_eq!(percentile(&five, 50.0), Some(3.0));
+        assert_eq!(percentile(&five, 95.0), Some(5.0));
+        assert_eq!(percentile(&five, 20.0), Some(1.0));
+        assert_eq!(percentile(&five, 0.0), Some(1.0));
+        assert_eq!(percentile(&[1.0, 2.0, 3.0, 4.0], 50.0), Some(2.0));
+        assert_eq!(percentile(&[], 50.0), None);
+    }
+
+    /// The winner is the lowest e_ss alone; an exact tie is no one's; runs without a value do
+    /// not compete; none with a value: no winner.
+    #[test]
+    fn winners_by_hand() {
+        assert_eq!(winner(&[Some(2.0), Some(1.0), Some(3.0)]), Winner::One(1));
+        assert_eq!(winner(&[Some(1.0), Some(1.0), Some(3.0)]), Winner::Tie);
+        assert_eq!(winner(&[None, Some(5.0), Some(3.0)]), Winner::One(2));
+        assert_eq!(winner(&[None, None]), Winner::Nobody);
+    }
+}
