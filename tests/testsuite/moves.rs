@@ -685,8 +685,17 @@ fn the_bars_first_estimate_of_the_time_left_is_of_the_order_of_the_time_left() {
     let dir = tempfile::tempdir().expect("temp dir");
     let config = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/realistic.toml");
     let log = dir.path().join("pty.log");
-    // long enough to run several seconds after the bar appears, even in a release build
-    let duration = if cfg!(debug_assertions) { 40 } else { 400 };
+    // long enough to run about 10 s, several after the bar appears, however fast this build
+    // simulates: a 2 s run, timed, gives the pace
+    let probe_started = std::time::Instant::now();
+    let probe = Command::new(BIN)
+        .args(["run", config.to_str().expect("utf-8"), "--no-trace"])
+        .args(["--set", "duration=2"])
+        .output()
+        .expect("usm-cli runs");
+    assert!(probe.status.success(), "{}", text(&probe.stderr));
+    let pace = probe_started.elapsed().as_secs_f64() / 2.0;
+    let duration = (10.0 / pace).clamp(10.0, 4000.0).round();
     let command = format!(
         "{BIN} run {} --no-trace --set duration={duration}",
         config.display()
