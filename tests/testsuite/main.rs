@@ -5,6 +5,7 @@
 mod support;
 
 mod analyze;
+mod blocked_reads;
 mod composite;
 mod composite_claims;
 mod composite_compensation;

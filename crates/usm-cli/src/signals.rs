@@ -5,6 +5,8 @@
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::mpsc::{self, RecvTimeoutError};
+use std::time::Duration;
 
 use crate::output::Failure;
 
@@ -56,6 +58,25 @@ impl Signals {
         }
     }
 
+    /// Runs `work` (a read that may block) as [`unless_stopped`] does: its result, or, when a
+    /// signal comes first, the signal's status and "interrupted while {what}".
+    pub fn wait_for<T: Send + 'static>(
+        &self,
+        what: &str,
+        work: impl FnOnce() -> T + Send + 'static,
+    ) -> Result<T, Failure> {
+        match unless_stopped(&self.stop, work) {
+            Ok(Some(done)) => Ok(done),
+            Ok(None) => Err(Failure {
+                code: self.status(),
+                message: format!("interrupted while {what}"),
+            }),
+            Err(e) => Err(Failure::io(format!(
+                "cannot start the thread for {what}: {e}"
+            ))),
+        }
+    }
+
     /// Stops before a command when a signal came during the parse.
     pub fn check(&self) -> Result<(), Failure> {
         if self.stopped() {
@@ -65,5 +86,41 @@ impl Signals {
             });
         }
         Ok(())
+    }
+}
+
+/// How often a wait looks at the signal flag.
+const POLL: Duration = Duration::from_millis(20);
+
+/// Runs `work` on a thread of its own and returns its result, or `None` as soon as `stop` is
+/// set. An input's read can block for ever (a FIFO without a writer, a pipe that never
+/// delivers), and the signal handlers only set a flag: the wait watches the flag, so that
+/// SIGINT, SIGTERM and SIGHUP still end the program. A blocked thread ends with the process; a
+/// panic in `work` is resumed here.
+///
+/// # Errors
+/// The operating system's, when it cannot start a thread.
+pub fn unless_stopped<T: Send + 'static>(
+    stop: &AtomicBool,
+    work: impl FnOnce() -> T + Send + 'static,
+) -> std::io::Result<Option<T>> {
+    let (done, result) = mpsc::sync_channel(1);
+    let worker = std::thread::Builder::new()
+        .name("read".to_owned())
+        .spawn(move || {
+            // The receiver is gone only when the wait has given up: nothing to tell.
+            let _ = done.send(work());
+        })?;
+    loop {
+        match result.recv_timeout(POLL) {
+            Ok(value) => return Ok(Some(value)),
+            Err(RecvTimeoutError::Timeout) if stop.load(Ordering::SeqCst) => return Ok(None),
+            Err(RecvTimeoutError::Timeout) => {}
+            Err(RecvTimeoutError::Disconnected) => match worker.join() {
+                Err(panic) => std::panic::resume_unwind(panic),
+                // It sends before it ends: a thread that ended sent, or panicked.
+                Ok(()) => return Ok(None),
+            },
+        }
     }
 }

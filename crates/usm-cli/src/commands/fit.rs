@@ -7,10 +7,12 @@ use usm_studies::fit;
 use super::figures::{check_figure_path, write_figure};
 use crate::cli::FitArgs;
 use crate::output::{Failure, emit, note};
+use crate::signals::Signals;
 
 /// Fits, prints the fit (text or JSON) and, with `--plot`, draws it: the figure's path and
-/// format are checked before the fit is computed.
-pub fn fit(args: FitArgs) -> Result<(), Failure> {
+/// format are checked before the fit is computed. A signal ends the fit (and a read of its
+/// inputs that blocks) with the signal's status, nothing written.
+pub fn fit(args: FitArgs, signals: &Signals) -> Result<(), Failure> {
     let study = fit::FitArgs {
         scenario: args.scenario,
         set: args.set,
@@ -31,7 +33,8 @@ pub fn fit(args: FitArgs) -> Result<(), Failure> {
         .collect();
         check_figure_path(path, &inputs)?;
     }
-    let outcome = fit::run(&study).map_err(|e| Failure {
+    let outcome = signals.wait_for("fitting", move || fit::run(&study))?;
+    let outcome = outcome.map_err(|e| Failure {
         code: e.code,
         message: e.message,
     })?;

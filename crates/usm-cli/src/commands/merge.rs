@@ -1,21 +1,24 @@
 //! `usm-cli merge`: the CSV files of a sweep's shards joined into the file of the whole sweep.
 
+use std::sync::atomic::AtomicBool;
+
 use usm_sim::trace::WholeFile;
 use usm_studies::sweep::SweepError;
 
 use super::sweep::{failure, output_error, same_file};
 use crate::cli::MergeArgs;
 use crate::output::{Failure, emit};
-use crate::signals::Signals;
+use crate::signals::{Signals, unless_stopped};
 
 /// Merges `args.files` into `args.output`, then says so on stdout.
 pub fn merge(args: MergeArgs, signals: &Signals) -> Result<(), Failure> {
-    let text = run_merge(args).map_err(|e| failure(e, signals))?;
+    let text = run_merge(args, signals.stop()).map_err(|e| failure(e, signals))?;
     emit(&text, false)
 }
 
-/// Runs `usm-cli merge`: writes the merged file; returns a line for stdout.
-fn run_merge(args: MergeArgs) -> Result<String, SweepError> {
+/// Runs `usm-cli merge`: writes the merged file; returns a line for stdout. `stop` (the
+/// signal flag) ends a read that blocks.
+fn run_merge(args: MergeArgs, stop: &AtomicBool) -> Result<String, SweepError> {
     let mut files = Vec::with_capacity(args.files.len());
     for path in &args.files {
         if same_file(&args.output, path) {
@@ -24,7 +27,12 @@ fn run_merge(args: MergeArgs) -> Result<String, SweepError> {
                 args.output.display()
             )));
         }
-        let text = std::fs::read(path)
+        let owned = path.clone();
+        let text = unless_stopped(stop, move || std::fs::read(owned))
+            .map_err(|e| SweepError::Io(format!("cannot start the thread for the read: {e}")))?
+            .ok_or_else(|| {
+                SweepError::Interrupted(format!("interrupted while reading {}", path.display()))
+            })?
             .map_err(|e| SweepError::Io(format!("cannot read {}: {e}", path.display())))?;
         let text = String::from_utf8(text).map_err(|_| {
             SweepError::Usage(format!(

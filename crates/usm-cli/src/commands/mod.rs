@@ -28,7 +28,7 @@ pub fn execute(command: Command, signals: &Signals) -> Result<(), Failure> {
         Command::Analyze(args) => analyze::analyze(args, signals),
         Command::Plot(args) => plot::plot(&args, signals),
         Command::Check(args) => check::check(args, signals),
-        Command::Fit(args) => fit::fit(args),
+        Command::Fit(args) => fit::fit(args, signals),
         Command::Sweep(args) => sweep::sweep(args, signals),
         Command::Merge(args) => merge::merge(args, signals),
         Command::Schema => schema::schema(),

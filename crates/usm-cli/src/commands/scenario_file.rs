@@ -26,7 +26,12 @@ pub struct ScenarioFile {
 impl ScenarioFile {
     /// Reads and parses `path` with `set`; stops if a signal came meanwhile.
     pub fn read(path: &Path, set: &[Override], signals: &Signals) -> Result<Self, Failure> {
-        let bytes = parse::read_scenario_file(path).map_err(|e| Failure {
+        let owned = path.to_owned();
+        let read = signals.wait_for(
+            &format!("reading the scenario {}", path.display()),
+            move || parse::read_scenario_file(&owned),
+        )?;
+        let bytes = read.map_err(|e| Failure {
             // too large: a bad scenario (2); unreadable: an I/O failure (1)
             code: if matches!(e, parse::ReadError::TooLarge) {
                 2

@@ -13,7 +13,7 @@ use crate::cli::SweepArgs;
 use crate::output::{Failure, emit};
 use crate::progress::SweepBar;
 use crate::render;
-use crate::signals::Signals;
+use crate::signals::{Signals, unless_stopped};
 
 /// Runs `args`, then prints the summary (the table, or JSON).
 pub fn sweep(args: SweepArgs, signals: &Signals) -> Result<(), Failure> {
@@ -180,9 +180,19 @@ fn rayon_threads(value: Option<std::ffi::OsString>) -> Result<Option<u16>, Sweep
     }
 }
 
-/// Reads a file named on the command line: too large is bad input, unreadable an I/O error.
-fn read_scenario(path: &Path) -> Result<Vec<u8>, SweepError> {
-    parse::read_scenario_file(path).map_err(|e| {
+/// Reads a file named on the command line: too large is bad input, unreadable an I/O error;
+/// a signal (`stop`) ends a read that blocks.
+fn read_scenario(path: &Path, stop: &AtomicBool) -> Result<Vec<u8>, SweepError> {
+    let owned = path.to_owned();
+    let read = unless_stopped(stop, move || parse::read_scenario_file(&owned))
+        .map_err(|e| SweepError::Io(format!("cannot start the thread for the read: {e}")))?
+        .ok_or_else(|| {
+            SweepError::Interrupted(format!(
+                "interrupted while reading the scenario {}",
+                path.display()
+            ))
+        })?;
+    read.map_err(|e| {
         let message = format!("cannot read the scenario {}: {e}", path.display());
         match e {
             parse::ReadError::TooLarge => SweepError::Usage(message),
@@ -198,7 +208,7 @@ fn run_sweep(args: SweepArgs, stop: &AtomicBool) -> Result<String, SweepError> {
         Some(shard) => Some(shard),
         None => shard_from_env(|k| std::env::var(k).ok()).map_err(SweepError::Usage)?,
     };
-    let bytes = read_scenario(&args.scenario)?;
+    let bytes = read_scenario(&args.scenario, stop)?;
     let flags = SweepFlags {
         samples: args.samples,
         seed: args.seed,
