@@ -747,3 +747,82 @@ fn a_set_number_out_of_range_is_named_so() {
     assert!(err.contains("largest"), "{err}");
     assert!(!err.contains("the text"), "{err}");
 }
+
+// ---- a list where a table goes ----
+
+/// Every key that takes a table refuses an empty list (serde's derive took `[]` as the table
+/// with its defaults: `composite = []` turned the composite law on, `plant = []` replaced the
+/// plant's parameters): through `--set`, with exit 2 and the key named, and in a TOML and a
+/// JSON file, at the list's line and column. An empty list where a list goes stays accepted.
+#[test]
+fn an_empty_list_is_not_a_table() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::write(dir.path().join("s.toml"), MINIMAL_SCENARIO).expect("write");
+    for key in [
+        "plant",
+        "sensor",
+        "sensor.faults",
+        "actuator",
+        "actuator.faults",
+        "controller.ismc-nn.composite",
+        "sim",
+        "trace",
+        "metrics",
+        "sweep",
+    ] {
+        let out = usm(
+            &["check", "s.toml", "--set", &format!("{key}=[]")],
+            dir.path(),
+        );
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{key}: {err}");
+        assert!(
+            err.contains(&format!("`{key}`: found a list, expected a table")),
+            "{key}: {err}"
+        );
+    }
+    // lists of tables may be empty
+    for set in ["sensor.faults.stuck=[]", "actuator.faults.dead=[]"] {
+        let out = usm(&["check", "s.toml", "--set", set], dir.path());
+        assert_eq!(out.status.code(), Some(0), "{set}: {}", text(&out.stderr));
+    }
+
+    let toml = MINIMAL_SCENARIO.replace("gamma = 0.1\n", "gamma = 0.1\ncomposite = []\n");
+    let (line, column) = position(&toml, "[]");
+    let (code, err) = check("c.toml", &toml);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains(&format!(
+            "c.toml:{line}:{column}: `controller.ismc-nn.composite`: found a list, expected a table"
+        )),
+        "{err}"
+    );
+
+    let json = r#"{
+  "duration": 0.01,
+  "sensor": [],
+  "controller": {
+    "kind": "ismc-nn",
+    "ismc-nn": { "k1": 10.0, "k2": 2000.0, "xi1": 800.0, "xi2": 700.0,
+                 "l": [100.0, 200.0, 200.0], "gamma": 0.1 }
+  }
+}"#;
+    // serde_json's column is that of the last character it read before the error, here the
+    // one before the list
+    let (line, column) = position(json, "[]");
+    let (code, err) = check("s.json", json);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains(&format!(
+            "s.json:{line}:{}: `sensor`: found a list, expected a table",
+            column - 1
+        )),
+        "{err}"
+    );
+    // JSON's null is no table either, except for the optional `sweep`, where it is none
+    let (code, err) = check(
+        "n.json",
+        &json.replace(r#""sensor": []"#, r#""sweep": null"#),
+    );
+    assert_eq!(code, Some(0), "{err}");
+}

@@ -35,7 +35,10 @@ pub struct ActuatorParams {
     /// and length.
     #[cfg_attr(
         feature = "serde",
-        serde(skip_serializing_if = "ActuatorFaults::is_none")
+        serde(
+            skip_serializing_if = "ActuatorFaults::is_none",
+            deserialize_with = "crate::serde_table::table"
+        )
     )]
     pub faults: ActuatorFaults,
 }

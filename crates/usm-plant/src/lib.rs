@@ -71,6 +71,8 @@ pub mod reference;
 pub mod rng;
 pub mod sensor;
 #[cfg(feature = "serde")]
+pub mod serde_table;
+#[cfg(feature = "serde")]
 pub mod serde_tagged;
 pub mod sim;
 

@@ -39,7 +39,10 @@ pub struct SensorParams {
     /// applied by [`SensorFaults::build`], which needs the run's sample time and length.
     #[cfg_attr(
         feature = "serde",
-        serde(skip_serializing_if = "SensorFaults::is_none")
+        serde(
+            skip_serializing_if = "SensorFaults::is_none",
+            deserialize_with = "crate::serde_table::table"
+        )
     )]
     pub faults: SensorFaults,
 }

@@ -12,6 +12,7 @@ use std::marker::PhantomData;
 use ismc_nn::{CompositeConfig, IsmcNnConfig, NominalModel, PidConfig};
 use serde::de::value::{MapAccessDeserializer, SeqDeserializer};
 use serde::de::{self, DeserializeSeed, Deserializer, IntoDeserializer, MapAccess, Visitor};
+use usm_plant::serde_table::TableOnly;
 use usm_plant::serde_tagged::missing_keys_message;
 
 /// A value a preset fills in.
@@ -217,7 +218,7 @@ impl<'de, A: MapAccess<'de>> MapAccess<'de> for WithPreset<'_, A> {
                             "at `{COMPOSITE_KEY}`: the key is given twice"
                         )));
                     }
-                    *slot = Some(self.inner.next_value()?);
+                    *slot = Some(self.inner.next_value_seed(TableOnly(PhantomData))?);
                     continue;
                 }
                 if key != PRESET_KEY {

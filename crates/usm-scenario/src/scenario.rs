@@ -161,7 +161,7 @@ pub struct Scenario<S = IsmcNnNodes> {
     #[serde(default)]
     pub seed: u64,
     /// `[plant]`: eq. (1) and `[plant.friction]`; defaults to eq. (26) without friction.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "usm_plant::serde_table::table")]
     pub plant: PlantParams,
     /// `[disturbance]`: `d(t)` of eq. (1); default none.
     #[serde(default)]
@@ -170,25 +170,29 @@ pub struct Scenario<S = IsmcNnNodes> {
     #[serde(default)]
     pub reference: ReferenceConfig,
     /// `[sensor]`: what the controller measures; default exact position and velocity.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "usm_plant::serde_table::table")]
     pub sensor: SensorParams,
     /// `[actuator]`: the amplifier between controller and plant; default ideal.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "usm_plant::serde_table::table")]
     pub actuator: ActuatorParams,
     /// `[controller]`: which controller, and the settings of each.
     pub controller: ControllerSection<S>,
     /// `[sim]`: the integrator; default RK4 with 10 substeps per sample.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "usm_plant::serde_table::table")]
     pub sim: SimConfig,
     /// `[trace]`: decimation of the trace.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "usm_plant::serde_table::table")]
     pub trace: TraceConfig,
     /// `[metrics]`: scoring.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "usm_plant::serde_table::table")]
     pub metrics: MetricsConfig,
     /// `[sweep]`: the Monte Carlo or grid study `usm-cli sweep` runs on this scenario; ignored
     /// by `run`, `compare` and `analyze`; default none.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "usm_plant::serde_table::optional_table"
+    )]
     pub sweep: Option<SweepSection>,
 }
 
