@@ -21,6 +21,7 @@ mod fuzz_regressions;
 mod golden;
 mod io;
 mod moves;
+mod overwrites;
 mod parse;
 mod plot;
 mod portable;

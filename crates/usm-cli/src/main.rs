@@ -33,6 +33,7 @@ use clap::Parser;
 
 mod cli;
 mod commands;
+mod inputs;
 mod output;
 mod progress;
 mod render;

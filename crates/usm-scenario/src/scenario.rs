@@ -343,6 +343,16 @@ impl Scenario {
         self.sim = self.sim.resolved(ts);
     }
 
+    /// The CSV file the reference reads (`[reference] kind = "csv"`, its `path` taken from
+    /// `base_dir` when relative), if it is a CSV reference: an input of every command that runs
+    /// the scenario.
+    pub fn reference_file(&self, base_dir: &Path) -> Option<std::path::PathBuf> {
+        match &self.reference {
+            ReferenceConfig::Csv(p) => Some(base_dir.join(&p.path)),
+            _ => None,
+        }
+    }
+
     /// The controllers the scenario has settings for, its own `controller.kind` first (as
     /// `compare` and `sweep` run them).
     pub fn available(&self) -> Vec<ControllerKind> {

@@ -231,6 +231,7 @@ fn percentiles_and_wins_of_a_case_computed_by_hand() {
         keys: vec![],
         dists: vec![],
         controllers: vec![ControllerKind::IsmcNn, ControllerKind::Pid],
+        sources: vec![],
         rows,
     };
     let s = result.summary();

@@ -406,3 +406,72 @@ fn an_inconsistent_environment_is_refused() {
         dir.path(),
     ));
 }
+
+/// Shards run against different data of the CSV reference, or by different versions of the
+/// tool, are shards of different sweeps: merge refuses them and quotes the line that differs.
+#[test]
+fn merge_refuses_shards_of_other_reference_data_or_another_version() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let scenario = std::fs::read_to_string(configs().join("csv-reference.toml")).expect("config");
+    std::fs::write(dir.path().join("s.toml"), scenario).expect("write");
+    let reference = configs().join("csv-reference.csv");
+    let data = std::fs::read_to_string(&reference).expect("reference");
+    std::fs::write(dir.path().join("csv-reference.csv"), &data).expect("write");
+    let shard = |k: &str, name: &str| {
+        let out = usm(
+            &[
+                "sweep",
+                "s.toml",
+                "--samples",
+                "2",
+                "--shard",
+                k,
+                "--csv",
+                name,
+                SHORT[0],
+                SHORT[1],
+                SHORT[2],
+                SHORT[3],
+                "--vary",
+                "plant.b0=uniform(-5%, 5%)",
+            ],
+            dir.path(),
+        );
+        ok(&out);
+        std::fs::read_to_string(dir.path().join(name)).expect("the shard")
+    };
+    let first = shard("0/2", "a.csv");
+    assert!(first.contains("\n# built by usm-cli "), "{first}");
+    assert!(first.contains("\n# reference.path data: "), "{first}");
+    // the same data: the shards merge
+    shard("1/2", "b.csv");
+    let out = usm(&["merge", "a.csv", "b.csv", "-o", "all.csv"], dir.path());
+    ok(&out);
+    // one position changed in the reference between the shards
+    let edited = data.replacen("0.5", "0.6", 1);
+    assert_ne!(edited, data);
+    std::fs::write(dir.path().join("csv-reference.csv"), edited).expect("write");
+    let second = shard("1/2", "b.csv");
+    let out = usm(&["merge", "a.csv", "b.csv", "-o", "out.csv"], dir.path());
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("`# reference.path data: "), "{err}");
+    assert!(!dir.path().join("out.csv").exists());
+    // the same data, but another version of the tool wrote one shard
+    std::fs::write(dir.path().join("csv-reference.csv"), &data).expect("write");
+    shard("1/2", "b.csv");
+    let version = format!("# built by usm-cli {}", env!("CARGO_PKG_VERSION"));
+    let older = std::fs::read_to_string(dir.path().join("b.csv"))
+        .expect("shard")
+        .replace(&version, "# built by usm-cli 0.0.1");
+    std::fs::write(dir.path().join("b.csv"), older).expect("write");
+    let out = usm(&["merge", "a.csv", "b.csv", "-o", "out.csv"], dir.path());
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(&format!("`{version}` against `# built by usm-cli 0.0.1`")),
+        "{err}"
+    );
+    // the identity covers them: the first lines differ too
+    assert_ne!(first.lines().next(), second.lines().next());
+}

@@ -32,16 +32,21 @@ pub fn compare(args: CompareArgs, signals: &Signals) -> Result<(), Failure> {
     };
     let folders = TraceFolders::new(args.output, args.csv, &file.scenario.name)?;
     let mut targets: Vec<TraceTargets> = kinds.iter().map(|&kind| folders.targets(kind)).collect();
-    folders.check_paths(&targets, &file.file)?;
+    let inputs = file.inputs();
+    folders.check_paths(&targets, &inputs)?;
     let mut plot = args
         .plot
         .map(|dir| PlotDir::new(&dir, "compare --plot", args.plot_format))
         .transpose()?;
     if let Some(plot) = &mut plot {
-        let mut inputs = vec![("the scenario file", file.file.as_path())];
+        let mut inputs = inputs.clone();
         for t in &targets {
-            inputs.extend(t.mcap.as_deref().map(|m| ("a trace", m)));
-            inputs.extend(t.csv.as_deref().map(|c| ("a CSV trace", c)));
+            if let Some(m) = &t.mcap {
+                inputs.push("a trace", m);
+            }
+            if let Some(c) = &t.csv {
+                inputs.push("a CSV trace", c);
+            }
         }
         plot.check(&plot.comparison_paths(&file.stem), &inputs)?;
         for (kind, t) in kinds.iter().zip(&mut targets) {

@@ -7,6 +7,7 @@ use usm_sim::runner::RunOutcome;
 use usm_sim::trace::FolderProblem;
 use usm_sim::trace::read::{ReadTraceError, TraceFile, read_trace};
 
+use crate::inputs::Inputs;
 use crate::output::{Failure, note};
 use crate::render::{self, ImageFormat, PlotError};
 use crate::signals::Signals;
@@ -44,7 +45,7 @@ pub(super) fn read_failure(err: ReadTraceError) -> Failure {
 
 /// Checks a figure file given to `flag` (e.g. "fit --plot") before anything is computed: its
 /// format and folder, and that it overwrites none of `inputs`.
-pub(super) fn check_figure_path(path: &Path, inputs: &[(&str, &Path)]) -> Result<(), Failure> {
+pub(super) fn check_figure_path(path: &Path, inputs: &Inputs) -> Result<(), Failure> {
     render::files::check_target(path).map_err(plot_failure)?;
     render::files::check_inputs(&[path.to_owned()], inputs).map_err(plot_failure)
 }
@@ -98,11 +99,7 @@ impl PlotDir {
     }
 
     /// Refuses figures that would overwrite one of `inputs`, before anything runs.
-    pub(super) fn check(
-        &self,
-        figures: &[PathBuf],
-        inputs: &[(&str, &Path)],
-    ) -> Result<(), Failure> {
+    pub(super) fn check(&self, figures: &[PathBuf], inputs: &Inputs) -> Result<(), Failure> {
         render::files::check_inputs(figures, inputs).map_err(plot_failure)
     }
 
@@ -207,7 +204,7 @@ impl PlotDir {
                 self.format,
                 render::DEFAULT_SIZE,
                 &[],
-                &[],
+                &Inputs::new(),
             )
         })?;
         note(plots.report().trim_end());
@@ -232,7 +229,7 @@ impl PlotDir {
                 stem,
                 self.format,
                 render::DEFAULT_SIZE,
-                &[],
+                &Inputs::new(),
             )
         })?;
         for path in written {

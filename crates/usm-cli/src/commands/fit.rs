@@ -1,11 +1,10 @@
 //! `usm-cli fit`: the least-squares weights of the jump-basis network for a friction model.
 
-use std::path::Path;
-
 use usm_studies::fit;
 
 use super::figures::{check_figure_path, write_figure};
 use crate::cli::FitArgs;
+use crate::inputs::Inputs;
 use crate::output::{Failure, emit, note};
 use crate::signals::Signals;
 
@@ -24,13 +23,16 @@ pub fn fit(args: FitArgs, signals: &Signals) -> Result<(), Failure> {
         after: args.after,
     };
     if let Some(path) = &args.plot {
-        let inputs: Vec<(&str, &Path)> = [
+        // The fit reads the scenario's friction, not its reference: these are all it reads.
+        let mut inputs = Inputs::new();
+        for (what, input) in [
             ("the scenario", &study.scenario),
             ("the trace", &study.from),
-        ]
-        .into_iter()
-        .filter_map(|(what, p)| p.as_deref().map(|p| (what, p)))
-        .collect();
+        ] {
+            if let Some(input) = input {
+                inputs.push(what, input);
+            }
+        }
         check_figure_path(path, &inputs)?;
     }
     let outcome = signals.wait_for("fitting", move || fit::run(&study))?;

@@ -5,8 +5,9 @@ use std::sync::atomic::AtomicBool;
 use usm_sim::trace::WholeFile;
 use usm_studies::sweep::SweepError;
 
-use super::sweep::{failure, output_error, same_file};
+use super::sweep::{failure, output_error};
 use crate::cli::MergeArgs;
+use crate::inputs::Inputs;
 use crate::output::{Failure, emit};
 use crate::signals::{Signals, unless_stopped};
 
@@ -19,14 +20,15 @@ pub fn merge(args: MergeArgs, signals: &Signals) -> Result<(), Failure> {
 /// Runs `usm-cli merge`: writes the merged file; returns a line for stdout. `stop` (the
 /// signal flag) ends a read that blocks.
 fn run_merge(args: MergeArgs, stop: &AtomicBool) -> Result<String, SweepError> {
+    let mut inputs = Inputs::new();
+    for path in &args.files {
+        inputs.push("one of the shard files being merged", path);
+    }
+    inputs
+        .check("merge -o", &args.output)
+        .map_err(SweepError::Usage)?;
     let mut files = Vec::with_capacity(args.files.len());
     for path in &args.files {
-        if same_file(&args.output, path) {
-            return Err(SweepError::Usage(format!(
-                "merge -o {}: it is one of the shard files being merged; give another name",
-                args.output.display()
-            )));
-        }
         let owned = path.clone();
         let text = unless_stopped(stop, move || std::fs::read(owned))
             .map_err(|e| SweepError::Io(format!("cannot start the thread for the read: {e}")))?

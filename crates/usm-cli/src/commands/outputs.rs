@@ -1,30 +1,14 @@
 //! Where a command's traces go, checked before anything runs: no trace over an input, no two
 //! traces on one file, and `compare`'s folders.
 
-use std::os::unix::fs::MetadataExt;
 use std::path::{Path, PathBuf};
 
 use usm_scenario::ControllerKind;
 use usm_scenario::plan::TraceTargets;
 use usm_sim::trace::{FolderProblem, STDOUT};
 
+use crate::inputs::{Inputs, same_file};
 use crate::output::{Failure, note};
-
-/// The same file, as far as can be told before it exists: the same file on the disk, or the
-/// same path once symbolic links are followed (a trace is written through its links).
-pub fn same_file(a: &Path, b: &Path) -> bool {
-    if let (Ok(ma), Ok(mb)) = (std::fs::metadata(a), std::fs::metadata(b))
-        && ma.dev() == mb.dev()
-        && ma.ino() == mb.ino()
-    {
-        return true;
-    }
-    let (a, b) = (usm_sim::trace::final_path(a), usm_sim::trace::final_path(b));
-    match (std::path::absolute(&a), std::path::absolute(&b)) {
-        (Ok(a), Ok(b)) => a == b,
-        _ => a == b,
-    }
-}
 
 /// Where `compare -o DIR --csv DIR` writes each controller's traces.
 pub struct TraceFolders {
@@ -88,9 +72,9 @@ impl TraceFolders {
         }
     }
 
-    /// No trace may overwrite the scenario file, nor two traces be the same file (through
+    /// No trace may overwrite an input (the scenario file, its CSV reference), nor two traces be the same file (through
     /// links); and each folder must be a folder, or a new name in one.
-    pub fn check_paths(&self, targets: &[TraceTargets], scenario: &Path) -> Result<(), Failure> {
+    pub fn check_paths(&self, targets: &[TraceTargets], inputs: &Inputs) -> Result<(), Failure> {
         for (flag, folder) in [("-o", &self.mcap), ("--csv", &self.csv)] {
             let Some(folder) = folder else { continue };
             match usm_sim::trace::output_folder(folder) {
@@ -120,11 +104,14 @@ impl TraceFolders {
                 }
             }
         }
-        let paths: Vec<&PathBuf> = targets
+        let paths: Vec<(&str, &PathBuf)> = targets
             .iter()
-            .flat_map(|t| t.mcap.iter().chain(t.csv.iter()))
+            .flat_map(|t| {
+                let mcap = t.mcap.iter().map(|p| ("compare -o", p));
+                mcap.chain(t.csv.iter().map(|p| ("compare --csv", p)))
+            })
             .collect();
-        for (i, a) in paths.iter().enumerate() {
+        for (i, &(flag, a)) in paths.iter().enumerate() {
             // Refused here, before any controller runs, as each run would refuse it at its start.
             if let Ok(meta) = std::fs::metadata(a)
                 && !meta.is_file()
@@ -138,13 +125,8 @@ impl TraceFolders {
                     ),
                 });
             }
-            if same_file(a, scenario) {
-                return Err(Failure::usage(format!(
-                    "the trace {} would overwrite the scenario file",
-                    a.display()
-                )));
-            }
-            if let Some(b) = paths[i + 1..].iter().find(|b| same_file(a, b)) {
+            inputs.check(flag, a).map_err(Failure::usage)?;
+            if let Some((_, b)) = paths[i + 1..].iter().find(|(_, b)| same_file(a, b)) {
                 return Err(Failure::usage(format!(
                     "the traces {} and {} are the same file: give them different names",
                     a.display(),

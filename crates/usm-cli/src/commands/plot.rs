@@ -4,6 +4,7 @@ use usm_sim::trace::read::read_trace;
 
 use super::figures::{PlotDir, read_failure};
 use crate::cli::PlotArgs;
+use crate::inputs::Inputs;
 use crate::output::{Failure, emit};
 use crate::render;
 use crate::signals::Signals;
@@ -23,9 +24,12 @@ pub fn plot(args: &PlotArgs, signals: &Signals) -> Result<(), Failure> {
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "trace".to_owned());
-    target.check(&target.trace_paths(&stem), &[("the trace", trace)])?;
+    target.check(
+        &target.trace_paths(&stem),
+        &Inputs::new().with("the trace", trace),
+    )?;
     let plots = target.write(signals, || {
-        render::write_trace_figures(&file, dir, &stem, format, size, figures, &[])
+        render::write_trace_figures(&file, dir, &stem, format, size, figures, &Inputs::new())
     })?;
     emit(&plots.report(), false)
 }

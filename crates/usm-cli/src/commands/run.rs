@@ -10,10 +10,10 @@ use usm_sim::runner::{self, RunOutcome};
 use usm_sim::trace::STDOUT;
 
 use super::figures::PlotDir;
-use super::outputs::same_file;
 use super::scenario_file::ScenarioFile;
 use super::warn;
 use crate::cli::RunArgs;
+use crate::inputs::{Inputs, same_file};
 use crate::output::{Failure, emit};
 use crate::progress::RunBar;
 use crate::signals::Signals;
@@ -49,8 +49,9 @@ pub fn run(args: RunArgs, signals: &Signals) -> Result<(), Failure> {
                 .unwrap_or_else(|| PathBuf::from(format!("{}.mcap", file.stem))),
         )
     };
+    let inputs = file.inputs();
     check_outputs(
-        &file,
+        &inputs,
         mcap.as_ref(),
         csv.as_ref().filter(|_| !csv_on_stdout),
     )?;
@@ -59,9 +60,13 @@ pub fn run(args: RunArgs, signals: &Signals) -> Result<(), Failure> {
         .map(|dir| PlotDir::new(&dir, "run --plot", args.plot_format))
         .transpose()?;
     if let Some(plot) = &mut plot {
-        let mut inputs = vec![("the scenario file", file.file.as_path())];
-        inputs.extend(mcap.as_deref().map(|m| ("the trace", m)));
-        inputs.extend(csv.as_deref().map(|c| ("the CSV trace", c)));
+        let mut inputs = inputs.clone();
+        if let Some(m) = &mcap {
+            inputs.push("the trace", m);
+        }
+        if let Some(c) = &csv {
+            inputs.push("the CSV trace", c);
+        }
         plot.check(&plot.trace_paths(&file.stem), &inputs)?;
         plot.trace_target(&mut mcap, &format!("{}.mcap", file.stem))?;
     }
@@ -90,33 +95,16 @@ pub fn run(args: RunArgs, signals: &Signals) -> Result<(), Failure> {
     )
 }
 
-/// No trace may overwrite the scenario file or its CSV reference (taken from the scenario's
-/// folder, as the plan reads it), nor the MCAP and CSV traces be one file.
+/// No trace may overwrite the scenario file or its CSV reference, nor the MCAP and CSV traces
+/// be one file.
 fn check_outputs(
-    file: &ScenarioFile,
+    inputs: &Inputs,
     mcap: Option<&PathBuf>,
     csv: Option<&PathBuf>,
 ) -> Result<(), Failure> {
-    let reference = match &file.scenario.reference {
-        usm_plant::ReferenceConfig::Csv(p) => Some(file.base_dir.join(&p.path)),
-        _ => None,
-    };
-    for out in mcap.iter().chain(csv.iter()) {
-        if same_file(out, &file.file) {
-            return Err(Failure::usage(format!(
-                "the trace {} would overwrite the scenario file",
-                out.display()
-            )));
-        }
-        if let Some(input) = &reference
-            && same_file(out, input)
-        {
-            return Err(Failure::usage(format!(
-                "the trace {} would overwrite the scenario's CSV reference (`reference.path`, \
-                 {}): give the trace another name",
-                out.display(),
-                input.display()
-            )));
+    for (flag, out) in [("run -o", mcap), ("run --csv", csv)] {
+        if let Some(out) = out {
+            inputs.check(flag, out).map_err(Failure::usage)?;
         }
     }
     if let (Some(m), Some(c)) = (mcap, csv)

@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use usm_scenario::Scenario;
 use usm_scenario::parse::{self, Format, Override, Source};
 
+use crate::inputs::Inputs;
 use crate::output::{Failure, note};
 use crate::signals::Signals;
 
@@ -73,6 +74,11 @@ impl ScenarioFile {
     /// A scenario error, located in this file.
     pub fn failure(&self, err: usm_scenario::parse::ScenarioError) -> Failure {
         Failure::scenario(err, &self.file)
+    }
+
+    /// The files this scenario makes a command read: the file itself and its CSV reference.
+    pub fn inputs(&self) -> Inputs {
+        Inputs::scenario(&self.file, &self.scenario, &self.base_dir)
     }
 
     /// The controllers the scenario has settings for, its own kind first.

@@ -10,6 +10,7 @@ use usm_sim::trace::WholeFile;
 use usm_studies::sweep::{Plan, SweepError, SweepFlags, SweepResult, shard_from_env};
 
 use crate::cli::SweepArgs;
+use crate::inputs::{Inputs, same_path};
 use crate::output::{Failure, emit};
 use crate::progress::SweepBar;
 use crate::render;
@@ -32,27 +33,6 @@ pub(super) fn failure(err: SweepError, signals: &Signals) -> Failure {
         code,
         message: err.to_string(),
     }
-}
-
-/// Whether `a` and `b` are the same existing file.
-pub(super) fn same_file(a: &Path, b: &Path) -> bool {
-    use std::os::unix::fs::MetadataExt;
-    let a = usm_sim::trace::final_path(a);
-    match (std::fs::metadata(&a), std::fs::metadata(b)) {
-        (Ok(ma), Ok(mb)) => ma.dev() == mb.dev() && ma.ino() == mb.ino(),
-        _ => false,
-    }
-}
-
-/// Whether `a` and `b` name the same place: the same existing file or folder, or the same
-/// absolute path (for names that do not exist yet).
-fn same_path(a: &Path, b: &Path) -> bool {
-    let absolute = |p: &Path| {
-        std::path::absolute(p)
-            .map(|p| p.components().collect::<PathBuf>())
-            .ok()
-    };
-    same_file(a, b) || matches!((absolute(a), absolute(b)), (Some(x), Some(y)) if x == y)
 }
 
 /// A CSV output (`flag` names it) that cannot be created, in the words of a CSV file rather
@@ -224,6 +204,10 @@ fn run_sweep(args: SweepArgs, stop: &AtomicBool) -> Result<String, SweepError> {
         &args.set,
         &flags,
     )?;
+    let mut inputs = Inputs::new().with("the scenario file", &args.scenario);
+    if let Some(reference) = &plan.reference {
+        inputs.push("the scenario's CSV reference (`reference.path`)", reference);
+    }
     let csv = match &args.csv {
         Some(path) if path.as_os_str() == "-" => {
             return Err(SweepError::Usage(
@@ -232,13 +216,10 @@ fn run_sweep(args: SweepArgs, stop: &AtomicBool) -> Result<String, SweepError> {
                     .to_owned(),
             ));
         }
-        Some(path) if same_file(path, &args.scenario) => {
-            return Err(SweepError::Usage(format!(
-                "--csv {}: it would overwrite the scenario file",
-                path.display()
-            )));
-        }
         Some(path) => {
+            inputs
+                .check("sweep --csv", path)
+                .map_err(SweepError::Usage)?;
             if let Some(dir) = &args.plot
                 && same_path(path, dir)
             {
@@ -263,9 +244,8 @@ fn run_sweep(args: SweepArgs, stop: &AtomicBool) -> Result<String, SweepError> {
                 |s| s.to_string_lossy().into_owned(),
             );
             let (paths, create) = plot_paths(dir, &stem)?;
-            let mut inputs: Vec<(&str, &Path)> = vec![("the scenario", &args.scenario)];
             if let Some(csv) = &args.csv {
-                inputs.push(("the CSV file", csv));
+                inputs.push("the CSV file", csv);
             }
             render::files::check_inputs(&paths, &inputs).map_err(|e| plot_error(&e))?;
             Some((dir.clone(), paths, create))

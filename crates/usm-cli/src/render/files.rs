@@ -9,10 +9,11 @@
 
 use std::fs::Permissions;
 use std::io::Write;
-use std::os::unix::fs::{MetadataExt, PermissionsExt};
+use std::os::unix::fs::PermissionsExt;
 use std::path::{Path, PathBuf};
 
 use super::format::{ImageFormat, PlotError};
+use crate::inputs::Inputs;
 
 /// The folder a file at `path` goes in.
 fn folder(path: &Path) -> &Path {
@@ -22,34 +23,15 @@ fn folder(path: &Path) -> &Path {
     }
 }
 
-/// The same file, as far as can be told before one of them exists: the same file on the
-/// disk, or the same absolute path once symbolic links are followed.
-pub fn same_file(a: &Path, b: &Path) -> bool {
-    if let (Ok(ma), Ok(mb)) = (std::fs::metadata(a), std::fs::metadata(b))
-        && ma.dev() == mb.dev()
-        && ma.ino() == mb.ino()
-    {
-        return true;
-    }
-    let (a, b) = (usm_sim::trace::final_path(a), usm_sim::trace::final_path(b));
-    match (std::path::absolute(&a), std::path::absolute(&b)) {
-        (Ok(a), Ok(b)) => a == b,
-        _ => a == b,
-    }
-}
-
-/// Refuses a figure in `outputs` that would overwrite one of `inputs` (what each is, e.g.
-/// "the trace", and its path).
-pub fn check_inputs(outputs: &[PathBuf], inputs: &[(&str, &Path)]) -> Result<(), PlotError> {
+/// Refuses a figure in `outputs` that would overwrite one of `inputs`.
+pub fn check_inputs(outputs: &[PathBuf], inputs: &Inputs) -> Result<(), PlotError> {
     for path in outputs {
-        for (what, input) in inputs {
-            if same_file(path, input) {
-                return Err(PlotError::Overwrite {
-                    path: path.clone(),
-                    what: (*what).to_owned(),
-                    input: input.to_path_buf(),
-                });
-            }
+        if let Some(input) = inputs.replaced_by(path) {
+            return Err(PlotError::Overwrite {
+                path: path.clone(),
+                what: input.what.clone(),
+                input: input.path.clone(),
+            });
         }
     }
     Ok(())

@@ -2,6 +2,7 @@
 //! and written: `DIR/<stem>-<figure>.<ext>`, `<figure>` one of [`Figure::name`], and
 //! `DIR/<stem>-<name>.<ext>`, `<name>` one of [`COMPARISON`], all together or none.
 
+use crate::inputs::Inputs;
 use std::path::{Path, PathBuf};
 
 use usm_sim::trace::read::TraceFile;
@@ -72,7 +73,7 @@ pub fn write_trace_figures(
     format: ImageFormat,
     size: (u32, u32),
     figures: &[Figure],
-    inputs: &[(&str, &Path)],
+    inputs: &Inputs,
 ) -> Result<TracePlots, PlotError> {
     let explicit = !figures.is_empty();
     let wanted: Vec<Figure> = Figure::ALL
@@ -108,7 +109,7 @@ fn write_charts(
     charts: Vec<(PathBuf, Chart)>,
     format: ImageFormat,
     size: (u32, u32),
-    inputs: &[(&str, &Path)],
+    inputs: &Inputs,
 ) -> Result<Vec<PathBuf>, PlotError> {
     let paths: Vec<PathBuf> = charts.iter().map(|(p, _)| p.clone()).collect();
     files::check_inputs(&paths, inputs)?;
@@ -128,7 +129,7 @@ pub fn write_comparison(
     stem: &str,
     format: ImageFormat,
     size: (u32, u32),
-    inputs: &[(&str, &Path)],
+    inputs: &Inputs,
 ) -> Result<Vec<PathBuf>, PlotError> {
     let charts = comparison_charts(traces).ok_or_else(|| PlotError::Empty {
         title: format!("{stem}: comparison"),

@@ -79,6 +79,41 @@ fn file_kind(kind: std::fs::FileType) -> &'static str {
     }
 }
 
+/// The bytes of a CSV reference file. The path must name a regular file (or a link to one): a
+/// scenario's reference is read when it is checked and again when it runs, which a pipe cannot
+/// give twice and a device (`/dev/zero`) never ends. At most [`MAX_CSV_BYTES`] are read: a
+/// longer file is an [`ConfigError::Io`] error that says the limit.
+pub fn read_csv_file(path: &Path) -> Result<Vec<u8>, ConfigError> {
+    let io_error = |message: String| ConfigError::Io {
+        path: path.display().to_string(),
+        message,
+    };
+    // before opening it: opening a pipe waits for a writer
+    let kind = std::fs::metadata(path)
+        .map_err(|e| io_error(e.to_string()))?
+        .file_type();
+    if !kind.is_file() {
+        return Err(io_error(format!(
+            "it is {}, not a regular file: expected a regular file of time, position lines \
+             (a reference is read when the scenario is checked and again when it runs)",
+            file_kind(kind)
+        )));
+    }
+    let file = std::fs::File::open(path).map_err(|e| io_error(e.to_string()))?;
+    let mut bytes = Vec::new();
+    file.take(MAX_CSV_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| io_error(e.to_string()))?;
+    if bytes.len() as u64 > MAX_CSV_BYTES {
+        return Err(io_error(format!(
+            "the file is larger than {} MiB, the most a CSV reference may hold: expected \
+             a file of time, position lines of at most {MAX_CSV_BYTES} bytes",
+            MAX_CSV_BYTES >> 20
+        )));
+    }
+    Ok(bytes)
+}
+
 /// A trajectory through CSV samples `(t_i, x_i)`: the cubic spline through every sample with
 /// zero end slopes (clamped, "starts and ends at rest"), so `x_d` is C2 inside the samples'
 /// span and `x_d'`, `x_d''` are the spline's exact derivatives.
@@ -103,41 +138,10 @@ pub struct CsvTrajectory {
 }
 
 impl CsvTrajectory {
-    /// Reads and parses a CSV file (see [`CsvTrajectory::parse_str`]). The path must name a
-    /// regular file (or a link to one): a scenario's reference is read when it is checked and
-    /// again when it runs, which a pipe cannot give twice and a device (`/dev/zero`) never
-    /// ends. At most [`MAX_CSV_BYTES`] are read: a longer file is an [`ConfigError::Io`] error
-    /// that says the limit.
+    /// Reads and parses a CSV file (see [`CsvTrajectory::parse_str`]), as
+    /// [`read_csv_file`] reads it.
     pub fn from_path(path: impl AsRef<Path>) -> Result<Self, ConfigError> {
-        let path = path.as_ref();
-        let io_error = |message: String| ConfigError::Io {
-            path: path.display().to_string(),
-            message,
-        };
-        // before opening it: opening a pipe waits for a writer
-        let kind = std::fs::metadata(path)
-            .map_err(|e| io_error(e.to_string()))?
-            .file_type();
-        if !kind.is_file() {
-            return Err(io_error(format!(
-                "it is {}, not a regular file: expected a regular file of time, position lines \
-                 (a reference is read when the scenario is checked and again when it runs)",
-                file_kind(kind)
-            )));
-        }
-        let file = std::fs::File::open(path).map_err(|e| io_error(e.to_string()))?;
-        let mut bytes = Vec::new();
-        file.take(MAX_CSV_BYTES + 1)
-            .read_to_end(&mut bytes)
-            .map_err(|e| io_error(e.to_string()))?;
-        if bytes.len() as u64 > MAX_CSV_BYTES {
-            return Err(io_error(format!(
-                "the file is larger than {} MiB, the most a CSV reference may hold: expected \
-                 a file of time, position lines of at most {MAX_CSV_BYTES} bytes",
-                MAX_CSV_BYTES >> 20
-            )));
-        }
-        Self::parse_bytes(&bytes)
+        Self::parse_bytes(&read_csv_file(path.as_ref())?)
     }
 
     /// Parses UTF-8 CSV bytes (see [`CsvTrajectory::parse_str`]); invalid UTF-8 is an error on

@@ -13,7 +13,7 @@ mod triangle;
 
 use std::path::Path;
 
-pub use csv::{CsvParams, CsvTrajectory, MAX_CSV_BYTES, MAX_CSV_SAMPLES};
+pub use csv::{CsvParams, CsvTrajectory, MAX_CSV_BYTES, MAX_CSV_SAMPLES, read_csv_file};
 pub use p2p::{PointToPoint, PointToPointParams};
 pub use ramp::RampIn;
 pub use sine::{MultiSine, MultiSineParams, Sine, SineComponent, SineParams};

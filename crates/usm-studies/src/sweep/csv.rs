@@ -4,6 +4,7 @@
 //! # usm-cli sweep 3f1c0d9a6b2e4f70 samples=64
 //! # scenario "sweep", monte-carlo, seed 1, controllers ismc-nn,ismc,pid
 //! # vary plant.a1 = uniform(-20.0%, 20.0%)
+//! # built by usm-cli 0.1.0
 //! # shard 1/4 samples 16..32
 //! sample,plant.a1,ismc-nn.status,ismc-nn.e_ss,ismc-nn.e_rms,...
 //! 16,205.3170637749938,ok,0.000126,...
@@ -11,8 +12,10 @@
 //!
 //! - The first line names the sweep: its identity ([`super::Plan::id`], a hash of the scenario
 //!   after `--set`, the variations, mode, seed, sample count and controllers) and its sample
-//!   count; the next lines say the same in words, one `# vary` line per varied setting. They
-//!   are the same in every shard of a sweep and in the file of the whole sweep.
+//!   count; the next lines say the same in words, one `# vary` line per varied setting, then
+//!   what else the results depend on: the version of the tool that ran them, and (for a CSV
+//!   reference) `# reference.path data: HASH (FNV-1a of its N bytes)`. They are the same in
+//!   every shard of a sweep and in the file of the whole sweep.
 //! - `# shard K/N samples A..B` follows in a shard's file only (samples A to B - 1); `merge`
 //!   checks it and leaves it out.
 //! - Then the header and one row per sample, in sample order: `sample` (its index in the whole
@@ -59,6 +62,9 @@ pub fn identity(result: &SweepResult) -> String {
     );
     for (key, dist) in result.keys.iter().zip(&result.dists) {
         text.push_str(&format!("# vary {key} = {dist}\n"));
+    }
+    for line in &result.sources {
+        text.push_str(&format!("# {line}\n"));
     }
     text
 }

@@ -185,13 +185,17 @@ pub fn merge(files: &[(String, String)]) -> Result<String, SweepError> {
     let first = &parts[0];
     for other in &parts[1..] {
         if other.identity != first.identity || other.header != first.header {
-            let (a, b) = first
-                .identity
-                .iter()
-                .chain([&first.header])
-                .zip(other.identity.iter().chain([&other.header]))
+            // The lines in words first: the first line differs too (its hash covers them all),
+            // but says less.
+            let words = |p: &Part| -> Vec<String> {
+                let lines = p.identity[1..].iter().chain([&p.header]);
+                lines.map(|l| (*l).to_owned()).collect()
+            };
+            let (a, b) = words(first)
+                .into_iter()
+                .zip(words(other))
+                .chain([(first.identity[0].to_owned(), other.identity[0].to_owned())])
                 .find(|(a, b)| a != b)
-                .map(|(a, b)| (a.to_string(), b.to_string()))
                 .unwrap_or_else(|| {
                     (
                         format!("{} lines", first.identity.len()),
@@ -200,7 +204,8 @@ pub fn merge(files: &[(String, String)]) -> Result<String, SweepError> {
                 });
             return Err(SweepError::Usage(format!(
                 "{} and {} are shards of different sweeps (their scenario, variations, seed, \
-                 sample count or controllers differ): `{a}` against `{b}`",
+                 sample count, controllers, reference data or tool version differ): `{a}` \
+                 against `{b}`",
                 first.described(),
                 other.described()
             )));

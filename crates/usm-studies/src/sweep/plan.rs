@@ -68,6 +68,13 @@ pub struct Plan {
     pub variations: Vec<Variation>,
     /// The part to run, if not all.
     pub shard: Option<Shard>,
+    /// The CSV file the scenario's reference reads, if any (an input the sweep's outputs must
+    /// not overwrite).
+    pub reference: Option<PathBuf>,
+    /// What the results depend on besides the scenario and the sweep's settings, one line each
+    /// (in the CSV file's identity, [`super::csv`], and in [`Self::id`]): the tool's version and
+    /// the content of the CSV reference.
+    pub sources: Vec<String>,
     /// Settings of the scenario (after `--set`, before the variations) that are legal but
     /// almost surely a mistake, as `run` warns of them ([`usm_scenario::warnings`]).
     pub warnings: Vec<String>,
@@ -79,11 +86,12 @@ struct Base {
     json: serde_json::Value,
     available: Vec<ControllerKind>,
     name: String,
+    reference: Option<PathBuf>,
 }
 
 impl Base {
     /// What the first parse gives of `scenario` (its name defaulting to `stem`).
-    fn read(mut scenario: Scenario, stem: &str) -> Result<Self, ScenarioError> {
+    fn read(mut scenario: Scenario, stem: &str, base_dir: &Path) -> Result<Self, ScenarioError> {
         if scenario.name.is_empty() {
             scenario.name = stem.to_owned();
         }
@@ -94,6 +102,7 @@ impl Base {
             json,
             available: scenario.available(),
             name: scenario.name.clone(),
+            reference: scenario.reference_file(base_dir),
         })
     }
 }
@@ -154,8 +163,9 @@ impl Plan {
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "scenario".to_owned());
+        let base_dir = file.parent().map(Path::to_owned).unwrap_or_default();
         let base = parse::parse(bytes, format, set)
-            .and_then(|p| Base::read(p.scenario, &stem))
+            .and_then(|p| Base::read(p.scenario, &stem, &base_dir))
             .map_err(|e| SweepError::Usage(e.in_file(shown.clone()).to_string()))?;
         let section = base.sweep.clone().unwrap_or_default();
         let mut texts: Vec<(String, String, Origin)> = section
@@ -339,7 +349,10 @@ impl Plan {
         for v in &variations {
             identity.push_str(&format!("vary {}={}\n", v.key, v.dist));
         }
-        let base_dir = file.parent().map(Path::to_owned).unwrap_or_default();
+        let sources = sources(base.reference.as_deref());
+        for line in &sources {
+            identity.push_str(&format!("{line}\n"));
+        }
         let mut warnings: Vec<String> = parse::parse(bytes, format, set)
             .map(|p| {
                 usm_scenario::warnings::warnings(&p.scenario, &controllers, &base_dir)
@@ -350,6 +363,8 @@ impl Plan {
             .unwrap_or_default();
         warnings.extend(model_follows_plant(&base.json, &controllers, &variations));
         Ok(Self {
+            reference: base.reference,
+            sources,
             warnings,
             bytes: bytes.to_vec(),
             format,
@@ -552,9 +567,25 @@ impl Plan {
             keys: self.variations.iter().map(|v| v.key.clone()).collect(),
             dists: self.variations.iter().map(|v| v.dist.to_string()).collect(),
             controllers: self.controllers.clone(),
+            sources: self.sources.clone(),
             rows,
         })
     }
+}
+
+/// The lines of [`Plan::sources`]: the version of the tool that runs the samples, and the
+/// content of the CSV reference at `reference` (an unreadable file is left to the check of the
+/// samples, which says why at the scenario's key).
+fn sources(reference: Option<&Path>) -> Vec<String> {
+    let mut lines = vec![format!("built by usm-cli {}", env!("CARGO_PKG_VERSION"))];
+    if let Some(bytes) = reference.and_then(|path| usm_plant::reference::read_csv_file(path).ok()) {
+        lines.push(format!(
+            "reference.path data: {:016x} (FNV-1a of its {} bytes)",
+            fnv1a(&bytes),
+            bytes.len()
+        ));
+    }
+    lines
 }
 
 /// A warning when ISMC-NN or ISMC runs without a `model` (in `[controller.ismc-nn]`, which

@@ -78,6 +78,9 @@ pub struct SweepResult {
     pub dists: Vec<String>,
     /// The controllers, in column order.
     pub controllers: Vec<ControllerKind>,
+    /// What the results depend on besides the scenario and the sweep's settings
+    /// ([`Plan::sources`](crate::sweep::Plan::sources)).
+    pub sources: Vec<String>,
     /// The samples run, in order.
     pub rows: Vec<SampleRow>,
 }
