@@ -13,6 +13,7 @@ mod composite_faults;
 mod composite_model_error;
 mod composite_trial;
 mod composite_weights;
+mod concurrent_commits;
 mod ctl;
 mod end_to_end;
 mod faults;

@@ -341,6 +341,35 @@ impl PendingFile {
     }
 }
 
+/// Exclusive advisory locks (flock(2)) on the folders of `files`, held while [`commit_all`]
+/// renames them into place: two runs that write the same files (`run -o s.mcap --csv s.csv`
+/// twice at once) commit one after the other, so that the set on disk is one run's, not the MCAP
+/// of one and the CSV of the other. Taken in the order of the folders' device and inode numbers,
+/// the same in every process, so that two commits over several folders cannot wait for each
+/// other. Only commits take them: another program writing there is not held back. A folder that
+/// cannot be opened for its lock (one without read permission) is committed without it.
+fn lock_folders(files: &[PendingFile]) -> Vec<File> {
+    use std::os::unix::fs::MetadataExt;
+    let mut folders: Vec<((u64, u64), File)> = files
+        .iter()
+        .filter_map(|file| {
+            let dir = match file.target.path.parent() {
+                Some(p) if !p.as_os_str().is_empty() => p,
+                _ => Path::new("."),
+            };
+            let folder = File::open(dir).ok()?;
+            let meta = folder.metadata().ok()?;
+            Some(((meta.dev(), meta.ino()), folder))
+        })
+        .collect();
+    folders.sort_by_key(|(id, _)| *id);
+    folders.dedup_by_key(|(id, _)| *id);
+    folders
+        .into_iter()
+        .filter_map(|(_, folder)| folder.lock().ok().map(|()| folder))
+        .collect()
+}
+
 /// A file renamed into place by [`commit_all`].
 struct Committed {
     target: Target,
@@ -363,6 +392,8 @@ impl Committed {
 /// removed again. A file they replaced cannot be restored: it then holds its new trace (the
 /// error says which file failed). Returns the paths as given, in order.
 pub(super) fn commit_all(files: Vec<PendingFile>) -> Result<Vec<PathBuf>, TraceError> {
+    // Held until the set is renamed (or taken back).
+    let _locks = lock_folders(&files);
     for file in &files {
         file.check()?;
     }
