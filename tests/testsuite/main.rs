@@ -15,6 +15,7 @@ mod composite_trial;
 mod composite_weights;
 mod concurrent_commits;
 mod ctl;
+mod damaged_traces;
 mod end_to_end;
 mod faults;
 mod fit;

@@ -213,6 +213,62 @@ fn looks_like_csv_trace(bytes: &[u8]) -> bool {
     line.starts_with(b"t,") && line.windows(6).any(|w| w == b",x_ref")
 }
 
+/// Checks every CRC-32 an MCAP file holds: each chunk's (over its records, uncompressed), the
+/// data section's (over every byte before the summary: the metadata, such as the scenario, as
+/// well as the chunks) and the summary section's. A file changed since it was written fails,
+/// with the damaged record in words: which check failed, after how many messages, and the two
+/// values. A CRC written as 0 means "not computed" and is not checked (MCAP's rule).
+fn check_crcs(bytes: &[u8]) -> Result<(), String> {
+    use mcap::McapError;
+    use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
+    let mut reader = LinearReader::new_with_options(
+        LinearReaderOptions::default()
+            .with_validate_chunk_crcs(true)
+            .with_validate_data_section_crc(true)
+            .with_validate_summary_section_crc(true)
+            .with_record_length_limit(bytes.len()),
+    );
+    let mut rest = bytes;
+    let mut messages: u64 = 0;
+    while let Some(event) = reader.next_event() {
+        match event {
+            Ok(LinearReadEvent::ReadRequest(need)) => {
+                let n = need.min(rest.len());
+                reader.insert(n).copy_from_slice(&rest[..n]);
+                reader.notify_read(n);
+                rest = &rest[n..];
+            }
+            Ok(LinearReadEvent::Record { opcode, .. }) => {
+                if opcode == mcap::records::op::MESSAGE {
+                    messages += 1;
+                }
+            }
+            Err(McapError::BadChunkCrc { saved, calculated }) => {
+                return Err(format!(
+                    "the chunk of records after its first {messages} messages fails its CRC-32 \
+                     check (recorded {saved:08x}, its bytes give {calculated:08x})"
+                ));
+            }
+            Err(McapError::BadDataCrc { saved, calculated }) => {
+                return Err(format!(
+                    "its data section (the records before the summary, the scenario's \
+                     metadata among them) fails its CRC-32 check (recorded {saved:08x}, its \
+                     bytes give {calculated:08x})"
+                ));
+            }
+            Err(McapError::BadSummaryCrc { saved, calculated }) => {
+                return Err(format!(
+                    "its summary section (the index at its end) fails its CRC-32 check \
+                     (recorded {saved:08x}, its bytes give {calculated:08x})"
+                ));
+            }
+            // not a CRC: the parse that follows names it (a file cut short, a bad record)
+            Err(_) => return Ok(()),
+        }
+    }
+    Ok(())
+}
+
 /// Reads a trace from the bytes of an MCAP file.
 fn parse_trace(bytes: &[u8]) -> Result<TraceFile, BytesError> {
     // A file that starts as MCAP but does not read as one was cut short or altered: say so
@@ -234,6 +290,14 @@ fn parse_trace(bytes: &[u8]) -> Result<TraceFile, BytesError> {
             e.to_string()
         })
     };
+    if damaged {
+        check_crcs(bytes).map_err(|damage| {
+            BytesError::NotMcap(format!(
+                "it is damaged: {damage} (a run writes its trace whole, so the file was changed \
+                 since; run the scenario again)"
+            ))
+        })?;
+    }
     // The scenario is a metadata record outside the chunks, where a linear scan finds it.
     let mut scenario = None;
     for record in mcap::read::LinearReader::new(bytes).map_err(mcap_err)? {
