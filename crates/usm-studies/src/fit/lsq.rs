@@ -124,15 +124,40 @@ pub(super) fn check_nodes(nodes: usize) -> Result<(), FitError> {
 }
 
 /// The least-squares weights (mm/s^2) of `nodes` nodes at velocity scale `vs` (mm/s) for
-/// `friction` over the rows `q`, by nalgebra's SVD (singular values below
-/// `eps * rows * sigma_max` count as 0, so a nearly dependent basis gives the least-norm
-/// solution).
+/// `friction` over the rows `q` ([`fit_ranked`]'s weights).
 pub fn fit_weights(
     friction: &dyn Fn(f64) -> f64,
     nodes: usize,
     vs: f64,
     q: &Quadrature,
 ) -> Result<Vec<f64>, FitError> {
+    fit_ranked(friction, nodes, vs, q).map(|fit| fit.weights)
+}
+
+/// A least-squares fit and the numerical rank of its basis.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RankedFit {
+    /// The least-norm least-squares weights (mm/s^2).
+    pub weights: Vec<f64>,
+    /// How many of the basis's columns are numerically independent over the rows: the
+    /// diagonal entries of the pivoted QR's `R` above `|R_11| max(rows, nodes) eps`, as
+    /// LAPACK's and numpy's least squares count singular values. Below `nodes` (a `v_s` far below the speeds
+    /// fitted makes every node 1, far above makes every node but the first 0), the nodes
+    /// beyond the rank add nothing.
+    pub rank: usize,
+}
+
+/// The least-squares weights of eq. (4) from the weighted basis `A` (rows
+/// `sqrt(w_j) Phi(v_j) sign(v_j)`) and friction `b` (`sqrt(w_j) F(v_j)`), by a rank-revealing
+/// (column-pivoted) QR: numerically dependent columns give the least-norm solution over the
+/// independent ones ([`RankedFit::rank`]), so that a fit with more nodes is never worse than
+/// one with fewer (its columns contain theirs).
+pub fn fit_ranked(
+    friction: &dyn Fn(f64) -> f64,
+    nodes: usize,
+    vs: f64,
+    q: &Quadrature,
+) -> Result<RankedFit, FitError> {
     check_nodes(nodes)?;
     let basis = basis(vs)?;
     let rows = q.v.len();
@@ -152,12 +177,39 @@ pub fn fit_weights(
         }
         b[j] = root * f;
     }
-    let svd = nalgebra::SVD::try_new(a, true, true, f64::EPSILON, 100_000)
-        .ok_or_else(|| FitError::failed("the SVD of the least-squares system did not converge"))?;
-    let sigma_max = svd.singular_values.max();
-    let eps = f64::EPSILON * rows.max(nodes) as f64 * sigma_max;
-    let x = svd.solve(&b, eps).map_err(FitError::failed)?;
-    Ok(x.iter().copied().collect())
+    // Householder QR first (backward stable), then the SVD of the small triangle R: nalgebra's
+    // SVD of the tall A itself is inaccurate when its columns are dependent (its U S V^T was
+    // 1 % off A with three equal columns, and the weights with it).
+    // Column-pivoted Householder QR, A P = Q R, whose |R_kk| fall: the rank is where they
+    // drop below the tolerance. Then the least-norm solution of the first `rank` rows
+    // T x = c of R (full row rank), through the QR of T^T = Q2 R2: x = Q2 R2^-T c. (nalgebra's
+    // SVD is not used: on R = [[1, 1, 1], [0, 5e-16, 5e-16], [0, 0, 0]] it gave a largest
+    // singular value of 1.797 for sqrt(3), and the weights with it.)
+    let qr = a.col_piv_qr();
+    let r = qr.r();
+    qr.q_tr_mul(&mut b);
+    let diagonal = r.nrows().min(nodes);
+    let largest = if diagonal > 0 { r[(0, 0)].abs() } else { 0.0 };
+    let tolerance = largest * rows.max(nodes) as f64 * f64::EPSILON;
+    let rank = (0..diagonal)
+        .take_while(|&k| r[(k, k)].abs() > tolerance)
+        .count();
+    let mut weights = DVector::<f64>::zeros(nodes);
+    if rank > 0 {
+        let t_transposed = r.rows(0, rank).transpose();
+        let qr2 = t_transposed.qr();
+        let r2 = qr2.r();
+        let y = r2
+            .transpose()
+            .solve_lower_triangular(&b.rows(0, rank).into_owned())
+            .ok_or_else(|| FitError::failed("the least-squares triangle is singular"))?;
+        weights = qr2.q() * y;
+        qr.p().inv_permute_rows(&mut weights);
+    }
+    Ok(RankedFit {
+        weights: weights.iter().copied().collect(),
+        rank,
+    })
 }
 
 /// What `--vs auto` found: the best `v_s` and the range searched (mm/s).

@@ -46,6 +46,9 @@ pub struct FitOutcome {
     pub learned: Option<(String, Network)>,
     /// Rows of the least-squares system (quadrature nodes or samples).
     pub rows: usize,
+    /// The numerical rank of the least-squares basis ([`super::lsq::RankedFit::rank`]): below
+    /// the node count when `v_s` makes the nodes' columns dependent over the speeds fitted.
+    pub rank: usize,
     /// With `--at`: the time asked (s) and that of the sample scored (s).
     pub at: Option<(f64, f64)>,
     /// With `--from`: the learned W and the floor on the range measure, over `|v|` uniform in

@@ -79,6 +79,18 @@ pub fn text(o: &FitOutcome) -> String {
             }
         ));
     }
+    let nodes = o.fit.weights.len();
+    if o.rank < nodes {
+        s.push_str(&format!(
+            "rank {} of {nodes}: at v_s = {} mm/s the nodes' columns are numerically dependent \
+             over these speeds (every node is 1 where |v| >> v_s, every node but the first is 0 \
+             where |v| << v_s), so the nodes beyond {} add nothing and the weights are the \
+             least-norm ones; a v_s within the speeds fitted (--vs auto) uses every node\n",
+            o.rank,
+            sig(o.fit.vs),
+            o.rank
+        ));
+    }
     s.push('\n');
     let paper_label = if o.paper_negated {
         "paper's -W".to_owned()
@@ -206,6 +218,7 @@ pub fn json(o: &FitOutcome) -> serde_json::Value {
         "friction_source": o.friction_source,
         "domain": o.domain,
         "rows": o.rows,
+        "rank": o.rank,
         "vs_search": o.vs_search,
         "paper": {
             "weights": o.paper.weights,

@@ -6,8 +6,8 @@ use super::format::sig;
 use super::input::{read_from, read_scenario};
 use super::lsq::Network;
 use super::lsq::{
-    PAPER_VS, PAPER_WEIGHTS, basis, check_nodes, errors, fit_weights, network, paper_direction,
-    paper_friction, search_vs, steady_friction,
+    PAPER_VS, PAPER_WEIGHTS, RankedFit, basis, check_nodes, errors, fit_ranked, network,
+    paper_direction, paper_friction, search_vs, steady_friction,
 };
 use super::outcome::{FitOutcome, FitReport};
 use super::quadrature::{Domain, Quadrature};
@@ -125,7 +125,7 @@ pub fn run(args: &FitArgs) -> Result<FitOutcome, FitError> {
         Some(VsChoice::Fixed(vs)) => (vs, None),
         None => (net.map_or(PAPER_VS, |n| n.1), None),
     };
-    let weights = fit_weights(&f, nodes, vs, &q)?;
+    let RankedFit { weights, rank } = fit_ranked(&f, nodes, vs, &q)?;
     let fit = Network {
         errors: errors(&f, &weights, vs, &q)?,
         weights,
@@ -199,6 +199,7 @@ pub fn run(args: &FitArgs) -> Result<FitOutcome, FitError> {
         paper_negated: direction < 0.0,
         learned,
         rows: q.v.len(),
+        rank,
         at: match (&from, args.at) {
             (Some(tr), Some(at)) => Some((at, tr.t_scored)),
             _ => None,

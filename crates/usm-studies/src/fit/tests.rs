@@ -6,7 +6,7 @@ use nalgebra::{DMatrix, DVector};
 use usm_plant::friction::sign;
 
 use super::args::{FitArgs, VelocityRange, VsChoice, parse_nodes};
-use super::lsq::{PAPER_WEIGHTS, errors, fit_weights, search_vs};
+use super::lsq::{PAPER_WEIGHTS, errors, fit_ranked, fit_weights, search_vs};
 use super::quadrature::{Domain, POINTS, Quadrature, gauss_legendre};
 use super::run::run;
 
@@ -314,4 +314,62 @@ fn bad_settings_are_refused() {
         vmax: 1.0,
     };
     assert_eq!(Quadrature::new(&r, 1).expect_err("empty").code, 2);
+}
+
+/// A `v_s` far below the speeds fitted makes every node 1 (far above: every node but the first
+/// 0): the columns are dependent, the rank is 1, and the fit is the one-node fit, never worse.
+/// With identical columns the least-norm weights are equal and sum to the one-node weight, which
+/// is `<F sign> / <1>` over the rule, computed here from the rule's rows directly.
+#[test]
+fn dependent_columns_give_the_rank_and_the_one_node_fit() {
+    let q = Quadrature::new(
+        &Domain::Range {
+            vmin: -1.0,
+            vmax: 1.0,
+        },
+        1,
+    )
+    .expect("rule");
+    let (mut num, mut den) = (0.0, 0.0);
+    for (&v, &w) in q.v.iter().zip(&q.w) {
+        num += w * stribeck(v) * sign(v);
+        den += w * sign(v) * sign(v);
+    }
+    let one_node = num / den;
+    for vs in [1e-20, 1e-15] {
+        for nodes in [1, 2, 3, 5, 8] {
+            let fit = fit_ranked(&stribeck, nodes, vs, &q).expect("fit");
+            assert_eq!(fit.rank, 1, "v_s {vs}, {nodes} nodes");
+            let each = one_node / nodes as f64;
+            assert!(
+                max_diff(&fit.weights, &vec![each; nodes]) < 1e-9,
+                "v_s {vs}, {nodes} nodes: {:?}, expected {each} each",
+                fit.weights
+            );
+        }
+    }
+    // far above: only the first node is nonzero
+    let fit = fit_ranked(&stribeck, 3, 1e20, &q).expect("fit");
+    assert_eq!(fit.rank, 1);
+    assert!(
+        max_diff(&fit.weights, &[one_node, 0.0, 0.0]) < 1e-9,
+        "{:?}",
+        fit.weights
+    );
+    // more nodes are never worse, at any v_s
+    for vs in [1e-20, 1e-12, 1e-6, 1e-3, 0.1, 1.0, 10.0, 1e6, 1e20] {
+        let rms = |nodes: usize| {
+            let w = fit_weights(&stribeck, nodes, vs, &q).expect("fit");
+            errors(&stribeck, &w, vs, &q).expect("errors").rms_error
+        };
+        let one = rms(1);
+        for nodes in 2..=8 {
+            assert!(
+                rms(nodes) <= one * (1.0 + 1e-9),
+                "v_s {vs}: {nodes} nodes worse than one"
+            );
+        }
+    }
+    // a basis within the speeds fitted has full rank
+    assert_eq!(fit_ranked(&stribeck, 3, 1.0, &q).expect("fit").rank, 3);
 }
