@@ -22,6 +22,7 @@ mod fit;
 mod fuzz_regressions;
 mod golden;
 mod io;
+mod messages;
 mod moves;
 mod overwrites;
 mod parse;

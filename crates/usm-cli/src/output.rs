@@ -6,6 +6,7 @@ use std::path::Path;
 use std::process::ExitCode;
 
 use usm_scenario::parse::ScenarioError;
+use usm_scenario::printable::printable_lines;
 use usm_sim::runner::RunError;
 use usm_sim::trace::TraceError;
 
@@ -68,9 +69,13 @@ impl Failure {
     }
 }
 
-/// Writes `text` to stdout (or stderr, when stdout carries a trace); a closed stdout is
+/// Writes `text` to stdout (or stderr, when stdout carries a trace), its control characters
+/// other than line breaks and tabs escaped; a closed stdout is
 /// [`Failure::closed_stdout`], never a panic.
 pub fn emit(text: &str, to_stderr: bool) -> Result<(), Failure> {
+    // What a command prints quotes its inputs (names, paths, values): no control character of
+    // theirs reaches the terminal, only the text's own line breaks and tabs.
+    let text = printable_lines(text);
     let written = if to_stderr {
         let mut err = std::io::stderr().lock();
         err.write_all(text.as_bytes()).and_then(|()| err.flush())
@@ -88,9 +93,10 @@ pub fn emit(text: &str, to_stderr: bool) -> Result<(), Failure> {
     }
 }
 
-/// A line on stderr; a stderr that cannot be written to is let be.
+/// A line on stderr, its control characters other than line breaks and tabs escaped; a stderr
+/// that cannot be written to is let be.
 pub fn note(text: &str) {
-    let _ = writeln!(std::io::stderr(), "{text}");
+    let _ = writeln!(std::io::stderr(), "{}", printable_lines(text));
 }
 
 /// The program's exit: `error: MESSAGE` on stderr for a failure, and its status.

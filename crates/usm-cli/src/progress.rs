@@ -1,7 +1,7 @@
 //! Progress bars on stderr (indicatif), drawn only when stderr is a terminal, from a second
 //! after a command starts, and cleared before anything else is printed.
 
-use std::io::{IsTerminal, Write};
+use std::io::IsTerminal;
 use std::time::{Duration, Instant};
 
 use usm_sim::runner::Progress;
@@ -107,9 +107,7 @@ impl SweepBar {
 
     /// A line on stderr, with the bar (if drawn) out of its way.
     pub fn note(&self, text: &str) {
-        let write = || {
-            let _ = writeln!(std::io::stderr(), "{text}");
-        };
+        let write = || crate::output::note(text);
         match &self.bar {
             Some(bar) => bar.suspend(write),
             None => write(),

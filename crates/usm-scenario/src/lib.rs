@@ -39,6 +39,7 @@ pub mod nodes;
 pub mod parse;
 pub mod plan;
 pub mod preset;
+pub mod printable;
 pub mod scenario;
 pub mod schema;
 pub mod trace_settings;

@@ -13,6 +13,8 @@ use super::figures::PlotDir;
 use super::outputs::TraceFolders;
 use super::scenario_file::ScenarioFile;
 use super::warn;
+use usm_scenario::printable::printable;
+
 use crate::cli::CompareArgs;
 use crate::output::{Failure, emit};
 use crate::progress::RunBar;
@@ -166,7 +168,7 @@ fn report_text(name: &str, outcomes: &[RunOutcome], diverged: &[Diverged], json:
         .iter()
         .map(|o| (o.kind.name(), &o.metrics))
         .collect();
-    let mut text = format!("{name}\n\n");
+    let mut text = format!("{}\n\n", printable(name));
     if !columns.is_empty() {
         text.push_str(&report::table(&columns));
     }

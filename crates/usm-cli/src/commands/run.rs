@@ -12,6 +12,8 @@ use usm_sim::trace::STDOUT;
 use super::figures::PlotDir;
 use super::scenario_file::ScenarioFile;
 use super::warn;
+use usm_scenario::printable::printable;
+
 use crate::cli::RunArgs;
 use crate::inputs::{Inputs, same_file};
 use crate::output::{Failure, emit};
@@ -131,8 +133,10 @@ fn report_text(name: &str, outcome: &RunOutcome, json: bool) -> String {
         return format!("{value:#}\n");
     }
     let mut text = format!(
-        "{name}: {}, {} samples\n\n",
-        outcome.kind, outcome.metrics.samples
+        "{}: {}, {} samples\n\n",
+        printable(name),
+        outcome.kind,
+        outcome.metrics.samples
     );
     text.push_str(&report::table(&[(outcome.kind.name(), &outcome.metrics)]));
     for (what, path) in [("trace", &outcome.mcap), ("csv", &outcome.csv)] {

@@ -1,7 +1,6 @@
 //! `usm-cli sweep`: a scenario over many samples of its settings, under several controllers;
 //! the summary printed, the CSV table and the figures written whole or not at all.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
@@ -319,7 +318,7 @@ fn run_sweep(args: SweepArgs, stop: &AtomicBool) -> Result<String, SweepError> {
         }
         if args.json {
             // stdout holds the JSON alone
-            let _ = writeln!(std::io::stderr(), "{line}");
+            crate::output::note(&line);
         } else {
             text.push_str(&format!("{line}\n"));
         }

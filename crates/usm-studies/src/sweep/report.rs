@@ -2,6 +2,7 @@
 
 use super::result::{SweepResult, count};
 use super::summary::{Summary, summarize};
+use usm_scenario::printable::printable;
 
 impl SweepResult {
     /// The percentiles and wins ([`summary`](super::summary)).
@@ -14,7 +15,7 @@ impl SweepResult {
         let runs = self.rows.len();
         let mut text = format!(
             "{}: {} sweep of {}{}, {} ({})\n\n",
-            self.name,
+            printable(&self.name),
             if self.grid { "grid" } else { "Monte Carlo" },
             count(self.samples as usize, "sample"),
             match self.shard {

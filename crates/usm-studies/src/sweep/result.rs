@@ -2,6 +2,7 @@
 //! failed, as a table, JSON, CSV and distributions.
 
 use super::shard::Shard;
+use usm_scenario::printable::printable;
 use usm_scenario::scenario::ControllerKind;
 use usm_sim::metrics::Metrics;
 use usm_sim::runner::RunError;
@@ -155,7 +156,11 @@ impl SweepResult {
             .into_iter()
             .map(|(metric, what, value_label, values)| Distribution {
                 metric,
-                title: format!("{}: {what} over {} samples", self.name, self.rows.len()),
+                title: format!(
+                    "{}: {what} over {} samples",
+                    printable(&self.name),
+                    self.rows.len()
+                ),
                 value_label,
                 groups: self
                     .metric_by_controller(values)
