@@ -7,16 +7,7 @@ use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use crate::support::{BIN, files_in};
-
-/// A named pipe at `path`, which nothing here ever opens for writing.
-fn mkfifo(path: &Path) {
-    let made = Command::new("mkfifo")
-        .arg(path)
-        .status()
-        .expect("mkfifo runs");
-    assert!(made.success());
-}
+use crate::support::{BIN, files_in, mkfifo, wait_at_most};
 
 /// Sends `signal` (a name for kill(1): INT, TERM, HUP) to `child` after 300 ms, then waits at
 /// most 5 s for it: its exit status and stderr. A child still running then is killed and the
@@ -109,10 +100,10 @@ fn a_scenario_on_a_silent_pipe_ends_on_a_signal() {
     );
 }
 
-/// `merge` with a shard that is a FIFO without a writer (after a readable one) ends on SIGINT
-/// with 130 and creates no output file.
+/// `merge` with a shard that is a FIFO without a writer (after a readable one) refuses it at
+/// once, before opening it (which would wait for a writer), with exit 2 and no output file.
 #[test]
-fn merge_of_a_fifo_without_a_writer_ends_on_a_signal() {
+fn merge_of_a_fifo_without_a_writer_is_refused_at_once() {
     let dir = tempfile::tempdir().expect("temp dir");
     std::fs::write(
         dir.path().join("a.csv"),
@@ -121,9 +112,9 @@ fn merge_of_a_fifo_without_a_writer_ends_on_a_signal() {
     .expect("write");
     mkfifo(&dir.path().join("b.csv"));
     let child = start(&["merge", "a.csv", "b.csv", "-o", "out.csv"], dir.path());
-    let (code, err) = signalled(child, "INT", "merge");
-    assert_eq!(code, Some(130), "{err}");
-    assert!(err.contains("interrupted while reading b.csv"), "{err}");
+    let (status, err) = wait_at_most(child, Duration::from_secs(10), "merge");
+    assert_eq!(status.code(), Some(2), "{err}");
+    assert!(err.contains("b.csv: it is not a regular file"), "{err}");
     let mut left = files_in(dir.path());
     left.sort();
     assert_eq!(left, ["a.csv", "b.csv"]);

@@ -3,7 +3,6 @@
 //! `--set` on JSON scenarios, and CSV references relative to the scenario's folder.
 
 use std::path::Path;
-use std::process::Command;
 
 use crate::support::{MINIMAL_SCENARIO, text, usm};
 
@@ -550,11 +549,7 @@ fn endless_fifo(
     head: &'static str,
     fill: &'static [u8],
 ) -> std::thread::JoinHandle<()> {
-    let made = Command::new("mkfifo")
-        .arg(fifo)
-        .status()
-        .expect("mkfifo runs");
-    assert!(made.success(), "mkfifo");
+    crate::support::mkfifo(fifo);
     let fifo = fifo.to_owned();
     std::thread::spawn(move || {
         use std::io::Write;
@@ -583,11 +578,7 @@ fn endless_pipes_are_read_up_to_the_limit() {
     writer.join().expect("writer");
 
     // a pipe as a CSV reference is refused without opening it (which would wait for a writer)
-    let made = Command::new("mkfifo")
-        .arg(dir.path().join("r.csv"))
-        .status()
-        .expect("mkfifo runs");
-    assert!(made.success());
+    crate::support::mkfifo(&dir.path().join("r.csv"));
     let scenario = format!("{BASE}[reference]\nkind = \"csv\"\npath = \"r.csv\"\n");
     std::fs::write(dir.path().join("c.toml"), scenario).expect("write");
     let out = usm(&["check", "c.toml"], dir.path());

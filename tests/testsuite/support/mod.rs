@@ -8,8 +8,10 @@
 pub mod composite;
 pub mod svg;
 
+use std::io::Read;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Child, Command, ExitStatus, Output};
+use std::time::{Duration, Instant};
 
 /// A minimal valid scenario: 0.01 s of ISMC-NN with three nodes and the paper's gains, on the
 /// default plant without friction, disturbance or reference settings.
@@ -115,4 +117,34 @@ pub fn mcap_messages(bytes: &[u8], topic: &str) -> Vec<serde_json::Value> {
 /// The JSON the binary printed on stdout.
 pub fn json_stdout(out: &Output) -> serde_json::Value {
     serde_json::from_slice(&out.stdout).expect("JSON on stdout")
+}
+
+/// A named pipe at `path` (mkfifo(1)).
+pub fn mkfifo(path: &Path) {
+    let made = Command::new("mkfifo")
+        .arg(path)
+        .status()
+        .expect("mkfifo runs");
+    assert!(made.success(), "mkfifo {}", path.display());
+}
+
+/// Waits for `child` at most `limit`: its exit status and stderr. A child still running then is
+/// killed, and the test fails naming `what`.
+pub fn wait_at_most(mut child: Child, limit: Duration, what: &str) -> (ExitStatus, String) {
+    let started = Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().expect("try_wait") {
+            let mut err = String::new();
+            if let Some(mut e) = child.stderr.take() {
+                e.read_to_string(&mut err).expect("stderr");
+            }
+            return (status, err);
+        }
+        if started.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{what}: still running after {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
 }

@@ -475,3 +475,87 @@ fn merge_refuses_shards_of_other_reference_data_or_another_version() {
     // the identity covers them: the first lines differ too
     assert_ne!(first.lines().next(), second.lines().next());
 }
+
+/// merge reads only regular files of bounded size and lines, and copies only cells that are
+/// exactly what `sweep` writes: its output is the bytes of the whole sweep, or an error.
+#[test]
+fn merge_bounds_its_inputs_and_checks_every_cell() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    for (k, csv) in [("0/2", "p0.csv"), ("1/2", "p1.csv")] {
+        ok(&sweep(&["--samples", "4", "--shard", k, "--csv", csv], d));
+    }
+    let merge = |second: &str| {
+        let out = usm(&["merge", "p0.csv", second, "-o", "out.csv"], d);
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{second}: {err}");
+        assert!(!d.join("out.csv").exists(), "{second}");
+        err
+    };
+    // a device, answered at once
+    let err = merge("/dev/zero");
+    assert!(err.contains("/dev/zero: it is not a regular file"), "{err}");
+    // a file over the limit (sparse: nothing is written to the disk)
+    let big = std::fs::File::create(d.join("big.csv")).expect("create");
+    big.set_len(usm_studies::sweep::merge::MAX_SHARD_BYTES + 1)
+        .expect("set_len");
+    let err = merge("big.csv");
+    assert!(err.contains("larger than 1024 MiB"), "{err}");
+    let good = std::fs::read_to_string(d.join("p1.csv")).expect("shard");
+    let edited = |name: &str, text: String| {
+        assert_ne!(text, good, "{name} is an edit");
+        std::fs::write(d.join(name), text).expect("write");
+        merge(name)
+    };
+    // a line of more than 1 MiB
+    let long = format!(
+        "{good}{}\n",
+        "9".repeat(usm_studies::sweep::merge::MAX_LINE_BYTES + 1)
+    );
+    let err = edited("long.csv", long);
+    assert!(err.contains("more than the 1024 KiB"), "{err}");
+    // a status that is not one
+    let last = good.lines().last().expect("a row").to_owned();
+    let status = last.replacen(",ok,", ",okay,", 1);
+    let err = edited("status.csv", good.replace(&last, &status));
+    assert!(err.contains("the status `okay`"), "{err}");
+    // a metric in another form than sweep's shortest f64 text
+    let cells: Vec<&str> = last.split(',').collect();
+    let metric = cells
+        .iter()
+        .position(|c| c.contains('.') && c.parse::<f64>().is_ok() && !c.contains('e'))
+        .expect("a decimal metric");
+    let mut other = cells.clone();
+    let longer = format!("{}0", cells[metric]);
+    other[metric] = &longer;
+    let err = edited("metric.csv", good.replace(&last, &other.join(",")));
+    assert!(
+        err.contains("not what sweep writes for a run that ended"),
+        "{err}"
+    );
+    // a number where a run that did not end has none
+    let diverged = last.replacen(",ok,", ",diverged,", 1);
+    let err = edited("diverged.csv", good.replace(&last, &diverged));
+    assert!(err.contains("did not end (nothing)"), "{err}");
+    // a header edited in both shards alike
+    let header = good
+        .lines()
+        .find(|l| l.starts_with("sample,"))
+        .expect("a header")
+        .to_owned();
+    let renamed = header.replacen("e_rms", "e_rmz", 1);
+    for name in ["p0.csv", "p1.csv"] {
+        let t = std::fs::read_to_string(d.join(name)).expect("shard");
+        std::fs::write(d.join(format!("h-{name}")), t.replace(&header, &renamed)).expect("write");
+    }
+    let out = usm(&["merge", "h-p0.csv", "h-p1.csv", "-o", "out.csv"], d);
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("is not the one its identity lines give"),
+        "{err}"
+    );
+    // and the shards as written still merge
+    let out = usm(&["merge", "p0.csv", "p1.csv", "-o", "out.csv"], d);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+}

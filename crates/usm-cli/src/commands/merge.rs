@@ -30,18 +30,11 @@ fn run_merge(args: MergeArgs, stop: &AtomicBool) -> Result<String, SweepError> {
     let mut files = Vec::with_capacity(args.files.len());
     for path in &args.files {
         let owned = path.clone();
-        let text = unless_stopped(stop, move || std::fs::read(owned))
+        let text = unless_stopped(stop, move || usm_studies::sweep::merge::read_shard(&owned))
             .map_err(|e| SweepError::Io(format!("cannot start the thread for the read: {e}")))?
             .ok_or_else(|| {
                 SweepError::Interrupted(format!("interrupted while reading {}", path.display()))
-            })?
-            .map_err(|e| SweepError::Io(format!("cannot read {}: {e}", path.display())))?;
-        let text = String::from_utf8(text).map_err(|_| {
-            SweepError::Usage(format!(
-                "{}: not a sweep's CSV file (it is not UTF-8 text)",
-                path.display()
-            ))
-        })?;
+            })??;
         files.push((path.display().to_string(), text));
     }
     let merged = usm_studies::sweep::merge::merge(&files)?;
@@ -49,8 +42,11 @@ fn run_merge(args: MergeArgs, stop: &AtomicBool) -> Result<String, SweepError> {
     out.write(merged.as_bytes())
         .map_err(|e| SweepError::Io(e.to_string()))?;
     Ok(format!(
-        "merged {} shards into {}\n",
-        files.len(),
+        "merged {} into {}\n",
+        match files.len() {
+            1 => "1 shard".to_owned(),
+            n => format!("{n} shards"),
+        },
         args.output.display()
     ))
 }

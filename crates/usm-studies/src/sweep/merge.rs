@@ -7,8 +7,63 @@
 //! its samples `A..B` in order. The result is those first lines, the header and the parts'
 //! rows in order, without the shard lines.
 
+use std::io::Read;
+use std::path::Path;
+
+use super::csv::{METRICS, cell};
 use super::error::SweepError;
 use super::shard::Shard;
+
+/// The largest shard file `merge` reads (bytes): 1 GiB, some 1.5 million rows of three
+/// controllers.
+pub const MAX_SHARD_BYTES: u64 = 1 << 30;
+
+/// The longest line of a shard file (bytes): 1 MiB, far more than a row of a sweep (about
+/// 100 bytes a controller and a varied setting).
+pub const MAX_LINE_BYTES: usize = 1 << 20;
+
+/// Reads the shard file at `path`: a regular file (or a link to one) of at most
+/// [`MAX_SHARD_BYTES`], in UTF-8. A pipe, a device or a folder is refused before it is opened
+/// (a pipe would wait for a writer, `/dev/zero` never ends).
+///
+/// # Errors
+/// [`SweepError::Usage`] for a file that cannot be a shard (not a regular file, too large,
+/// not UTF-8); [`SweepError::Io`] for one that cannot be read.
+pub fn read_shard(path: &Path) -> Result<String, SweepError> {
+    let shown = path.display();
+    let meta =
+        std::fs::metadata(path).map_err(|e| SweepError::Io(format!("cannot read {shown}: {e}")))?;
+    if !meta.is_file() {
+        return Err(SweepError::Usage(format!(
+            "{shown}: it is not a regular file (a folder, a pipe or a device): merge reads the \
+             CSV files that `sweep --shard K/N --csv FILE` wrote"
+        )));
+    }
+    let too_large = || {
+        SweepError::Usage(format!(
+            "{shown}: the file is larger than {} MiB, the most a shard file may hold: it is \
+             not the CSV file of a shard (split the sweep into more shards if it is)",
+            MAX_SHARD_BYTES >> 20
+        ))
+    };
+    if meta.len() > MAX_SHARD_BYTES {
+        return Err(too_large());
+    }
+    let file = std::fs::File::open(path)
+        .map_err(|e| SweepError::Io(format!("cannot read {shown}: {e}")))?;
+    let mut bytes = Vec::new();
+    file.take(MAX_SHARD_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| SweepError::Io(format!("cannot read {shown}: {e}")))?;
+    if bytes.len() as u64 > MAX_SHARD_BYTES {
+        return Err(too_large());
+    }
+    String::from_utf8(bytes).map_err(|_| {
+        SweepError::Usage(format!(
+            "{shown}: not a sweep's CSV file (it is not UTF-8 text)"
+        ))
+    })
+}
 
 /// One shard file, read.
 struct Part<'a> {
@@ -48,6 +103,147 @@ fn cells(line: &str) -> usize {
         .count()
 }
 
+/// The cells of a CSV line as written (each in its raw, possibly quoted, form), or why it is
+/// not a line `sweep` writes: a quote inside an unquoted cell, or a quoted cell not closed or
+/// followed by more than a comma.
+fn split_cells(line: &str) -> Result<Vec<&str>, String> {
+    let mut cells = Vec::new();
+    let bytes = line.as_bytes();
+    let mut start = 0;
+    loop {
+        let mut end = start;
+        if bytes.get(start) == Some(&b'"') {
+            end += 1;
+            loop {
+                match bytes.get(end) {
+                    None => return Err(format!("a quoted cell from byte {start} is not closed")),
+                    Some(b'"') if bytes.get(end + 1) == Some(&b'"') => end += 2,
+                    Some(b'"') => {
+                        end += 1;
+                        break;
+                    }
+                    Some(_) => end += 1,
+                }
+            }
+            if !matches!(bytes.get(end), None | Some(b',')) {
+                return Err(format!(
+                    "a quoted cell from byte {start} is followed by more text"
+                ));
+            }
+        } else {
+            while let Some(&b) = bytes.get(end) {
+                if b == b',' {
+                    break;
+                }
+                if b == b'"' {
+                    return Err(format!("a quote inside the unquoted cell at byte {start}"));
+                }
+                end += 1;
+            }
+        }
+        cells.push(&line[start..end]);
+        if end >= bytes.len() {
+            return Ok(cells);
+        }
+        start = end + 1;
+    }
+}
+
+/// The header `sweep` writes for the identity lines `identity` (its `# scenario ..., controllers
+/// LIST` line and its `# vary KEY = DIST` lines), or `None` if they do not say.
+fn expected_header(identity: &[&str]) -> Option<String> {
+    let controllers = identity
+        .get(1)?
+        .rsplit_once(", controllers ")
+        .map(|(_, list)| list.split(',').collect::<Vec<_>>())?;
+    let mut cells = vec!["sample".to_owned()];
+    for line in identity {
+        if let Some(rest) = line.strip_prefix("# vary ") {
+            cells.push(cell(rest.split_once(" = ")?.0));
+        }
+    }
+    for c in controllers {
+        cells.push(format!("{c}.status"));
+        cells.extend(METRICS.iter().map(|m| format!("{c}.{m}")));
+    }
+    Some(cells.join(","))
+}
+
+/// Checks that `row` (of sample `sample`, `keys` varied settings) holds exactly the cells
+/// `sweep` writes: the sample's index, each value as [`cell`] writes it, and per controller a
+/// status (`ok`, `diverged`, `failed`) and its metrics as Rust's shortest `f64` text, `faults`
+/// as a count (empty for a run that did not end, and `e_ss` may be empty for one that did).
+fn check_row(row: &str, sample: u64, keys: usize) -> Result<(), String> {
+    let cells = split_cells(row)?;
+    if cells[0] != sample.to_string() {
+        return Err(format!(
+            "a row starts with sample `{}` where sample {sample} was expected",
+            clip(cells[0])
+        ));
+    }
+    for value in &cells[1..=keys.min(cells.len() - 1)] {
+        let unquoted = match value.strip_prefix('"').and_then(|v| v.strip_suffix('"')) {
+            Some(inner) => inner.replace("\"\"", "\""),
+            None => (*value).to_owned(),
+        };
+        if cell(&unquoted) != *value || unquoted.chars().any(char::is_control) {
+            return Err(format!(
+                "the value `{}` of sample {sample} is not a value as sweep writes it",
+                clip(value)
+            ));
+        }
+    }
+    for run in cells
+        .get(1 + keys..)
+        .unwrap_or_default()
+        .chunks(1 + METRICS.len())
+    {
+        let (status, metrics) = (run[0], &run[1..]);
+        let ended = match status {
+            "ok" => true,
+            "diverged" | "failed" => false,
+            other => {
+                return Err(format!(
+                    "sample {sample} has the status `{}`: expected ok, diverged or failed",
+                    clip(other)
+                ));
+            }
+        };
+        for (metric, text) in METRICS.iter().zip(metrics) {
+            let fine = if text.is_empty() {
+                !ended || *metric == "e_ss"
+            } else if *metric == "faults" {
+                // a count
+                ended && text.parse::<u64>().is_ok_and(|n| n.to_string() == *text)
+            } else {
+                ended && text.parse::<f64>().is_ok_and(|x| format!("{x:?}") == *text)
+            };
+            if !fine {
+                return Err(format!(
+                    "sample {sample}'s {metric} is `{}`, not what sweep writes for a run \
+                     that {}",
+                    clip(text),
+                    if ended {
+                        "ended (a number)"
+                    } else {
+                        "did not end (nothing)"
+                    }
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A cell as a message quotes it: at most 40 characters.
+fn clip(text: &str) -> String {
+    if text.chars().count() <= 40 {
+        text.to_owned()
+    } else {
+        format!("{}...", text.chars().take(40).collect::<String>())
+    }
+}
+
 /// `# shard K/N samples A..B`, read.
 fn shard_line(name: &str, line: &str) -> Result<(Shard, std::ops::Range<u64>), SweepError> {
     let wrong = || {
@@ -72,6 +268,22 @@ fn read<'a>(name: &'a str, text: &'a str) -> Result<Part<'a>, SweepError> {
             name,
             "the file ends in the middle of a line: it is incomplete (a shard that was \
              stopped, or a copy cut short)",
+        ));
+    }
+    if let Some((n, line)) = text
+        .lines()
+        .enumerate()
+        .find(|(_, l)| l.len() > MAX_LINE_BYTES)
+    {
+        return Err(bad(
+            name,
+            format!(
+                "line {} is {} bytes long, more than the {} KiB a line of a sweep's CSV file \
+                 may have: it is not a shard file",
+                n + 1,
+                line.len(),
+                MAX_LINE_BYTES >> 10
+            ),
         ));
     }
     let mut lines = text.lines();
@@ -147,13 +359,31 @@ fn read<'a>(name: &'a str, text: &'a str) -> Result<Part<'a>, SweepError> {
             ),
         ));
     }
+    if expected_header(&part.identity).as_deref() != Some(part.header) {
+        return Err(bad(
+            &part.described(),
+            format!(
+                "its header `{}` is not the one its identity lines give (sample, the varied \
+                 settings, then each controller's status and metrics): the file was edited",
+                clip(part.header)
+            ),
+        ));
+    }
     let columns = cells(part.header);
+    let keys = part
+        .identity
+        .iter()
+        .filter(|l| l.starts_with("# vary "))
+        .count();
     for (row, sample) in part.rows.iter().zip(part.range.clone()) {
         let first = row.split(',').next().unwrap_or("");
         if first.parse::<u64>().ok() != Some(sample) {
             return Err(bad(
                 &part.described(),
-                format!("a row starts with sample `{first}` where sample {sample} was expected"),
+                format!(
+                    "a row starts with sample `{}` where sample {sample} was expected",
+                    clip(first)
+                ),
             ));
         }
         let found = cells(row);
@@ -166,6 +396,12 @@ fn read<'a>(name: &'a str, text: &'a str) -> Result<Part<'a>, SweepError> {
                 ),
             ));
         }
+        check_row(row, sample, keys).map_err(|e| {
+            bad(
+                &part.described(),
+                format!("{e}: the file was edited or damaged"),
+            )
+        })?;
     }
     Ok(part)
 }
