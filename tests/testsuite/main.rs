@@ -5,6 +5,7 @@
 mod support;
 
 mod analyze;
+mod analyze_loops;
 mod blocked_reads;
 mod composite;
 mod composite_claims;

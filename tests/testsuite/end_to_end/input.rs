@@ -402,7 +402,7 @@ fn colliding_output_paths_are_refused() {
     assert!(text(&out.stderr).contains("different names"));
     let out = usm(&["run", "s.toml", "-o", "./s.toml"], dir.path());
     assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
-    assert!(text(&out.stderr).contains("would overwrite ./s.toml, the scenario file"));
+    assert!(text(&out.stderr).contains("would overwrite s.toml, the scenario file"));
     assert_eq!(
         std::fs::read_to_string(dir.path().join("s.toml")).expect("read"),
         BASE

@@ -2,8 +2,8 @@
 //! sample time and velocity, and the analysis assembled.
 
 use super::margins::margins;
-use super::result::{AnalysedPlant, Analysis, Pole};
-use super::sampled::{Law, Velocity, build_loop, eigenvalues};
+use super::result::{ActualPlant, AnalysedPlant, Analysis, AtKmMax, LoopFigures, Pole};
+use super::sampled::{Law, SampledLoop, Velocity, build_loop, eigenvalues};
 use crate::StudyError;
 use ismc_nn::{
     Differentiator, FrictionVelocity, LowPass, NominalModel, SlidingVariables, VelocitySource,
@@ -40,6 +40,7 @@ pub fn analyze(scenario: &Scenario, plan: &Plan) -> Result<Analysis, StudyError>
         ));
     }
     let mut assumptions = Vec::new();
+    let mut boundary: Option<Boundary> = None;
     let plant_model = NominalModel {
         a1: s.plant.a1,
         a0: s.plant.a0,
@@ -58,12 +59,26 @@ pub fn analyze(scenario: &Scenario, plan: &Plan) -> Result<Analysis, StudyError>
                 .ismc_nn
                 .as_ref()
                 .ok_or_else(|| missing("ismc-nn"))?;
-            let (ts, model, law, velocity) = with_nodes!(section, c => ismc_loop(c, kind)?);
-            assumptions.push(
-                "the robust term is off (km = 0) and the weights W are frozen: the network \
-                 term is outside the loop"
+            let ismc = with_nodes!(section, c => ismc_loop(c, kind)?);
+            assumptions.push(match &ismc.boundary {
+                None => "the robust term is off (km = 0) and the weights W are frozen: the \
+                         network term is outside the loop"
                     .to_owned(),
-            );
+                Some(b) => format!(
+                    "the robust term is inside its boundary layer, km sat(theta/phi) = \
+                     (km/phi) theta with phi = {} mm/s, at km = km0 = {} mm/s^2{}; the \
+                     weights W are frozen: the network term is outside the loop",
+                    b.phi,
+                    b.km0,
+                    if b.at_km_max.is_some() {
+                        " (and at km_max, below)"
+                    } else {
+                        " (km_max is unset: km may grow without bound)"
+                    }
+                ),
+            });
+            boundary = ismc.boundary;
+            let (ts, model, law, velocity) = (ismc.ts, ismc.model, ismc.law, ismc.velocity);
             let plant_source = if scenario
                 .controller
                 .ismc_nn
@@ -118,35 +133,45 @@ pub fn analyze(scenario: &Scenario, plan: &Plan) -> Result<Analysis, StudyError>
          zone, the sensor's quantisation and noise, friction, disturbances, faults"
             .to_owned(),
     );
-    let Some(sampled) = build_loop(&model, ts, &law, &velocity, sensor_delay, actuator_delay)
-    else {
-        return Err(StudyError::new(
-            format!("controller.{}.ts", section(kind)),
-            format!(
-                "found {ts} s, at which the nominal plant's transition over one sample \
-                 (a1 = {}, a0 = {}, b0 = {}) is not finite: expected a smaller ts or smaller \
-                 model coefficients",
-                model.a1, model.a0, model.b0
-            ),
-        ));
+    let key = format!("controller.{}", section(kind));
+    let build = |plant: &NominalModel<f64>, law: &Law, plant_key: &str| {
+        build_loop(plant, ts, law, &velocity, sensor_delay, actuator_delay).ok_or_else(|| {
+            StudyError::new(
+                format!("controller.{}.ts", section(kind)),
+                format!(
+                    "found {ts} s, at which the transition over one sample of {plant_key} \
+                     (a1 = {}, a0 = {}, b0 = {}) is not finite: expected a smaller ts or \
+                     smaller model coefficients",
+                    plant.a1, plant.a0, plant.b0
+                ),
+            )
+        })
     };
-    let closed = sampled.closed(1.0);
-    let Some(eig) = eigenvalues(&closed) else {
-        return Err(StudyError::new(
-            format!("controller.{}", section(kind)),
-            "the closed loop's poles could not be computed (its matrix is not finite or its \
-             eigenvalue iteration did not converge): expected finite gains and model",
-        ));
+    let nominal = figures(&build(&model, &law, "the nominal plant")?, ts, &key)?;
+    let actual_plant = if plant_model == model {
+        None
+    } else {
+        let sampled = build(&plant_model, &law, "the scenario's [plant]")?;
+        Some(ActualPlant {
+            a1: plant_model.a1,
+            a0: plant_model.a0,
+            b0: plant_model.b0,
+            figures: figures(&sampled, ts, "plant")?,
+        })
     };
-    let mut poles: Vec<Pole> = eig.into_iter().map(|z| Pole::new(z, ts)).collect();
-    poles.sort_by(|a, b| {
-        let key = |p: &Pole| (p.wn.unwrap_or(f64::INFINITY), p.z[1]);
-        key(a)
-            .partial_cmp(&key(b))
-            .unwrap_or(std::cmp::Ordering::Equal)
-    });
-    let stable = poles.iter().all(|p| p.radius() < 1.0);
-    let mut analysis = Analysis {
+    let at_km_max = match boundary {
+        Some(Boundary {
+            phi,
+            at_km_max: Some((km, law)),
+            ..
+        }) => Some(AtKmMax {
+            km,
+            boundary_layer: phi,
+            figures: figures(&build(&model, &law, "the nominal plant")?, ts, &key)?,
+        }),
+        _ => None,
+    };
+    Ok(Analysis {
         scenario: s.name.clone(),
         controller: kind,
         ts,
@@ -156,30 +181,11 @@ pub fn analyze(scenario: &Scenario, plan: &Plan) -> Result<Analysis, StudyError>
             a0: model.a0,
             b0: model.b0,
         },
-        stable,
-        poles,
-        gain_margin_db: None,
-        gain_margin_w: None,
-        gain_reduction_margin_db: None,
-        gain_reduction_margin_w: None,
-        phase_margin_deg: None,
-        phase_margin_w: None,
-        sensitivity_peak: None,
-        sensitivity_peak_w: None,
+        nominal,
+        actual_plant,
+        at_km_max,
         assumptions,
-    };
-    if stable {
-        let m = margins(&sampled);
-        analysis.gain_margin_db = m.gain_up.map(|(g, _)| 20.0 * g.log10());
-        analysis.gain_margin_w = m.gain_up.map(|(_, w)| w);
-        analysis.gain_reduction_margin_db = m.gain_down.map(|(g, _)| 20.0 * g.log10());
-        analysis.gain_reduction_margin_w = m.gain_down.map(|(_, w)| w);
-        analysis.phase_margin_deg = m.phase.map(|(p, _)| p);
-        analysis.phase_margin_w = m.phase.map(|(_, w)| w);
-        analysis.sensitivity_peak = m.sensitivity.map(|(p, _)| p);
-        analysis.sensitivity_peak_w = m.sensitivity.map(|(_, w)| w);
-    }
-    Ok(analysis)
+    })
 }
 
 /// The linear part of ISMC-NN (ISMC for `kind = ismc`) with the settings of `section`: its
@@ -188,7 +194,7 @@ pub fn analyze(scenario: &Scenario, plan: &Plan) -> Result<Analysis, StudyError>
 fn ismc_loop<const N: usize>(
     section: &IsmcNnSection<N>,
     kind: ControllerKind,
-) -> Result<(f64, NominalModel<f64>, Law, Velocity), StudyError> {
+) -> Result<IsmcLoop, StudyError> {
     let mut config = section.config;
     if kind == ControllerKind::Ismc {
         config = config.without_network();
@@ -213,17 +219,29 @@ fn ismc_loop<const N: usize>(
         .map_err(|e| StudyError::new("controller.ismc-nn", format!("cannot be built: {e}")))?;
     let law = built.law();
     let g = *law.gains();
-    // u of eq. (22) with the reference at 0 (e = x, e' = v), km = 0 and W frozen out
-    // of the loop: linear in (x, v, z); its coefficients are the law's own numbers.
-    let u = |x: f64, v: f64, z: f64| {
-        let sv = SlidingVariables::new(&g, x, v, z);
-        law.terms(x, v, 0.0, v, 0.0, 0.0, &sv).total()
+    // u of eq. (22) with the reference at 0 (e = x, e' = v) and W frozen out of the loop:
+    // linear in (x, v, z), its coefficients the law's own numbers. The robust term is
+    // `km sat(theta / phi)`, inside a boundary layer `(km / phi) theta`, linear too; without
+    // one it is a relay, left out (km = 0).
+    let linear_at = |km: f64| {
+        let robust_gain = config.boundary_layer.map_or(0.0, |phi| km / phi);
+        let u = |x: f64, v: f64, z: f64| {
+            let sv = SlidingVariables::new(&g, x, v, z);
+            law.terms(x, v, 0.0, v, 0.0, robust_gain * sv.theta, &sv)
+                .total()
+        };
+        Law::Ismc {
+            cx: u(1.0, 0.0, 0.0),
+            cv: u(0.0, 1.0, 0.0),
+            cz: u(0.0, 0.0, 1.0),
+        }
     };
-    let linear = Law::Ismc {
-        cx: u(1.0, 0.0, 0.0),
-        cv: u(0.0, 1.0, 0.0),
-        cz: u(0.0, 0.0, 1.0),
-    };
+    let linear = linear_at(config.km0);
+    let boundary = config.boundary_layer.map(|phi| Boundary {
+        phi,
+        km0: config.km0,
+        at_km_max: config.km_max.map(|km| (km, linear_at(km))),
+    });
     let velocity = match config.velocity {
         VelocitySource::Measured => Velocity::Measured(None),
         VelocitySource::Estimated { cutoff_hz } => Velocity::Estimated(
@@ -237,7 +255,79 @@ fn ismc_loop<const N: usize>(
                 .pole(),
         ),
     };
-    Ok((config.ts, *built.law().model(), linear, velocity))
+    Ok(IsmcLoop {
+        ts: config.ts,
+        model: *built.law().model(),
+        law: linear,
+        velocity,
+        boundary,
+    })
+}
+
+/// The linear part of ISMC-NN or ISMC.
+struct IsmcLoop {
+    ts: f64,
+    model: NominalModel<f64>,
+    /// The law with the robust term at `km0`.
+    law: Law,
+    velocity: Velocity,
+    /// The boundary layer, when the robust term has one.
+    boundary: Option<Boundary>,
+}
+
+/// A robust term with a boundary layer, linear inside it.
+struct Boundary {
+    /// `phi` (mm/s).
+    phi: f64,
+    /// `km0` (mm/s^2), at which the main loop is analysed.
+    km0: f64,
+    /// `km_max` (mm/s^2) and the law at it, when `km` is bounded.
+    at_km_max: Option<(f64, Law)>,
+}
+
+/// The closed loop of `sampled` (sample time `ts`): its poles, and its margins when stable.
+/// Errors name `key`, the settings whose loop it is.
+fn figures(sampled: &SampledLoop, ts: f64, key: &str) -> Result<LoopFigures, StudyError> {
+    let closed = sampled.closed(1.0);
+    let Some(eig) = eigenvalues(&closed) else {
+        return Err(StudyError::new(
+            key,
+            "the closed loop's poles could not be computed (its matrix is not finite or its \
+             eigenvalue iteration did not converge): expected finite gains and model",
+        ));
+    };
+    let mut poles: Vec<Pole> = eig.into_iter().map(|z| Pole::new(z, ts)).collect();
+    poles.sort_by(|a, b| {
+        let key = |p: &Pole| (p.wn.unwrap_or(f64::INFINITY), p.z[1]);
+        key(a)
+            .partial_cmp(&key(b))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    let stable = poles.iter().all(|p| p.radius() < 1.0);
+    let mut f = LoopFigures {
+        stable,
+        poles,
+        gain_margin_db: None,
+        gain_margin_w: None,
+        gain_reduction_margin_db: None,
+        gain_reduction_margin_w: None,
+        phase_margin_deg: None,
+        phase_margin_w: None,
+        sensitivity_peak: None,
+        sensitivity_peak_w: None,
+    };
+    if stable {
+        let m = margins(sampled);
+        f.gain_margin_db = m.gain_up.map(|(g, _)| 20.0 * g.log10());
+        f.gain_margin_w = m.gain_up.map(|(_, w)| w);
+        f.gain_reduction_margin_db = m.gain_down.map(|(g, _)| 20.0 * g.log10());
+        f.gain_reduction_margin_w = m.gain_down.map(|(_, w)| w);
+        f.phase_margin_deg = m.phase.map(|(p, _)| p);
+        f.phase_margin_w = m.phase.map(|(_, w)| w);
+        f.sensitivity_peak = m.sensitivity.map(|(p, _)| p);
+        f.sensitivity_peak_w = m.sensitivity.map(|(_, w)| w);
+    }
+    Ok(f)
 }
 
 /// The scenario section of a controller's settings.

@@ -1,7 +1,7 @@
 //! The gain and phase margins and the sensitivity peak of a stable sampled loop, on a
 //! frequency grid refined by bisection.
 
-use super::sampled::SampledLoop;
+use super::sampled::{SampledLoop, eigenvalues};
 use nalgebra::Complex;
 
 /// Points of the frequency grid per decade.
@@ -40,6 +40,39 @@ fn bisect(mut a: f64, mut b: f64, f: impl Fn(f64) -> Option<f64>) -> f64 {
         }
     }
     0.5 * (a + b)
+}
+
+/// Decibels of gain the spectral-radius check of a "no margin" answer covers ([`margins`]):
+/// factors up to 1e6 and down to 1e-6.
+const RADIUS_CHECK_DB: u32 = 120;
+
+/// The spectral radius of the closed loop with the controller's output scaled by `g`.
+fn radius(sampled: &SampledLoop, g: f64) -> Option<f64> {
+    eigenvalues(&sampled.closed(g)).map(|e| e.iter().map(|z| z.norm()).fold(0.0, f64::max))
+}
+
+/// The first gain factor, going from 1 up (`direction` 1) or down (-1) in steps of 1 dB up to
+/// [`RADIUS_CHECK_DB`], at which the closed loop's spectral radius reaches 1, refined by
+/// bisection, with the frequency of the pole that reaches the unit circle (`|arg z| / Ts`,
+/// rad/s); none if the loop stays stable. The frequency scan finds a crossing of the negative
+/// real axis only where the phase changes sign on its grid: this catches what it cannot.
+fn radius_crossing(sampled: &SampledLoop, direction: f64) -> Option<(f64, f64)> {
+    let gain = |db: f64| 10f64.powf(direction * db / 20.0);
+    let unstable = |g: f64| radius(sampled, g).is_some_and(|r| r >= 1.0);
+    let step = (1..=RADIUS_CHECK_DB).find(|&db| unstable(gain(f64::from(db))))?;
+    let (mut stable_db, mut unstable_db) = (f64::from(step - 1), f64::from(step));
+    for _ in 0..60 {
+        let mid = 0.5 * (stable_db + unstable_db);
+        if unstable(gain(mid)) {
+            unstable_db = mid;
+        } else {
+            stable_db = mid;
+        }
+    }
+    let g = gain(unstable_db);
+    let eig = eigenvalues(&sampled.closed(g))?;
+    let pole = eig.iter().max_by(|a, b| a.norm().total_cmp(&b.norm()))?;
+    Some((g, pole.arg().abs() / sampled.ts))
 }
 
 /// The loop's margins from its frequency response at the plant input.
@@ -91,6 +124,13 @@ pub fn margins(sampled: &SampledLoop) -> Margins {
     {
         crossings.push((1.0 / l.norm(), w));
     }
+    // zero frequency: L(1) is real too, and a crossing there shows no sign change on the grid
+    // (a PD on a plant with a0 < 0: L(1) = -kp b0 / |a0|); none with an integrator (infinite)
+    if let Some(l) = sampled.loop_gain(0.0)
+        && l.re < 0.0
+    {
+        crossings.push((1.0 / l.norm(), 0.0));
+    }
     for (g, w) in crossings {
         if !(g.is_finite() && g > 0.0) {
             continue;
@@ -101,6 +141,13 @@ pub fn margins(sampled: &SampledLoop) -> Margins {
         if g < 1.0 && out.gain_down.is_none_or(|(d, _)| g > d) {
             out.gain_down = Some((g, w));
         }
+    }
+    // "no margin" checked on the closed loop itself: its spectral radius over the gain
+    if out.gain_up.is_none() {
+        out.gain_up = radius_crossing(sampled, 1.0);
+    }
+    if out.gain_down.is_none() {
+        out.gain_down = radius_crossing(sampled, -1.0);
     }
     // sensitivity peak: the grid's maximum, refined by golden-section search between its
     // neighbours

@@ -15,8 +15,10 @@
 //!   [`ismc_nn::Differentiator`].
 //! - **ISMC-NN and ISMC**: the law of eq. (22) as [`ismc_nn::BacksteppingLaw::terms`] computes
 //!   it, with the integral `z_k = z_(k-1) + Ts (e_(k-1) + e_k) / 2` (trapezoid) and `u_k` from
-//!   the sample at `t_k`, held over `[t_k, t_k + Ts)`. The robust gain is `km = 0` (the switching
-//!   term is off) and the weights `W` are frozen at `W(0)`: with `W(0) = 0`, or with the network
+//!   the sample at `t_k`, held over `[t_k, t_k + Ts)`. The robust term is off (`km = 0`), except
+//!   inside a boundary layer `phi`, where `km sat(theta/phi) = (km/phi) theta` is linear: the loop
+//!   is then analysed at `km0` and (as [`AtKmMax`]) at `km_max`. The weights `W` are frozen at
+//!   `W(0)`: with `W(0) = 0`, or with the network
 //!   fed the reference velocity (`friction_velocity = "reference"`, a feed-forward), the network
 //!   term does not enter the loop. With `km = 0` and `W` frozen the law is a PID plus
 //!   feed-forward (see [`ismc_nn::BacksteppingLaw`]).
@@ -43,9 +45,16 @@
 //! - phase margin: `180 deg + arg L` at the crossover `|L| = 1` where it is smallest;
 //! - sensitivity peak: `Ms = max |1 / (1 + L)|`.
 //!
+//! `L(1)`, at zero frequency, is evaluated too, and a margin the frequency scan does not find is
+//! looked for on the closed loop's spectral radius with the gains scaled (1 dB steps, 120 dB
+//! either way).
+//!
 //! An unstable loop (a pole on or outside the unit circle) is a result, not a failure: it is
 //! said so, and its margins and sensitivity peak, which measure a distance to instability, are
 //! none.
+//!
+//! When the controller's model is not the scenario's `[plant]`, the same law is closed around
+//! the plant as well ([`ActualPlant`]): the loop a run simulates.
 
 mod linearise;
 mod margins;
@@ -57,5 +66,5 @@ mod text;
 
 pub use linearise::{MAX_ANALYSED_DELAY, analyze};
 pub use margins::{Margins, margins};
-pub use result::{AnalysedPlant, Analysis, Pole};
+pub use result::{ActualPlant, AnalysedPlant, Analysis, AtKmMax, LoopFigures, Pole};
 pub use sampled::{SampledLoop, eigenvalues, zoh};

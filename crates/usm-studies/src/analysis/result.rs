@@ -55,17 +55,9 @@ pub struct AnalysedPlant {
     pub b0: f64,
 }
 
-/// What `usm-cli analyze` reports.
+/// The closed loop of one plant and one law: its poles, margins and sensitivity peak.
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Analysis {
-    /// The scenario's name.
-    pub scenario: String,
-    /// The controller analysed.
-    pub controller: ControllerKind,
-    /// Its sample time `Ts` (s).
-    pub ts: f64,
-    /// The nominal plant, discretised with a zero-order hold at `Ts`.
-    pub plant: AnalysedPlant,
+pub struct LoopFigures {
     /// Whether every closed-loop pole is strictly inside the unit circle.
     pub stable: bool,
     /// Every closed-loop pole, slowest (smallest `wn`) first, the poles at `z = 0` last.
@@ -89,6 +81,58 @@ pub struct Analysis {
     pub sensitivity_peak: Option<f64>,
     /// The frequency of the peak (rad/s).
     pub sensitivity_peak_w: Option<f64>,
+}
+
+/// The controller's law closed around the scenario's own `[plant]`, when its nominal model is
+/// another: the loop a run simulates (without friction and the other nonlinear parts).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ActualPlant {
+    /// `a1` (1/s) of the scenario's `[plant]`.
+    pub a1: f64,
+    /// `a0` (1/s^2).
+    pub a0: f64,
+    /// `b0` (mm/(V s^2)).
+    pub b0: f64,
+    /// Its loop.
+    #[serde(flatten)]
+    pub figures: LoopFigures,
+}
+
+/// The loop with the robust term at its largest gain: inside the boundary layer `phi`,
+/// `km sat(theta / phi)` is `(km / phi) theta`, a gain on `theta` that grows with `km` up to
+/// `km_max`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct AtKmMax {
+    /// `km_max` (mm/s^2).
+    pub km: f64,
+    /// The boundary layer `phi` (mm/s).
+    pub boundary_layer: f64,
+    /// Its loop.
+    #[serde(flatten)]
+    pub figures: LoopFigures,
+}
+
+/// What `usm-cli analyze` reports.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Analysis {
+    /// The scenario's name.
+    pub scenario: String,
+    /// The controller analysed.
+    pub controller: ControllerKind,
+    /// Its sample time `Ts` (s).
+    pub ts: f64,
+    /// The nominal plant, discretised with a zero-order hold at `Ts`.
+    pub plant: AnalysedPlant,
+    /// The loop on the nominal plant, with the robust term at `km0` (inside a boundary layer;
+    /// off without one).
+    #[serde(flatten)]
+    pub nominal: LoopFigures,
+    /// The same law on the scenario's `[plant]`, when the nominal model differs from it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub actual_plant: Option<ActualPlant>,
+    /// The loop at `km = km_max`, when a boundary layer and `km_max` are set.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub at_km_max: Option<AtKmMax>,
     /// What the linear loop leaves out, in words.
     pub assumptions: Vec<String>,
 }

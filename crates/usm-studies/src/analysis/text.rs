@@ -1,6 +1,6 @@
 //! An analysis as text, for people.
 
-use super::result::Analysis;
+use super::result::{Analysis, LoopFigures};
 use std::fmt::Write as _;
 use usm_scenario::scenario::ControllerKind;
 
@@ -42,8 +42,38 @@ impl Analysis {
         for a in &self.assumptions {
             t.push_str(&wrap(&format!("assumed: {a}"), 96, "       "));
         }
-        let outside = self.poles.iter().filter(|p| p.radius() >= 1.0).count();
         let _ = writeln!(t);
+        self.nominal.write_text(&mut t);
+        if let Some(actual) = &self.actual_plant {
+            let _ = writeln!(t);
+            let _ = writeln!(
+                t,
+                "on the scenario's plant (the controller's model differs from it):\n       \
+                 a1 = {} 1/s, a0 = {} 1/s^2, b0 = {} mm/(V s^2)",
+                actual.a1, actual.a0, actual.b0
+            );
+            actual.figures.write_text(&mut t);
+        }
+        if let Some(at) = &self.at_km_max {
+            let _ = writeln!(t);
+            let _ = writeln!(
+                t,
+                "at km = km_max = {} mm/s^2 (km/phi = {} on theta, inside the boundary \
+                 layer phi = {} mm/s):",
+                at.km,
+                num(at.km / at.boundary_layer),
+                at.boundary_layer
+            );
+            at.figures.write_text(&mut t);
+        }
+        t
+    }
+}
+
+impl LoopFigures {
+    /// The poles, then the margins or why there are none.
+    fn write_text(&self, t: &mut String) {
+        let outside = self.poles.iter().filter(|p| p.radius() >= 1.0).count();
         if self.stable {
             let _ = writeln!(
                 t,
@@ -87,7 +117,7 @@ impl Analysis {
                 t,
                 "margins and sensitivity peak: not defined, the closed loop is unstable"
             );
-            return t;
+            return;
         }
         let _ = writeln!(t, "loop broken at the plant input:");
         match (self.gain_margin_db, self.gain_margin_w) {
@@ -137,7 +167,6 @@ impl Analysis {
                 num(w)
             );
         }
-        t
     }
 }
 

@@ -124,7 +124,7 @@ pub(super) fn check_nodes(nodes: usize) -> Result<(), FitError> {
 }
 
 /// The least-squares weights (mm/s^2) of `nodes` nodes at velocity scale `vs` (mm/s) for
-/// `friction` over the rows `q` ([`fit_ranked`]'s weights).
+/// `friction` over the rows `q` (`fit_ranked`'s weights).
 pub fn fit_weights(
     friction: &dyn Fn(f64) -> f64,
     nodes: usize,

@@ -46,7 +46,7 @@ pub struct FitOutcome {
     pub learned: Option<(String, Network)>,
     /// Rows of the least-squares system (quadrature nodes or samples).
     pub rows: usize,
-    /// The numerical rank of the least-squares basis ([`super::lsq::RankedFit::rank`]): below
+    /// The numerical rank of the least-squares basis (`RankedFit::rank` of the least-squares solve): below
     /// the node count when `v_s` makes the nodes' columns dependent over the speeds fitted.
     pub rank: usize,
     /// With `--at`: the time asked (s) and that of the sample scored (s).

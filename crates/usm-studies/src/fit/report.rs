@@ -82,10 +82,10 @@ pub fn text(o: &FitOutcome) -> String {
     let nodes = o.fit.weights.len();
     if o.rank < nodes {
         s.push_str(&format!(
-            "rank {} of {nodes}: at v_s = {} mm/s the nodes' columns are numerically dependent \
-             over these speeds (every node is 1 where |v| >> v_s, every node but the first is 0 \
-             where |v| << v_s), so the nodes beyond {} add nothing and the weights are the \
-             least-norm ones; a v_s within the speeds fitted (--vs auto) uses every node\n",
+            "rank {} of {nodes} at v_s = {} mm/s: the nodes' columns are numerically dependent\n  \
+             over these speeds (every node is 1 where |v| >> v_s, every node but the first 0\n  \
+             where |v| << v_s): nodes beyond {} add nothing, the weights are the least-norm\n  \
+             ones; a v_s within the speeds fitted (--vs auto) uses every node\n",
             o.rank,
             sig(o.fit.vs),
             o.rank
