@@ -184,8 +184,12 @@ pub(super) fn chart(
             (s.label.clone(), segments)
         })
         .collect();
+    // `joined`: each segment drawn as one path (SVG, whose renderer joins its lines), or as
+    // its separate two-point lines (PNG): plotters' bitmap backend fills a wide path as one
+    // polygon with mitred joins, whose miters at the reversals of a decimated series reach far
+    // past the data, over the frame and the title.
     macro_rules! paint {
-        () => {
+        ($joined:expr) => {
             |root| {
                 root.fill(&WHITE)?;
                 let mut cc = ChartBuilder::on(root)
@@ -207,8 +211,15 @@ pub(super) fn chart(
                 for (i, (label, segments)) in lines.iter().enumerate() {
                     let style = PALETTE[i % PALETTE.len()].stroke_width(2);
                     for (j, segment) in segments.iter().enumerate() {
-                        let drawn =
-                            cc.draw_series(LineSeries::new(segment.iter().copied(), style))?;
+                        let drawn = if $joined {
+                            cc.draw_series(LineSeries::new(segment.iter().copied(), style))?
+                        } else {
+                            cc.draw_series(
+                                segment
+                                    .windows(2)
+                                    .map(|w| PathElement::new(vec![w[0], w[1]], style)),
+                            )?
+                        };
                         if legend && j == 0 {
                             drawn.label(label.as_str()).legend(move |(x, y)| {
                                 PathElement::new(vec![(x, y), (x + 24, y)], style)
@@ -228,7 +239,7 @@ pub(super) fn chart(
             }
         };
     }
-    render(&chart.title, format, size, paint!(), paint!())
+    render(&chart.title, format, size, paint!(true), paint!(false))
 }
 
 /// One group of a distribution, summarised.

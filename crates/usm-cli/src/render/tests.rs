@@ -224,3 +224,76 @@ fn the_format_comes_from_the_extension() {
         assert!(err.is_usage());
     }
 }
+
+/// A PNG chart draws its lines inside the plotting area, as the SVG does: the pixels of the
+/// series' colour lie within the box of the mesh (the grid lines, drawn only inside the area),
+/// for a series shaped like a controller's output (a start-up spike, then a fast oscillation
+/// whose decimated columns reverse at every pixel), where wide paths' mitred joins reached over
+/// the frame and the title.
+#[test]
+fn png_lines_stay_inside_the_plotting_area() {
+    let mut points = vec![(0.0, 0.2), (1e-4, 2.16), (2e-4, 0.25)];
+    points.extend((3..50_000).map(|k| {
+        let t = f64::from(k) * 1e-4;
+        (
+            t,
+            0.25 * (std::f64::consts::TAU * t).sin() + 0.01 * f64::from(k % 2),
+        )
+    }));
+    let chart = Chart {
+        title: "control".to_owned(),
+        x_label: "t (s)".to_owned(),
+        y_label: "u (V)".to_owned(),
+        series: vec![Series {
+            label: "u".to_owned(),
+            points,
+        }],
+    };
+    let bytes = render_chart(&chart, ImageFormat::Png, DEFAULT_SIZE).expect("png");
+    let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+    let mut reader = decoder.read_info().expect("a PNG");
+    let mut rgb = vec![0; reader.output_buffer_size().expect("a size")];
+    let info = reader.next_frame(&mut rgb).expect("a frame");
+    let (w, h) = (info.width as usize, info.height as usize);
+    let pixel = |x: usize, y: usize| {
+        let i = 3 * (y * w + x);
+        (rgb[i], rgb[i + 1], rgb[i + 2])
+    };
+    let bbox = |want: &dyn Fn((u8, u8, u8)) -> bool| {
+        let mut b = (usize::MAX, usize::MAX, 0, 0);
+        for y in 0..h {
+            for x in 0..w {
+                if want(pixel(x, y)) {
+                    b = (b.0.min(x), b.1.min(y), b.2.max(x), b.3.max(y));
+                }
+            }
+        }
+        b
+    };
+    // the plotting area: the rows and columns that grid lines cross (a quarter of their pixels
+    // the grid's greys)
+    let grey = |p: (u8, u8, u8)| p == (238, 238, 238) || p == (215, 215, 215);
+    let rows: Vec<usize> = (0..h)
+        .filter(|&y| (0..w).filter(|&x| grey(pixel(x, y))).count() > w / 4)
+        .collect();
+    let columns: Vec<usize> = (0..w)
+        .filter(|&x| (0..h).filter(|&y| grey(pixel(x, y))).count() > h / 4)
+        .collect();
+    let mesh = (
+        columns[0],
+        rows[0],
+        columns[columns.len() - 1],
+        rows[rows.len() - 1],
+    );
+    let line = bbox(&|p| p == (0, 114, 178));
+    assert!(line.0 <= line.2, "the line is drawn");
+    // within the stroke's half width (1 px) and a pixel of rounding
+    let slack = 2;
+    assert!(
+        line.0 + slack >= mesh.0
+            && line.1 + slack >= mesh.1
+            && line.2 <= mesh.2 + slack
+            && line.3 <= mesh.3 + slack,
+        "the line's box {line:?} leaves the plotting area {mesh:?}"
+    );
+}
