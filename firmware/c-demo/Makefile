@@ -73,7 +73,8 @@ size: $(BUILD)/c-demo-$(DEMO_STEPS).elf
 # they can reach. If none of it can panic, the panic handler (rust_begin_unwind) and core's
 # panicking functions are not in the ELF.
 ENTRY_POINTS := ismc_nn3_default_settings ismc_nn3_init ismc_nn3_step ismc_nn3_reset \
-	ismc_nn3_state ismc_nn5_default_settings ismc_nn5_init ismc_nn5_step ismc_nn5_reset \
+	ismc_nn3_state ismc_nn3_save ismc_nn3_restore ismc_nn5_default_settings ismc_nn5_init \
+	ismc_nn5_step ismc_nn5_reset ismc_nn5_save ismc_nn5_restore ismc_nn_abi_version \
 	ismc_nn5_state ismc_nn_status_text
 
 $(BUILD)/all-entry-points.elf: main_m4.c startup_m4.c demo_loop.c demo_loop.h $(HEADER) mps2-an386.ld $(M4_LIB) | $(BUILD)

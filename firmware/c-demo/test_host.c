@@ -12,6 +12,14 @@
 
 static int failures = 0;
 
+/* The structs' sizes, checked at compile time against the header's (as its comment says; in C11
+ * _Static_assert, here the C99 form: an array of negative size does not compile). */
+typedef char settings3_size_is_the_headers[sizeof(IsmcNn3Settings) == ISMC_NN3_SETTINGS_SIZE ? 1 : -1];
+typedef char settings5_size_is_the_headers[sizeof(IsmcNn5Settings) == ISMC_NN5_SETTINGS_SIZE ? 1 : -1];
+typedef char output3_size_is_the_headers[sizeof(IsmcNn3Output) == ISMC_NN3_OUTPUT_SIZE ? 1 : -1];
+typedef char state3_size_is_the_headers[sizeof(IsmcNn3State) == ISMC_NN3_STATE_SIZE ? 1 : -1];
+typedef char status_is_32_bits[sizeof(IsmcNnStatus) == 4 ? 1 : -1];
+
 #define CHECK(cond)                                                                  \
     do {                                                                             \
         if (!(cond)) {                                                               \
@@ -259,8 +267,44 @@ static void test_closed_loop(void) {
            (double)out.w[1], (double)out.w[2]);
 }
 
+/* Learned state saved and restored into a fresh controller: the same W, km and integral; a
+ * changed byte is refused and leaves the controller as it was; a storage whose layout word is
+ * another version's is refused. */
+static void test_save_restore_and_versions(void) {
+    IsmcNn3 a, b;
+    IsmcNn3Settings s;
+    IsmcNn3Output o;
+    IsmcNn3State sa, sb;
+    uint8_t blob[ISMC_NN3_SAVED_SIZE];
+    int k;
+    CHECK(ismc_nn_abi_version() == ISMC_NN_ABI_VERSION);
+    CHECK(ismc_nn3_default_settings(&s) == ISMC_NN_STATUS_OK);
+    CHECK(ismc_nn3_init(&a, &s, NULL, 0) == ISMC_NN_STATUS_OK);
+    for (k = 0; k < 1000; k++) {
+        const float t = (float)k * 1e-4f, w = (float)(2.0 * PI);
+        const float x_d = sinf(w * t), v_d = w * cosf(w * t);
+        CHECK(ismc_nn3_step(&a, x_d, v_d, -w * w * x_d, x_d - 1e-3f, v_d, &o) == ISMC_NN_STATUS_OK);
+    }
+    CHECK(ismc_nn3_save(&a, blob, sizeof blob) == ISMC_NN_STATUS_OK);
+    CHECK(ismc_nn3_save(&a, blob, sizeof blob - 1) == ISMC_NN_STATUS_BUFFER_TOO_SMALL);
+    CHECK(ismc_nn3_init(&b, &s, NULL, 0) == ISMC_NN_STATUS_OK);
+    CHECK(ismc_nn3_restore(&b, blob, sizeof blob) == ISMC_NN_STATUS_OK);
+    CHECK(ismc_nn3_state(&a, &sa) == ISMC_NN_STATUS_OK && ismc_nn3_state(&b, &sb) == ISMC_NN_STATUS_OK);
+    CHECK(memcmp(sa.w, sb.w, sizeof sa.w) == 0 && sa.km == sb.km && sa.z == sb.z);
+    CHECK(sa.w[0] != 0.0f);
+    blob[10] ^= 1;
+    CHECK(ismc_nn3_init(&b, &s, NULL, 0) == ISMC_NN_STATUS_OK);
+    CHECK(ismc_nn3_restore(&b, blob, sizeof blob) == ISMC_NN_STATUS_BAD_SAVED_STATE);
+    CHECK(ismc_nn3_state(&b, &sb) == ISMC_NN_STATUS_OK && sb.w[0] == 0.0f && sb.km == 0.0f);
+    /* the second word of the storage is the layout's */
+    a.opaque[1] ^= 1u;
+    CHECK(ismc_nn3_step(&a, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, &o) == ISMC_NN_STATUS_OTHER_VERSION);
+    CHECK(strcmp(ismc_nn_status_text(ISMC_NN_STATUS_OTHER_VERSION), "unknown status") != 0);
+}
+
 int main(void) {
     CHECK(sizeof(IsmcNn3) == ISMC_NN3_SIZE && sizeof(IsmcNn5) == ISMC_NN5_SIZE);
+    test_save_restore_and_versions();
     test_first_steps_by_hand();
     test_limits_and_five_nodes();
     test_null_and_misaligned();

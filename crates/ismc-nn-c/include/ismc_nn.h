@@ -4,6 +4,14 @@
  * (ismc_nn5_*). Link the static library libismc_nn_c.a (cargo build -p ismc-nn-c --release
  * [--target thumbv7em-none-eabihf]). No allocation: the controller lives in caller storage.
  * Units: mm, s, V. Equation numbers are the paper's; see docs/design.md.
+ *
+ * Check at compile time that your compiler lays the structs out as the library does (C11;
+ * static_assert in C++), and at start-up that the library linked is this header's:
+ *   _Static_assert(sizeof(IsmcNn3Settings) == ISMC_NN3_SETTINGS_SIZE, "ismc_nn.h");
+ *   _Static_assert(sizeof(IsmcNn3Output) == ISMC_NN3_OUTPUT_SIZE, "ismc_nn.h");
+ *   _Static_assert(sizeof(IsmcNn3State) == ISMC_NN3_STATE_SIZE, "ismc_nn.h");
+ *   _Static_assert(sizeof(IsmcNnStatus) == 4, "ismc_nn.h");
+ *   if (ismc_nn_abi_version() != ISMC_NN_ABI_VERSION) { ... }
  */
 
 #ifndef ISMC_NN_H
@@ -13,6 +21,14 @@
 
 #include <stdint.h>
 #include <stddef.h>
+
+/**
+ * The version of this library's C ABI: the layout of its structs and storage and the meaning
+ * of its functions. A storage initialised by a library of another version (or another layout)
+ * is refused with `ISMC_NN_STATUS_OTHER_VERSION`; `ismc_nn_abi_version()` returns it, to compare
+ * with the header's at start-up.
+ */
+#define ISMC_NN_ABI_VERSION 2
 
 /**
  * Flag of the outputs' `flags`: the unlimited `u` was above `u_max` and was lowered to it.
@@ -87,9 +103,24 @@
 #define ISMC_NN_FAULT_HOLD 1
 
 /**
+ * The most bytes of `init`'s `message` the library writes to (however large `message_size`).
+ */
+#define ISMC_NN_MAX_MESSAGE_BYTES 1024
+
+/**
+ * Bytes of the learned state of a 3-node controller as `ismc_nn3_save` writes it.
+ */
+#define ISMC_NN3_SAVED_SIZE 32
+
+/**
+ * Bytes of the learned state of a 5-node controller as `ismc_nn5_save` writes it.
+ */
+#define ISMC_NN5_SAVED_SIZE 40
+
+/**
  * Bytes of the storage of a 3-node controller, `IsmcNn3`.
  */
-#define ISMC_NN3_SIZE 324
+#define ISMC_NN3_SIZE 328
 
 /**
  * Alignment (bytes) of the storage of a 3-node controller.
@@ -99,7 +130,7 @@
 /**
  * Bytes of the storage of a 5-node controller, `IsmcNn5`.
  */
-#define ISMC_NN5_SIZE 372
+#define ISMC_NN5_SIZE 376
 
 /**
  * Alignment (bytes) of the storage of a 5-node controller.
@@ -109,53 +140,51 @@
 /**
  * `ISMC_NN3_SIZE / 4`: the 32-bit words of `IsmcNn3`.
  */
-#define ISMC_NN3_WORDS 81
+#define ISMC_NN3_WORDS 82
 
 /**
  * `ISMC_NN5_SIZE / 4`: the 32-bit words of `IsmcNn5`.
  */
-#define ISMC_NN5_WORDS 93
+#define ISMC_NN5_WORDS 94
+
+/**
+ * Bytes of `IsmcNn3Settings`: 31 four-byte fields and the four one-byte switches, no padding.
+ * C checks its compiler agrees: `_Static_assert(sizeof(IsmcNn3Settings) ==
+ * ISMC_NN3_SETTINGS_SIZE, "ismc_nn.h")`; likewise for each struct below.
+ */
+#define ISMC_NN3_SETTINGS_SIZE 128
+
+/**
+ * Bytes of `IsmcNn5Settings`: 37 four-byte fields and the four switches.
+ */
+#define ISMC_NN5_SETTINGS_SIZE 152
+
+/**
+ * Bytes of `IsmcNn3Output`.
+ */
+#define ISMC_NN3_OUTPUT_SIZE 72
+
+/**
+ * Bytes of `IsmcNn5Output`.
+ */
+#define ISMC_NN5_OUTPUT_SIZE 80
+
+/**
+ * Bytes of `IsmcNn3State`: 8 four-byte fields, `started` and 3 bytes of padding at the end.
+ */
+#define ISMC_NN3_STATE_SIZE 36
+
+/**
+ * Bytes of `IsmcNn5State`.
+ */
+#define ISMC_NN5_STATE_SIZE 44
 
 /**
  * What an entry point returns: every function of this library but `ismc_nn_status_text` (a
- * string) returns one; none panics.
+ * string) and `ismc_nn_abi_version` returns one of the `ISMC_NN_STATUS_*` values; none panics.
+ * A 32-bit integer, not a C enum, whose size would be the compiler's choice.
  */
-typedef enum IsmcNnStatus {
-  /**
-   * Done.
-   */
-  ISMC_NN_STATUS_OK = 0,
-  /**
-   * A pointer argument is NULL (the only one that may be NULL is `init`'s `message`).
-   */
-  ISMC_NN_STATUS_NULL_POINTER = 1,
-  /**
-   * A pointer argument is not aligned for its type (the controller storage: to
-   * `ISMC_NN3_ALIGN` / `ISMC_NN5_ALIGN` bytes; the structs: to 4 bytes).
-   */
-  ISMC_NN_STATUS_MISALIGNED = 2,
-  /**
-   * The controller storage does not hold a controller: `init` has not succeeded on it (a
-   * zeroed `static` gives this), or it holds one of the other node count.
-   */
-  ISMC_NN_STATUS_NOT_INITIALISED = 3,
-  /**
-   * The settings cannot make a working controller; `init`'s message names the parameter, its
-   * value and what would be right. The storage is left as it was.
-   */
-  ISMC_NN_STATUS_BAD_SETTINGS = 4,
-  /**
-   * An input of `step` was NaN or infinite: the output holds the safe `u` of the fault
-   * action (apply it), the flag `ISMC_NN_FLAG_FAULT_INPUT` is set, and the controller's state
-   * did not move but for its count of missed samples.
-   */
-  ISMC_NN_STATUS_NON_FINITE_INPUT = 5,
-  /**
-   * A value computed in `step` was not finite (e.g. with absurd gains): as
-   * `ISMC_NN_STATUS_NON_FINITE_INPUT`, with the flag `ISMC_NN_FLAG_FAULT_NUMERIC`.
-   */
-  ISMC_NN_STATUS_NUMERIC_FAULT = 6
-} IsmcNnStatus;
+typedef int32_t IsmcNnStatus;
 
 /**
  * Settings of a 3-node controller: the fields of `IsmcNnConfig` in the same units, the
@@ -222,10 +251,6 @@ typedef struct IsmcNn3Settings {
    */
   float km0;
   /**
-   * 1: `km` is projected onto `[0, km_max]`; 0: unbounded (eq. (21)). Default 0.
-   */
-  uint8_t has_km_max;
-  /**
    * Upper bound of `km` (mm/s^2), > 0, when `has_km_max` is 1.
    */
   float km_max;
@@ -233,10 +258,6 @@ typedef struct IsmcNn3Settings {
    * Leakage of `km` (1/s), >= 0, `ts * km_leak <= 1`. Default 0.
    */
   float km_leak;
-  /**
-   * 1: the robust term uses `sat(theta / boundary_layer)`; 0: `sign(theta)`. Default 0.
-   */
-  uint8_t has_boundary_layer;
   /**
    * Boundary layer width `phi` (mm/s), > 0, when `has_boundary_layer` is 1.
    */
@@ -250,17 +271,9 @@ typedef struct IsmcNn3Settings {
    */
   float rest_velocity;
   /**
-   * 1: `u` is limited below by `u_min`; 0: no lower limit. Default 0.
-   */
-  uint8_t has_u_min;
-  /**
    * Lower output limit (V), when `has_u_min` is 1.
    */
   float u_min;
-  /**
-   * 1: `u` is limited above by `u_max`; 0: no upper limit. Default 0.
-   */
-  uint8_t has_u_max;
   /**
    * Upper output limit (V), > `u_min`, when `has_u_max` is 1.
    */
@@ -282,6 +295,22 @@ typedef struct IsmcNn3Settings {
    * `ISMC_NN_FAULT_ZERO` (default) or `ISMC_NN_FAULT_HOLD`.
    */
   uint32_t fault;
+  /**
+   * 1: `km` is projected onto `[0, km_max]`; 0: unbounded (eq. (21)). Default 0.
+   */
+  uint8_t has_km_max;
+  /**
+   * 1: the robust term uses `sat(theta / boundary_layer)`; 0: `sign(theta)`. Default 0.
+   */
+  uint8_t has_boundary_layer;
+  /**
+   * 1: `u` is limited below by `u_min`; 0: no lower limit. Default 0.
+   */
+  uint8_t has_u_min;
+  /**
+   * 1: `u` is limited above by `u_max`; 0: no upper limit. Default 0.
+   */
+  uint8_t has_u_max;
 } IsmcNn3Settings;
 
 /**
@@ -292,8 +321,10 @@ typedef struct IsmcNn3Settings {
  * nothing else may write to it. One controller per
  * storage, stepped from one context at a time. A byte copy of an initialised storage
  * (`memcpy`, or `=` between two `IsmcNn3`) is a second controller in the same state,
- * independent of the first: to save the learned state and restore it, for example. `init`
- * again replaces the controller; `reset` restarts it with the same settings.
+ * independent of the first, for this same library only: a storage written by another version
+ * is refused (`ISMC_NN_STATUS_OTHER_VERSION`); to keep learned state across versions, use
+ * `ismc_nn3_save` and `ismc_nn3_restore`. `init` again replaces the controller; `reset`
+ * restarts it with the same settings.
  */
 typedef struct IsmcNn3 {
   /**
@@ -474,10 +505,6 @@ typedef struct IsmcNn5Settings {
    */
   float km0;
   /**
-   * 1: `km` is projected onto `[0, km_max]`; 0: unbounded (eq. (21)). Default 0.
-   */
-  uint8_t has_km_max;
-  /**
    * Upper bound of `km` (mm/s^2), > 0, when `has_km_max` is 1.
    */
   float km_max;
@@ -485,10 +512,6 @@ typedef struct IsmcNn5Settings {
    * Leakage of `km` (1/s), >= 0, `ts * km_leak <= 1`. Default 0.
    */
   float km_leak;
-  /**
-   * 1: the robust term uses `sat(theta / boundary_layer)`; 0: `sign(theta)`. Default 0.
-   */
-  uint8_t has_boundary_layer;
   /**
    * Boundary layer width `phi` (mm/s), > 0, when `has_boundary_layer` is 1.
    */
@@ -502,17 +525,9 @@ typedef struct IsmcNn5Settings {
    */
   float rest_velocity;
   /**
-   * 1: `u` is limited below by `u_min`; 0: no lower limit. Default 0.
-   */
-  uint8_t has_u_min;
-  /**
    * Lower output limit (V), when `has_u_min` is 1.
    */
   float u_min;
-  /**
-   * 1: `u` is limited above by `u_max`; 0: no upper limit. Default 0.
-   */
-  uint8_t has_u_max;
   /**
    * Upper output limit (V), > `u_min`, when `has_u_max` is 1.
    */
@@ -534,6 +549,22 @@ typedef struct IsmcNn5Settings {
    * `ISMC_NN_FAULT_ZERO` (default) or `ISMC_NN_FAULT_HOLD`.
    */
   uint32_t fault;
+  /**
+   * 1: `km` is projected onto `[0, km_max]`; 0: unbounded (eq. (21)). Default 0.
+   */
+  uint8_t has_km_max;
+  /**
+   * 1: the robust term uses `sat(theta / boundary_layer)`; 0: `sign(theta)`. Default 0.
+   */
+  uint8_t has_boundary_layer;
+  /**
+   * 1: `u` is limited below by `u_min`; 0: no lower limit. Default 0.
+   */
+  uint8_t has_u_min;
+  /**
+   * 1: `u` is limited above by `u_max`; 0: no upper limit. Default 0.
+   */
+  uint8_t has_u_max;
 } IsmcNn5Settings;
 
 /**
@@ -651,6 +682,67 @@ typedef struct IsmcNn5State {
   uint8_t started;
 } IsmcNn5State;
 
+/**
+ * Done.
+ */
+#define ISMC_NN_STATUS_OK 0
+
+/**
+ * A pointer argument is NULL (the only one that may be NULL is `init`'s `message`).
+ */
+#define ISMC_NN_STATUS_NULL_POINTER 1
+
+/**
+ * A pointer argument is not aligned for its type (the controller storage: to
+ * `ISMC_NN3_ALIGN` / `ISMC_NN5_ALIGN` bytes; the structs: to 4 bytes).
+ */
+#define ISMC_NN_STATUS_MISALIGNED 2
+
+/**
+ * The controller storage does not hold a controller: `init` has not succeeded on it (a
+ * zeroed `static` gives this), or it holds one of the other node count.
+ */
+#define ISMC_NN_STATUS_NOT_INITIALISED 3
+
+/**
+ * The settings cannot make a working controller; `init`'s message names the parameter, its
+ * value and what would be right. The storage is left as it was.
+ */
+#define ISMC_NN_STATUS_BAD_SETTINGS 4
+
+/**
+ * An input of `step` was NaN or infinite: the output holds the safe `u` of the fault action
+ * (apply it), the flag `ISMC_NN_FLAG_FAULT_INPUT` is set, and the controller's state did not
+ * move but for its count of missed samples.
+ */
+#define ISMC_NN_STATUS_NON_FINITE_INPUT 5
+
+/**
+ * A value computed in `step` was not finite (e.g. with absurd gains): as
+ * `ISMC_NN_STATUS_NON_FINITE_INPUT`, with the flag `ISMC_NN_FLAG_FAULT_NUMERIC`.
+ */
+#define ISMC_NN_STATUS_NUMERIC_FAULT 6
+
+/**
+ * The controller storage was initialised by another version of this library, whose layout
+ * may differ (a byte copy saved by one version and restored by another): it is not used. Init
+ * it again; carry learned state across versions with `save` and `restore`.
+ */
+#define ISMC_NN_STATUS_OTHER_VERSION 7
+
+/**
+ * `save`'s buffer is smaller than `ISMC_NN3_SAVED_SIZE` / `ISMC_NN5_SAVED_SIZE` bytes: nothing
+ * was written.
+ */
+#define ISMC_NN_STATUS_BUFFER_TOO_SMALL 8
+
+/**
+ * `restore`'s bytes are not learned state that `save` wrote for this node count (wrong size,
+ * marker, format version or node count, a failed checksum, or a value that is not finite or
+ * a negative `km`): the controller was left as it was.
+ */
+#define ISMC_NN_STATUS_BAD_SAVED_STATE 9
+
 #ifdef __cplusplus
 extern "C" {
 #endif /* __cplusplus */
@@ -666,7 +758,7 @@ extern "C" {
  * # Safety
  * `settings` is NULL or points to an `IsmcNn3Settings` the caller may write.
  */
-enum IsmcNnStatus ismc_nn3_default_settings(struct IsmcNn3Settings *settings);
+IsmcNnStatus ismc_nn3_default_settings(struct IsmcNn3Settings *settings);
 
 /**
  * Builds a 3-node controller from `settings` in `controller`, ready for its first step.
@@ -686,10 +778,10 @@ enum IsmcNnStatus ismc_nn3_default_settings(struct IsmcNn3Settings *settings);
  * `controller` is NULL or points to an `IsmcNn3` the caller owns; `settings` is NULL or points
  * to an `IsmcNn3Settings`; `message` is NULL or points to `message_size` writable bytes.
  */
-enum IsmcNnStatus ismc_nn3_init(struct IsmcNn3 *controller,
-                                const struct IsmcNn3Settings *settings,
-                                char *message,
-                                size_t message_size);
+IsmcNnStatus ismc_nn3_init(struct IsmcNn3 *controller,
+                           const struct IsmcNn3Settings *settings,
+                           char *message,
+                           size_t message_size);
 
 /**
  * One sample: the reference `x_d` (mm), `x_d'` (mm/s), `x_d''` (mm/s^2) and the measured
@@ -705,13 +797,13 @@ enum IsmcNnStatus ismc_nn3_init(struct IsmcNn3 *controller,
  * `controller` is NULL or points to an `IsmcNn3` the caller owns, not used by another call
  * during this one; `out` is NULL or points to an `IsmcNn3Output` the caller may write.
  */
-enum IsmcNnStatus ismc_nn3_step(struct IsmcNn3 *controller,
-                                float x_d,
-                                float v_d,
-                                float a_d,
-                                float x,
-                                float v,
-                                struct IsmcNn3Output *out);
+IsmcNnStatus ismc_nn3_step(struct IsmcNn3 *controller,
+                           float x_d,
+                           float v_d,
+                           float a_d,
+                           float x,
+                           float v,
+                           struct IsmcNn3Output *out);
 
 /**
  * Puts the controller back to its state before the first sample (`W(0)`, `km(0)`, no
@@ -720,7 +812,7 @@ enum IsmcNnStatus ismc_nn3_step(struct IsmcNn3 *controller,
  * # Safety
  * `controller` is NULL or points to an `IsmcNn3` the caller owns.
  */
-enum IsmcNnStatus ismc_nn3_reset(struct IsmcNn3 *controller);
+IsmcNnStatus ismc_nn3_reset(struct IsmcNn3 *controller);
 
 /**
  * Copies what the controller remembers (the weights `W` the next step uses, `km`, the error
@@ -730,7 +822,33 @@ enum IsmcNnStatus ismc_nn3_reset(struct IsmcNn3 *controller);
  * `controller` is NULL or points to an `IsmcNn3` the caller owns; `out` is NULL or points to an
  * `IsmcNn3State` the caller may write.
  */
-enum IsmcNnStatus ismc_nn3_state(const struct IsmcNn3 *controller, struct IsmcNn3State *out);
+IsmcNnStatus ismc_nn3_state(const struct IsmcNn3 *controller, struct IsmcNn3State *out);
+
+/**
+ * Writes the controller's learned state (`W`, `km`, the error integral `z`) into `out`:
+ * `ISMC_NN3_SAVED_SIZE` bytes of a versioned, checked format that `ismc_nn3_restore` of this
+ * or a later version of the library reads back (a byte copy of the storage is refused by
+ * another version). Returns `ISMC_NN_STATUS_BUFFER_TOO_SMALL` (nothing written) when `size` is
+ * below `ISMC_NN3_SAVED_SIZE`.
+ *
+ * # Safety
+ * `controller` is NULL or points to an `IsmcNn3` the caller owns; `out` is NULL or points to
+ * `size` writable bytes.
+ */
+IsmcNnStatus ismc_nn3_save(const struct IsmcNn3 *controller, uint8_t *out, size_t size);
+
+/**
+ * Restores learned state that `ismc_nn3_save` wrote (`size` must be `ISMC_NN3_SAVED_SIZE`) into
+ * an initialised controller: its `W`, `km` and error integral, its settings kept. Bytes that are
+ * not such state (another size, node count or format, a failed checksum, a value that is not
+ * finite, a negative `km`) give `ISMC_NN_STATUS_BAD_SAVED_STATE` and leave the controller as it
+ * was.
+ *
+ * # Safety
+ * `controller` is NULL or points to an `IsmcNn3` the caller owns; `bytes` is NULL or points to
+ * `size` readable bytes.
+ */
+IsmcNnStatus ismc_nn3_restore(struct IsmcNn3 *controller, const uint8_t *bytes, size_t size);
 
 /**
  * Fills `settings` with the paper's controller (IV-B) with 5 nodes: as
@@ -739,7 +857,7 @@ enum IsmcNnStatus ismc_nn3_state(const struct IsmcNn3 *controller, struct IsmcNn
  * # Safety
  * `settings` is NULL or points to an `IsmcNn5Settings` the caller may write.
  */
-enum IsmcNnStatus ismc_nn5_default_settings(struct IsmcNn5Settings *settings);
+IsmcNnStatus ismc_nn5_default_settings(struct IsmcNn5Settings *settings);
 
 /**
  * Builds a 5-node controller from `settings` in `controller`: as `ismc_nn3_init`.
@@ -748,10 +866,10 @@ enum IsmcNnStatus ismc_nn5_default_settings(struct IsmcNn5Settings *settings);
  * `controller` is NULL or points to an `IsmcNn5` the caller owns; `settings` is NULL or points
  * to an `IsmcNn5Settings`; `message` is NULL or points to `message_size` writable bytes.
  */
-enum IsmcNnStatus ismc_nn5_init(struct IsmcNn5 *controller,
-                                const struct IsmcNn5Settings *settings,
-                                char *message,
-                                size_t message_size);
+IsmcNnStatus ismc_nn5_init(struct IsmcNn5 *controller,
+                           const struct IsmcNn5Settings *settings,
+                           char *message,
+                           size_t message_size);
 
 /**
  * One sample of a 5-node controller: as `ismc_nn3_step`.
@@ -760,13 +878,13 @@ enum IsmcNnStatus ismc_nn5_init(struct IsmcNn5 *controller,
  * `controller` is NULL or points to an `IsmcNn5` the caller owns, not used by another call
  * during this one; `out` is NULL or points to an `IsmcNn5Output` the caller may write.
  */
-enum IsmcNnStatus ismc_nn5_step(struct IsmcNn5 *controller,
-                                float x_d,
-                                float v_d,
-                                float a_d,
-                                float x,
-                                float v,
-                                struct IsmcNn5Output *out);
+IsmcNnStatus ismc_nn5_step(struct IsmcNn5 *controller,
+                           float x_d,
+                           float v_d,
+                           float a_d,
+                           float x,
+                           float v,
+                           struct IsmcNn5Output *out);
 
 /**
  * Puts a 5-node controller back to its state before the first sample: as `ismc_nn3_reset`.
@@ -774,7 +892,7 @@ enum IsmcNnStatus ismc_nn5_step(struct IsmcNn5 *controller,
  * # Safety
  * `controller` is NULL or points to an `IsmcNn5` the caller owns.
  */
-enum IsmcNnStatus ismc_nn5_reset(struct IsmcNn5 *controller);
+IsmcNnStatus ismc_nn5_reset(struct IsmcNn5 *controller);
 
 /**
  * Copies what a 5-node controller remembers into `out`: as `ismc_nn3_state`.
@@ -783,14 +901,40 @@ enum IsmcNnStatus ismc_nn5_reset(struct IsmcNn5 *controller);
  * `controller` is NULL or points to an `IsmcNn5` the caller owns; `out` is NULL or points to an
  * `IsmcNn5State` the caller may write.
  */
-enum IsmcNnStatus ismc_nn5_state(const struct IsmcNn5 *controller, struct IsmcNn5State *out);
+IsmcNnStatus ismc_nn5_state(const struct IsmcNn5 *controller, struct IsmcNn5State *out);
+
+/**
+ * Writes a 5-node controller's learned state into `out` (`ISMC_NN5_SAVED_SIZE` bytes): as
+ * `ismc_nn3_save`.
+ *
+ * # Safety
+ * `controller` is NULL or points to an `IsmcNn5` the caller owns; `out` is NULL or points to
+ * `size` writable bytes.
+ */
+IsmcNnStatus ismc_nn5_save(const struct IsmcNn5 *controller, uint8_t *out, size_t size);
+
+/**
+ * Restores a 5-node controller's learned state from `ismc_nn5_save`'s bytes: as
+ * `ismc_nn3_restore`.
+ *
+ * # Safety
+ * `controller` is NULL or points to an `IsmcNn5` the caller owns; `bytes` is NULL or points to
+ * `size` readable bytes.
+ */
+IsmcNnStatus ismc_nn5_restore(struct IsmcNn5 *controller, const uint8_t *bytes, size_t size);
 
 /**
  * What a status code means, as a static NUL-terminated string ("unknown status" for a value
- * that is none of `IsmcNnStatus`). Unsigned, as C compilers make an enum without negative
- * values: an `IsmcNnStatus` passes without a signedness conversion (clang's `-Wconversion`).
+ * that is none of the `ISMC_NN_STATUS_*`).
  */
-const char *ismc_nn_status_text(uint32_t status);
+const char *ismc_nn_status_text(IsmcNnStatus status);
+
+/**
+ * The C ABI version of the library linked, `ISMC_NN_ABI_VERSION` of its header: compare it with
+ * the header's at start-up (a library and header of different versions disagree on the
+ * structs' layout).
+ */
+uint32_t ismc_nn_abi_version(void);
 
 #ifdef __cplusplus
 }  /* extern "C" */

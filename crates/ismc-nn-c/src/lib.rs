@@ -36,13 +36,23 @@
 //!   of [`ismc_nn::IsmcNnConfig`] in the same units; `ismc_nn3_default_settings` fills in the
 //!   paper's. `ismc_nn3_init` validates them with the crate's own validation
 //!   ([`ismc_nn::IsmcNnConfig::build`]) and, on a bad value, returns
-//!   [`IsmcNnStatus::BadSettings`] with a message naming the parameter.
+//!   `ISMC_NN_STATUS_BAD_SETTINGS` with a message naming the parameter.
 //! - **The controller** ([`IsmcNn3`], [`IsmcNn5`]) is opaque storage of [`ISMC_NN3_SIZE`]
 //!   (resp. [`ISMC_NN5_SIZE`]) bytes, aligned to [`ISMC_NN3_ALIGN`]: C declares it (a `static`
 //!   usually), init builds the controller in it; nothing is allocated.
 //! - **A step** (`ismc_nn3_step`) takes the reference and the measurement as numbers and fills
 //!   an output struct with `u` and its parts (eq. (22)), `sigma1`, `theta`, `km`, `W`, `F_NN`
 //!   and the flags.
+//! - **Learned state** (`W`, `km`, `z`) is saved with `ismc_nn3_save` into
+//!   [`ISMC_NN3_SAVED_SIZE`] bytes of a versioned, checked format, and restored into an
+//!   initialised controller with `ismc_nn3_restore`, across versions of the library. A byte copy
+//!   of the storage is a second controller for the same library only: its second marker word
+//!   holds a hash of the ABI version ([`ISMC_NN_ABI_VERSION`]) and the layout, and a storage
+//!   written by another version is refused (`ISMC_NN_STATUS_OTHER_VERSION`).
+//! - **Sizes**: every struct's size is a constant of the header (`ISMC_NN3_SETTINGS_SIZE`, ...),
+//!   for C to check at compile time against the compiler's own layout:
+//!   `_Static_assert(sizeof(IsmcNn3Settings) == ISMC_NN3_SETTINGS_SIZE, "ismc_nn.h");` (C11;
+//!   `static_assert` in C++). The statuses are `int32_t` (`IsmcNnStatus`), not a C enum.
 //!
 //! No panic crosses the boundary: every entry point checks its pointers (null, misaligned) and
 //! returns an [`IsmcNnStatus`]; the step is the crate's, which never panics and never returns a
@@ -56,6 +66,7 @@
 
 mod ffi;
 mod message;
+mod saved;
 mod types;
 
 pub use ffi::*;

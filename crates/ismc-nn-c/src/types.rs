@@ -8,45 +8,119 @@ use ismc_nn::{
 use crate::message::MessageBuf;
 
 /// What an entry point returns: every function of this library but `ismc_nn_status_text` (a
-/// string) returns one; none panics.
-#[repr(C)]
+/// string) and `ismc_nn_abi_version` returns one of the `ISMC_NN_STATUS_*` values; none panics.
+/// A 32-bit integer, not a C enum, whose size would be the compiler's choice.
+pub type IsmcNnStatus = i32;
+
+/// Done.
+pub const ISMC_NN_STATUS_OK: IsmcNnStatus = 0;
+/// A pointer argument is NULL (the only one that may be NULL is `init`'s `message`).
+pub const ISMC_NN_STATUS_NULL_POINTER: IsmcNnStatus = 1;
+/// A pointer argument is not aligned for its type (the controller storage: to
+/// `ISMC_NN3_ALIGN` / `ISMC_NN5_ALIGN` bytes; the structs: to 4 bytes).
+pub const ISMC_NN_STATUS_MISALIGNED: IsmcNnStatus = 2;
+/// The controller storage does not hold a controller: `init` has not succeeded on it (a
+/// zeroed `static` gives this), or it holds one of the other node count.
+pub const ISMC_NN_STATUS_NOT_INITIALISED: IsmcNnStatus = 3;
+/// The settings cannot make a working controller; `init`'s message names the parameter, its
+/// value and what would be right. The storage is left as it was.
+pub const ISMC_NN_STATUS_BAD_SETTINGS: IsmcNnStatus = 4;
+/// An input of `step` was NaN or infinite: the output holds the safe `u` of the fault action
+/// (apply it), the flag `ISMC_NN_FLAG_FAULT_INPUT` is set, and the controller's state did not
+/// move but for its count of missed samples.
+pub const ISMC_NN_STATUS_NON_FINITE_INPUT: IsmcNnStatus = 5;
+/// A value computed in `step` was not finite (e.g. with absurd gains): as
+/// `ISMC_NN_STATUS_NON_FINITE_INPUT`, with the flag `ISMC_NN_FLAG_FAULT_NUMERIC`.
+pub const ISMC_NN_STATUS_NUMERIC_FAULT: IsmcNnStatus = 6;
+/// The controller storage was initialised by another version of this library, whose layout
+/// may differ (a byte copy saved by one version and restored by another): it is not used. Init
+/// it again; carry learned state across versions with `save` and `restore`.
+pub const ISMC_NN_STATUS_OTHER_VERSION: IsmcNnStatus = 7;
+/// `save`'s buffer is smaller than `ISMC_NN3_SAVED_SIZE` / `ISMC_NN5_SAVED_SIZE` bytes: nothing
+/// was written.
+pub const ISMC_NN_STATUS_BUFFER_TOO_SMALL: IsmcNnStatus = 8;
+/// `restore`'s bytes are not learned state that `save` wrote for this node count (wrong size,
+/// marker, format version or node count, a failed checksum, or a value that is not finite or
+/// a negative `km`): the controller was left as it was.
+pub const ISMC_NN_STATUS_BAD_SAVED_STATE: IsmcNnStatus = 9;
+
+/// The version of this library's C ABI: the layout of its structs and storage and the meaning
+/// of its functions. A storage initialised by a library of another version (or another layout)
+/// is refused with `ISMC_NN_STATUS_OTHER_VERSION`; `ismc_nn_abi_version()` returns it, to compare
+/// with the header's at start-up.
+pub const ISMC_NN_ABI_VERSION: u32 = 2;
+
+/// The statuses, as the library works with them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum IsmcNnStatus {
-    /// Done.
-    Ok = 0,
-    /// A pointer argument is NULL (the only one that may be NULL is `init`'s `message`).
-    NullPointer = 1,
-    /// A pointer argument is not aligned for its type (the controller storage: to
-    /// `ISMC_NN3_ALIGN` / `ISMC_NN5_ALIGN` bytes; the structs: to 4 bytes).
-    Misaligned = 2,
-    /// The controller storage does not hold a controller: `init` has not succeeded on it (a
-    /// zeroed `static` gives this), or it holds one of the other node count.
-    NotInitialised = 3,
-    /// The settings cannot make a working controller; `init`'s message names the parameter, its
-    /// value and what would be right. The storage is left as it was.
-    BadSettings = 4,
-    /// An input of `step` was NaN or infinite: the output holds the safe `u` of the fault
-    /// action (apply it), the flag `ISMC_NN_FLAG_FAULT_INPUT` is set, and the controller's state
-    /// did not move but for its count of missed samples.
-    NonFiniteInput = 5,
-    /// A value computed in `step` was not finite (e.g. with absurd gains): as
-    /// `ISMC_NN_STATUS_NON_FINITE_INPUT`, with the flag `ISMC_NN_FLAG_FAULT_NUMERIC`.
-    NumericFault = 6,
+pub(crate) enum Status {
+    Ok,
+    NullPointer,
+    Misaligned,
+    NotInitialised,
+    BadSettings,
+    NonFiniteInput,
+    NumericFault,
+    OtherVersion,
+    BufferTooSmall,
+    BadSavedState,
 }
 
-impl IsmcNnStatus {
+impl Status {
+    /// Its `ISMC_NN_STATUS_*` value.
+    pub(crate) fn code(self) -> IsmcNnStatus {
+        match self {
+            Status::Ok => ISMC_NN_STATUS_OK,
+            Status::NullPointer => ISMC_NN_STATUS_NULL_POINTER,
+            Status::Misaligned => ISMC_NN_STATUS_MISALIGNED,
+            Status::NotInitialised => ISMC_NN_STATUS_NOT_INITIALISED,
+            Status::BadSettings => ISMC_NN_STATUS_BAD_SETTINGS,
+            Status::NonFiniteInput => ISMC_NN_STATUS_NON_FINITE_INPUT,
+            Status::NumericFault => ISMC_NN_STATUS_NUMERIC_FAULT,
+            Status::OtherVersion => ISMC_NN_STATUS_OTHER_VERSION,
+            Status::BufferTooSmall => ISMC_NN_STATUS_BUFFER_TOO_SMALL,
+            Status::BadSavedState => ISMC_NN_STATUS_BAD_SAVED_STATE,
+        }
+    }
+
+    /// The status of a value of `ISMC_NN_STATUS_*`, if it is one.
+    pub(crate) fn from_code(code: IsmcNnStatus) -> Option<Self> {
+        [
+            Status::Ok,
+            Status::NullPointer,
+            Status::Misaligned,
+            Status::NotInitialised,
+            Status::BadSettings,
+            Status::NonFiniteInput,
+            Status::NumericFault,
+            Status::OtherVersion,
+            Status::BufferTooSmall,
+            Status::BadSavedState,
+        ]
+        .into_iter()
+        .find(|s| s.code() == code)
+    }
+
     /// What the status means, as a NUL-terminated static string.
     pub(crate) fn text(self) -> &'static str {
         match self {
-            IsmcNnStatus::Ok => "ok\0",
-            IsmcNnStatus::NullPointer => "a pointer argument is NULL\0",
-            IsmcNnStatus::Misaligned => "a pointer argument is not aligned for its type\0",
-            IsmcNnStatus::NotInitialised => {
+            Status::Ok => "ok\0",
+            Status::NullPointer => "a pointer argument is NULL\0",
+            Status::Misaligned => "a pointer argument is not aligned for its type\0",
+            Status::NotInitialised => {
                 "the controller storage holds no controller: call init first\0"
             }
-            IsmcNnStatus::BadSettings => "the settings cannot make a working controller\0",
-            IsmcNnStatus::NonFiniteInput => "an input was NaN or infinite: u is the safe output\0",
-            IsmcNnStatus::NumericFault => "a computed value was not finite: u is the safe output\0",
+            Status::BadSettings => "the settings cannot make a working controller\0",
+            Status::NonFiniteInput => "an input was NaN or infinite: u is the safe output\0",
+            Status::NumericFault => "a computed value was not finite: u is the safe output\0",
+            Status::OtherVersion => {
+                "the controller storage was initialised by another version of the library: init it again\0"
+            }
+            Status::BufferTooSmall => {
+                "the buffer is too small for the saved state: nothing was written\0"
+            }
+            Status::BadSavedState => {
+                "the bytes are not learned state saved for this node count: nothing was restored\0"
+            }
         }
     }
 }
@@ -83,18 +157,27 @@ pub const ISMC_NN_FAULT_ZERO: u32 = 0;
 /// Value of the settings' `fault`: on a fault, hold the last good `u`.
 pub const ISMC_NN_FAULT_HOLD: u32 = 1;
 
+/// The most bytes of `init`'s `message` the library writes to (however large `message_size`).
+pub const ISMC_NN_MAX_MESSAGE_BYTES: usize = 1024;
+pub(crate) const MAX_MESSAGE_BYTES: usize = ISMC_NN_MAX_MESSAGE_BYTES;
+
+/// Bytes of the learned state of a 3-node controller as `ismc_nn3_save` writes it.
+pub const ISMC_NN3_SAVED_SIZE: usize = 32;
+/// Bytes of the learned state of a 5-node controller as `ismc_nn5_save` writes it.
+pub const ISMC_NN5_SAVED_SIZE: usize = 40;
+
 /// Bytes of the storage of a 3-node controller, `IsmcNn3`.
-pub const ISMC_NN3_SIZE: usize = 324;
+pub const ISMC_NN3_SIZE: usize = 328;
 /// Alignment (bytes) of the storage of a 3-node controller.
 pub const ISMC_NN3_ALIGN: usize = 4;
 /// Bytes of the storage of a 5-node controller, `IsmcNn5`.
-pub const ISMC_NN5_SIZE: usize = 372;
+pub const ISMC_NN5_SIZE: usize = 376;
 /// Alignment (bytes) of the storage of a 5-node controller.
 pub const ISMC_NN5_ALIGN: usize = 4;
 /// `ISMC_NN3_SIZE / 4`: the 32-bit words of `IsmcNn3`.
-pub const ISMC_NN3_WORDS: usize = 81;
+pub const ISMC_NN3_WORDS: usize = 82;
 /// `ISMC_NN5_SIZE / 4`: the 32-bit words of `IsmcNn5`.
-pub const ISMC_NN5_WORDS: usize = 93;
+pub const ISMC_NN5_WORDS: usize = 94;
 
 /// The storage of a 3-node controller: opaque, `ISMC_NN3_SIZE` bytes aligned to
 /// `ISMC_NN3_ALIGN`. Declare one (a `static` is zeroed, which reads as not initialised; an
@@ -103,8 +186,10 @@ pub const ISMC_NN5_WORDS: usize = 93;
 /// nothing else may write to it. One controller per
 /// storage, stepped from one context at a time. A byte copy of an initialised storage
 /// (`memcpy`, or `=` between two `IsmcNn3`) is a second controller in the same state,
-/// independent of the first: to save the learned state and restore it, for example. `init`
-/// again replaces the controller; `reset` restarts it with the same settings.
+/// independent of the first, for this same library only: a storage written by another version
+/// is refused (`ISMC_NN_STATUS_OTHER_VERSION`); to keep learned state across versions, use
+/// `ismc_nn3_save` and `ismc_nn3_restore`. `init` again replaces the controller; `reset`
+/// restarts it with the same settings.
 #[repr(C)]
 pub struct IsmcNn3 {
     /// Opaque: only the library reads or writes it.
@@ -119,11 +204,14 @@ pub struct IsmcNn5 {
     pub opaque: [u32; ISMC_NN5_WORDS],
 }
 
-/// What the storage holds after a successful init: a marker, the built controller, its state.
+/// What the storage holds after a successful init: a marker, the layout it was written with,
+/// the built controller, its state.
 #[repr(C)]
 pub(crate) struct Inner<const N: usize> {
     /// `magic` of `N` once init has succeeded.
     pub(crate) magic: u32,
+    /// [`layout`] of `N` of the library that wrote it.
+    pub(crate) layout: u32,
     pub(crate) controller: IsmcNn<f32, N>,
     pub(crate) state: IsmcNnState<f32, N>,
 }
@@ -133,9 +221,65 @@ pub(crate) const fn magic(n: usize) -> u32 {
     0x4953_4d00 | (n as u32 & 0xff)
 }
 
+/// FNV-1a over `bytes`, 32 bits, continuing from `hash`.
+pub(crate) const fn fnv1a32(mut hash: u32, bytes: &[u8]) -> u32 {
+    let mut i = 0;
+    while i < bytes.len() {
+        hash = (hash ^ bytes[i] as u32).wrapping_mul(0x0100_0193);
+        i += 1;
+    }
+    hash
+}
+
+/// The second word of an initialised storage of `N` nodes: a hash of the ABI version, the
+/// library's version and the sizes and alignments of what the storage holds, so that a storage
+/// written by another version (whose layout may differ) is refused, not used.
+pub(crate) const fn layout(n: usize) -> u32 {
+    let mut h = fnv1a32(0x811c_9dc5, &ISMC_NN_ABI_VERSION.to_le_bytes());
+    h = fnv1a32(h, env!("CARGO_PKG_VERSION").as_bytes());
+    let sizes = [
+        n,
+        core::mem::size_of::<IsmcNn<f32, 3>>(),
+        core::mem::size_of::<IsmcNnState<f32, 3>>(),
+        core::mem::size_of::<IsmcNn<f32, 5>>(),
+        core::mem::size_of::<IsmcNnState<f32, 5>>(),
+        core::mem::align_of::<IsmcNn<f32, 3>>(),
+    ];
+    let mut i = 0;
+    while i < sizes.len() {
+        h = fnv1a32(h, &(sizes[i] as u64).to_le_bytes());
+        i += 1;
+    }
+    h
+}
+
+/// Bytes of `IsmcNn3Settings`: 31 four-byte fields and the four one-byte switches, no padding.
+/// C checks its compiler agrees: `_Static_assert(sizeof(IsmcNn3Settings) ==
+/// ISMC_NN3_SETTINGS_SIZE, "ismc_nn.h")`; likewise for each struct below.
+pub const ISMC_NN3_SETTINGS_SIZE: usize = 128;
+/// Bytes of `IsmcNn5Settings`: 37 four-byte fields and the four switches.
+pub const ISMC_NN5_SETTINGS_SIZE: usize = 152;
+/// Bytes of `IsmcNn3Output`.
+pub const ISMC_NN3_OUTPUT_SIZE: usize = 72;
+/// Bytes of `IsmcNn5Output`.
+pub const ISMC_NN5_OUTPUT_SIZE: usize = 80;
+/// Bytes of `IsmcNn3State`: 8 four-byte fields, `started` and 3 bytes of padding at the end.
+pub const ISMC_NN3_STATE_SIZE: usize = 36;
+/// Bytes of `IsmcNn5State`.
+pub const ISMC_NN5_STATE_SIZE: usize = 44;
+
 // The storage holds the controller exactly, on every target this is built for: the header's
 // constants are checked at compile time.
 const _: () = {
+    assert!(core::mem::size_of::<IsmcNn3Settings>() == ISMC_NN3_SETTINGS_SIZE);
+    assert!(core::mem::size_of::<IsmcNn5Settings>() == ISMC_NN5_SETTINGS_SIZE);
+    assert!(core::mem::size_of::<IsmcNn3Output>() == ISMC_NN3_OUTPUT_SIZE);
+    assert!(core::mem::size_of::<IsmcNn5Output>() == ISMC_NN5_OUTPUT_SIZE);
+    assert!(core::mem::size_of::<IsmcNn3State>() == ISMC_NN3_STATE_SIZE);
+    assert!(core::mem::size_of::<IsmcNn5State>() == ISMC_NN5_STATE_SIZE);
+    assert!(layout(3) != 0 && layout(5) != 0 && layout(3) != layout(5));
+    assert!(crate::saved::saved_size(3) == ISMC_NN3_SAVED_SIZE);
+    assert!(crate::saved::saved_size(5) == ISMC_NN5_SAVED_SIZE);
     assert!(core::mem::size_of::<Inner<3>>() == ISMC_NN3_SIZE);
     assert!(core::mem::align_of::<Inner<3>>() == ISMC_NN3_ALIGN);
     assert!(core::mem::size_of::<IsmcNn3>() == ISMC_NN3_SIZE);
@@ -182,26 +326,18 @@ pub struct IsmcNn3Settings {
     pub w0: [f32; 3],
     /// Initial robust gain `km(0)` (mm/s^2), >= 0. Default 0.
     pub km0: f32,
-    /// 1: `km` is projected onto `[0, km_max]`; 0: unbounded (eq. (21)). Default 0.
-    pub has_km_max: u8,
     /// Upper bound of `km` (mm/s^2), > 0, when `has_km_max` is 1.
     pub km_max: f32,
     /// Leakage of `km` (1/s), >= 0, `ts * km_leak <= 1`. Default 0.
     pub km_leak: f32,
-    /// 1: the robust term uses `sat(theta / boundary_layer)`; 0: `sign(theta)`. Default 0.
-    pub has_boundary_layer: u8,
     /// Boundary layer width `phi` (mm/s), > 0, when `has_boundary_layer` is 1.
     pub boundary_layer: f32,
     /// Adaptation dead zone on `|theta|` (mm/s), >= 0. Default 0.
     pub dead_zone: f32,
     /// No adaptation while `|x_d'|` is below this (mm/s), >= 0. Default 0.
     pub rest_velocity: f32,
-    /// 1: `u` is limited below by `u_min`; 0: no lower limit. Default 0.
-    pub has_u_min: u8,
     /// Lower output limit (V), when `has_u_min` is 1.
     pub u_min: f32,
-    /// 1: `u` is limited above by `u_max`; 0: no upper limit. Default 0.
-    pub has_u_max: u8,
     /// Upper output limit (V), > `u_min`, when `has_u_max` is 1.
     pub u_max: f32,
     /// `ISMC_NN_VELOCITY_MEASURED` (default) or `ISMC_NN_VELOCITY_ESTIMATED`.
@@ -213,6 +349,15 @@ pub struct IsmcNn3Settings {
     pub friction_velocity: u32,
     /// `ISMC_NN_FAULT_ZERO` (default) or `ISMC_NN_FAULT_HOLD`.
     pub fault: u32,
+    // The four switches together, after the 4-byte fields: no padding anywhere in the struct.
+    /// 1: `km` is projected onto `[0, km_max]`; 0: unbounded (eq. (21)). Default 0.
+    pub has_km_max: u8,
+    /// 1: the robust term uses `sat(theta / boundary_layer)`; 0: `sign(theta)`. Default 0.
+    pub has_boundary_layer: u8,
+    /// 1: `u` is limited below by `u_min`; 0: no lower limit. Default 0.
+    pub has_u_min: u8,
+    /// 1: `u` is limited above by `u_max`; 0: no upper limit. Default 0.
+    pub has_u_max: u8,
 }
 
 /// Settings of a 5-node controller: as `IsmcNn3Settings` with 5 entries in `l`, `lambda`,
@@ -251,26 +396,18 @@ pub struct IsmcNn5Settings {
     pub w0: [f32; 5],
     /// Initial robust gain `km(0)` (mm/s^2), >= 0. Default 0.
     pub km0: f32,
-    /// 1: `km` is projected onto `[0, km_max]`; 0: unbounded (eq. (21)). Default 0.
-    pub has_km_max: u8,
     /// Upper bound of `km` (mm/s^2), > 0, when `has_km_max` is 1.
     pub km_max: f32,
     /// Leakage of `km` (1/s), >= 0, `ts * km_leak <= 1`. Default 0.
     pub km_leak: f32,
-    /// 1: the robust term uses `sat(theta / boundary_layer)`; 0: `sign(theta)`. Default 0.
-    pub has_boundary_layer: u8,
     /// Boundary layer width `phi` (mm/s), > 0, when `has_boundary_layer` is 1.
     pub boundary_layer: f32,
     /// Adaptation dead zone on `|theta|` (mm/s), >= 0. Default 0.
     pub dead_zone: f32,
     /// No adaptation while `|x_d'|` is below this (mm/s), >= 0. Default 0.
     pub rest_velocity: f32,
-    /// 1: `u` is limited below by `u_min`; 0: no lower limit. Default 0.
-    pub has_u_min: u8,
     /// Lower output limit (V), when `has_u_min` is 1.
     pub u_min: f32,
-    /// 1: `u` is limited above by `u_max`; 0: no upper limit. Default 0.
-    pub has_u_max: u8,
     /// Upper output limit (V), > `u_min`, when `has_u_max` is 1.
     pub u_max: f32,
     /// `ISMC_NN_VELOCITY_MEASURED` (default) or `ISMC_NN_VELOCITY_ESTIMATED`.
@@ -282,6 +419,15 @@ pub struct IsmcNn5Settings {
     pub friction_velocity: u32,
     /// `ISMC_NN_FAULT_ZERO` (default) or `ISMC_NN_FAULT_HOLD`.
     pub fault: u32,
+    // The four switches together, after the 4-byte fields: no padding anywhere in the struct.
+    /// 1: `km` is projected onto `[0, km_max]`; 0: unbounded (eq. (21)). Default 0.
+    pub has_km_max: u8,
+    /// 1: the robust term uses `sat(theta / boundary_layer)`; 0: `sign(theta)`. Default 0.
+    pub has_boundary_layer: u8,
+    /// 1: `u` is limited below by `u_min`; 0: no lower limit. Default 0.
+    pub has_u_min: u8,
+    /// 1: `u` is limited above by `u_max`; 0: no upper limit. Default 0.
+    pub has_u_max: u8,
 }
 
 /// One step of a 3-node controller: `u` and what it was made of at this sample (the

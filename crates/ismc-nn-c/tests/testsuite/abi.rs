@@ -17,7 +17,7 @@ fn defaults3() -> IsmcNn3Settings {
     let mut s = MaybeUninit::<IsmcNn3Settings>::uninit();
     assert_eq!(
         unsafe { ismc_nn3_default_settings(s.as_mut_ptr()) },
-        IsmcNnStatus::Ok
+        ISMC_NN_STATUS_OK
     );
     unsafe { s.assume_init() }
 }
@@ -26,7 +26,7 @@ fn defaults5() -> IsmcNn5Settings {
     let mut s = MaybeUninit::<IsmcNn5Settings>::uninit();
     assert_eq!(
         unsafe { ismc_nn5_default_settings(s.as_mut_ptr()) },
-        IsmcNnStatus::Ok
+        ISMC_NN_STATUS_OK
     );
     unsafe { s.assume_init() }
 }
@@ -39,8 +39,8 @@ fn init3(c: &mut IsmcNn3, s: &IsmcNn3Settings) -> (IsmcNnStatus, String) {
     (st, text.to_string_lossy().into_owned())
 }
 
-/// The header's sizes are those of the storage types, and the storage holds exactly a marker
-/// word, the built controller and its state (sizes of the ismc-nn types, from their fields).
+/// The header's sizes are those of the storage types, and the storage holds exactly two marker
+/// words, the built controller and its state (sizes of the ismc-nn types, from their fields).
 #[test]
 fn storage_sizes_are_the_headers() {
     assert_eq!(size_of::<IsmcNn3>(), ISMC_NN3_SIZE);
@@ -49,8 +49,9 @@ fn storage_sizes_are_the_headers() {
     assert_eq!(align_of::<IsmcNn5>(), ISMC_NN5_ALIGN);
     assert_eq!(ISMC_NN3_WORDS * 4, ISMC_NN3_SIZE);
     assert_eq!(ISMC_NN5_WORDS * 4, ISMC_NN5_SIZE);
-    let inner3 = 4 + size_of::<IsmcNn<f32, 3>>() + size_of::<IsmcNnState<f32, 3>>();
-    let inner5 = 4 + size_of::<IsmcNn<f32, 5>>() + size_of::<IsmcNnState<f32, 5>>();
+    // two marker words: the node count, and the layout
+    let inner3 = 8 + size_of::<IsmcNn<f32, 3>>() + size_of::<IsmcNnState<f32, 3>>();
+    let inner5 = 8 + size_of::<IsmcNn<f32, 5>>() + size_of::<IsmcNnState<f32, 5>>();
     assert_eq!((ISMC_NN3_SIZE, ISMC_NN5_SIZE), (inner3, inner5));
     assert_eq!(align_of::<IsmcNn<f32, 3>>(), ISMC_NN3_ALIGN);
 }
@@ -90,7 +91,7 @@ fn the_abi_steps_as_the_rust_controller() {
     s.has_km_max = 1;
     s.km_max = 50.0;
     let mut c = zeroed3();
-    assert_eq!(init3(&mut c, &s), (IsmcNnStatus::Ok, "ok".to_string()));
+    assert_eq!(init3(&mut c, &s), (ISMC_NN_STATUS_OK, "ok".to_string()));
     let mut config = IsmcNnConfig::<f32, 3>::paper();
     config.u_min = Some(-3.0);
     config.u_max = Some(3.0);
@@ -109,7 +110,7 @@ fn the_abi_steps_as_the_rust_controller() {
         };
         let mut out = IsmcNn3Output::default();
         let st = unsafe { ismc_nn3_step(&mut *c, r.x, r.v, r.a, x, v, &mut out) };
-        assert_eq!(st, IsmcNnStatus::Ok);
+        assert_eq!(st, ISMC_NN_STATUS_OK);
         let o = rust.step(&mut state, &r, &Measurement::full(x, v));
         let pairs = [
             (out.u, o.u),
@@ -142,12 +143,12 @@ fn the_abi_steps_as_the_rust_controller() {
     }
     assert!(saturated > 0, "the run never reached the limit");
     let mut view = IsmcNn3State::default();
-    assert_eq!(unsafe { ismc_nn3_state(&*c, &mut view) }, IsmcNnStatus::Ok);
+    assert_eq!(unsafe { ismc_nn3_state(&*c, &mut view) }, ISMC_NN_STATUS_OK);
     assert_eq!(view.w, <[f32; 3]>::from(state.w));
     assert_eq!((view.km, view.z, view.started), (state.km, state.z, 1));
     // reset: back to the first sample's state
-    assert_eq!(unsafe { ismc_nn3_reset(&mut *c) }, IsmcNnStatus::Ok);
-    assert_eq!(unsafe { ismc_nn3_state(&*c, &mut view) }, IsmcNnStatus::Ok);
+    assert_eq!(unsafe { ismc_nn3_reset(&mut *c) }, ISMC_NN_STATUS_OK);
+    assert_eq!(unsafe { ismc_nn3_state(&*c, &mut view) }, ISMC_NN_STATUS_OK);
     assert_eq!(view, IsmcNn3State::default());
 }
 
@@ -158,7 +159,7 @@ fn five_nodes_step_as_the_rust_controller() {
         opaque: [0; ISMC_NN5_WORDS],
     });
     let st = unsafe { ismc_nn5_init(&mut *c, &s, std::ptr::null_mut(), 0) };
-    assert_eq!(st, IsmcNnStatus::Ok);
+    assert_eq!(st, ISMC_NN_STATUS_OK);
     let rust = IsmcNnConfig::<f32, 5>::new(
         ismc_nn::SurfaceGains::paper(),
         ismc_nn::NominalModel::paper(),
@@ -178,7 +179,7 @@ fn five_nodes_step_as_the_rust_controller() {
         let mut out = IsmcNn5Output::default();
         assert_eq!(
             unsafe { ismc_nn5_step(&mut *c, r.x, r.v, r.a, x, v, &mut out) },
-            IsmcNnStatus::Ok
+            ISMC_NN_STATUS_OK
         );
         let o = rust.step(&mut state, &r, &Measurement::full(x, v));
         assert_eq!(out.u.to_bits(), o.u.to_bits());
@@ -196,47 +197,50 @@ fn null_and_misaligned_pointers_are_refused() {
     unsafe {
         assert_eq!(
             ismc_nn3_default_settings(null_mut()),
-            IsmcNnStatus::NullPointer
+            ISMC_NN_STATUS_NULL_POINTER
         );
         assert_eq!(
             ismc_nn5_default_settings(null_mut()),
-            IsmcNnStatus::NullPointer
+            ISMC_NN_STATUS_NULL_POINTER
         );
         assert_eq!(
             ismc_nn3_init(null_mut(), &s, null_mut(), 0),
-            IsmcNnStatus::NullPointer
+            ISMC_NN_STATUS_NULL_POINTER
         );
         assert_eq!(
             ismc_nn3_init(&mut *c, null(), null_mut(), 0),
-            IsmcNnStatus::NullPointer
+            ISMC_NN_STATUS_NULL_POINTER
         );
         assert_eq!(
             ismc_nn3_step(null_mut(), 0.0, 0.0, 0.0, 0.0, 0.0, &mut out),
-            IsmcNnStatus::NullPointer
+            ISMC_NN_STATUS_NULL_POINTER
         );
-        assert_eq!(ismc_nn3_reset(null_mut()), IsmcNnStatus::NullPointer);
-        assert_eq!(ismc_nn3_state(null(), &mut view), IsmcNnStatus::NullPointer);
-        assert_eq!(ismc_nn5_reset(null_mut()), IsmcNnStatus::NullPointer);
+        assert_eq!(ismc_nn3_reset(null_mut()), ISMC_NN_STATUS_NULL_POINTER);
+        assert_eq!(
+            ismc_nn3_state(null(), &mut view),
+            ISMC_NN_STATUS_NULL_POINTER
+        );
+        assert_eq!(ismc_nn5_reset(null_mut()), ISMC_NN_STATUS_NULL_POINTER);
     }
     // a zeroed storage holds no controller
     unsafe {
         assert_eq!(
             ismc_nn3_step(&mut *c, 0.0, 0.0, 0.0, 0.0, 0.0, &mut out),
-            IsmcNnStatus::NotInitialised
+            ISMC_NN_STATUS_NOT_INITIALISED
         );
-        assert_eq!(ismc_nn3_reset(&mut *c), IsmcNnStatus::NotInitialised);
+        assert_eq!(ismc_nn3_reset(&mut *c), ISMC_NN_STATUS_NOT_INITIALISED);
     }
     let (st, _) = init3(&mut c, &s);
-    assert_eq!(st, IsmcNnStatus::Ok);
+    assert_eq!(st, ISMC_NN_STATUS_OK);
     unsafe {
         assert_eq!(
             ismc_nn3_step(&mut *c, 0.0, 0.0, 0.0, 0.0, 0.0, null_mut()),
-            IsmcNnStatus::NullPointer
+            ISMC_NN_STATUS_NULL_POINTER
         );
-        assert_eq!(ismc_nn3_state(&*c, null_mut()), IsmcNnStatus::NullPointer);
+        assert_eq!(ismc_nn3_state(&*c, null_mut()), ISMC_NN_STATUS_NULL_POINTER);
         // a 3-node controller is not a 5-node one
         let as5 = (&mut *c as *mut IsmcNn3).cast::<IsmcNn5>();
-        assert_eq!(ismc_nn5_reset(as5), IsmcNnStatus::NotInitialised);
+        assert_eq!(ismc_nn5_reset(as5), ISMC_NN_STATUS_NOT_INITIALISED);
     }
     // misaligned: one byte into an aligned buffer
     let mut words = vec![0u32; ISMC_NN3_WORDS + 2];
@@ -251,16 +255,16 @@ fn null_and_misaligned_pointers_are_refused() {
     unsafe {
         assert_eq!(
             ismc_nn3_init(odd, &s, null_mut(), 0),
-            IsmcNnStatus::Misaligned
+            ISMC_NN_STATUS_MISALIGNED
         );
         assert_eq!(
             ismc_nn3_step(odd, 0.0, 0.0, 0.0, 0.0, 0.0, &mut out),
-            IsmcNnStatus::Misaligned
+            ISMC_NN_STATUS_MISALIGNED
         );
-        assert_eq!(ismc_nn3_reset(odd), IsmcNnStatus::Misaligned);
+        assert_eq!(ismc_nn3_reset(odd), ISMC_NN_STATUS_MISALIGNED);
         assert_eq!(
             ismc_nn3_step(&mut *c, 0.0, 0.0, 0.0, 0.0, 0.0, odd_out),
-            IsmcNnStatus::Misaligned
+            ISMC_NN_STATUS_MISALIGNED
         );
     }
     assert!(
@@ -272,8 +276,8 @@ fn null_and_misaligned_pointers_are_refused() {
         text.to_str(),
         Ok("a pointer argument is not aligned for its type")
     );
-    // 7 is the first code past the enum; u32::MAX is what C's -1 becomes
-    for code in [7, 99, 1 << 31, u32::MAX] {
+    // 10 is the first code past the statuses
+    for code in [10, 99, i32::MIN, -1] {
         let text = unsafe { CStr::from_ptr(ismc_nn_status_text(code)) };
         assert_eq!(text.to_str(), Ok("unknown status"), "{code}");
     }
@@ -327,7 +331,7 @@ fn bad_settings_name_the_parameter() {
         let mut s = defaults3();
         change(&mut s);
         let (st, message) = init3(&mut c, &s);
-        assert_eq!(st, IsmcNnStatus::BadSettings, "{expected}");
+        assert_eq!(st, ISMC_NN_STATUS_BAD_SETTINGS, "{expected}");
         assert!(
             message.starts_with(expected),
             "{message:?} is not {expected:?}"
@@ -343,7 +347,7 @@ fn bad_settings_name_the_parameter() {
     let mut m = [0x55u8; 6];
     assert_eq!(
         unsafe { ismc_nn3_init(&mut *c, &s, m.as_mut_ptr().cast(), m.len()) },
-        IsmcNnStatus::BadSettings
+        ISMC_NN_STATUS_BAD_SETTINGS
     );
     assert_eq!(&m, b"`k1` \0");
 }
@@ -355,17 +359,17 @@ fn non_finite_inputs_give_the_safe_output_and_a_status() {
     let mut s = defaults3();
     s.fault = ISMC_NN_FAULT_HOLD;
     let mut c = zeroed3();
-    assert_eq!(init3(&mut c, &s).0, IsmcNnStatus::Ok);
+    assert_eq!(init3(&mut c, &s).0, ISMC_NN_STATUS_OK);
     let mut out = IsmcNn3Output::default();
     let mut before = IsmcNn3State::default();
     let mut after = IsmcNn3State::default();
     unsafe {
         assert_eq!(
             ismc_nn3_step(&mut *c, 0.0, 3.0, 0.0, 0.0, 0.0, &mut out),
-            IsmcNnStatus::Ok
+            ISMC_NN_STATUS_OK
         );
         let u_good = out.u;
-        assert_eq!(ismc_nn3_state(&*c, &mut before), IsmcNnStatus::Ok);
+        assert_eq!(ismc_nn3_state(&*c, &mut before), ISMC_NN_STATUS_OK);
         for (i, bad) in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY]
             .into_iter()
             .enumerate()
@@ -376,13 +380,13 @@ fn non_finite_inputs_give_the_safe_output_and_a_status() {
                 let st = ismc_nn3_step(
                     &mut *c, args[0], args[1], args[2], args[3], args[4], &mut out,
                 );
-                assert_eq!(st, IsmcNnStatus::NonFiniteInput, "input {which} = {bad}");
+                assert_eq!(st, ISMC_NN_STATUS_NON_FINITE_INPUT, "input {which} = {bad}");
                 assert_eq!(out.u, u_good, "hold: the last good u");
                 assert_eq!(
                     out.flags & ISMC_NN_FLAG_FAULT_INPUT,
                     ISMC_NN_FLAG_FAULT_INPUT
                 );
-                assert_eq!(ismc_nn3_state(&*c, &mut after), IsmcNnStatus::Ok);
+                assert_eq!(ismc_nn3_state(&*c, &mut after), ISMC_NN_STATUS_OK);
                 assert_eq!(after.missed as usize, 5 * i + which + 1);
                 assert_eq!(
                     (after.w, after.km, after.z),
@@ -452,8 +456,8 @@ fn hostile_numbers_never_panic() {
                 *field(&mut s) = value;
                 let mut c = zeroed3();
                 let (st, message) = init3(&mut c, &s);
-                if st != IsmcNnStatus::Ok {
-                    assert_eq!(st, IsmcNnStatus::BadSettings);
+                if st != ISMC_NN_STATUS_OK {
+                    assert_eq!(st, ISMC_NN_STATUS_BAD_SETTINGS);
                     assert!(message.starts_with('`'), "{message:?}");
                     continue;
                 }
@@ -499,16 +503,16 @@ fn a_copied_storage_is_an_independent_controller_and_reset_restarts_it() {
         let (x_d, v_d, a_d, x, v) = input(k);
         let mut out = IsmcNn3Output::default();
         let st = unsafe { ismc_nn3_step(c, x_d, v_d, a_d, x, v, &mut out) };
-        assert_eq!(st, IsmcNnStatus::Ok, "sample {k}");
+        assert_eq!(st, ISMC_NN_STATUS_OK, "sample {k}");
         out
     };
     let state = |c: &IsmcNn3| {
         let mut view = IsmcNn3State::default();
-        assert_eq!(unsafe { ismc_nn3_state(c, &mut view) }, IsmcNnStatus::Ok);
+        assert_eq!(unsafe { ismc_nn3_state(c, &mut view) }, ISMC_NN_STATUS_OK);
         view
     };
     let mut original = zeroed3();
-    assert_eq!(init3(&mut original, &s).0, IsmcNnStatus::Ok);
+    assert_eq!(init3(&mut original, &s).0, ISMC_NN_STATUS_OK);
     for k in 0..500 {
         step(&mut original, k);
     }
@@ -530,10 +534,10 @@ fn a_copied_storage_is_an_independent_controller_and_reset_restarts_it() {
     assert_ne!(state(&copy), before);
     // reset mid-run: the next samples are those of a fresh controller, the copy untouched
     let copied = state(&copy);
-    assert_eq!(unsafe { ismc_nn3_reset(&mut *original) }, IsmcNnStatus::Ok);
+    assert_eq!(unsafe { ismc_nn3_reset(&mut *original) }, ISMC_NN_STATUS_OK);
     assert_eq!(state(&copy), copied);
     let mut fresh = zeroed3();
-    assert_eq!(init3(&mut fresh, &s).0, IsmcNnStatus::Ok);
+    assert_eq!(init3(&mut fresh, &s).0, ISMC_NN_STATUS_OK);
     for k in 0..300 {
         let (a, b) = (step(&mut original, k), step(&mut fresh, k));
         assert_eq!(
@@ -553,7 +557,7 @@ fn messages_are_cut_to_any_buffer_size() {
     s.lambda[1] = 1e5; // the longest kind of message: the bound of ts * lambda
     let mut c = zeroed3();
     let (status, whole) = init3(&mut c, &s);
-    assert_eq!(status, IsmcNnStatus::BadSettings);
+    assert_eq!(status, ISMC_NN_STATUS_BAD_SETTINGS);
     assert!(
         whole.starts_with("`lambda[1]` = 100000: is too fast"),
         "{whole}"
@@ -562,7 +566,7 @@ fn messages_are_cut_to_any_buffer_size() {
     for size in 0..=whole.len() + 2 {
         let mut m = [0x55u8; 160];
         let st = unsafe { ismc_nn3_init(&mut *c, &s, m.as_mut_ptr().cast(), size) };
-        assert_eq!(st, IsmcNnStatus::BadSettings);
+        assert_eq!(st, ISMC_NN_STATUS_BAD_SETTINGS);
         assert!(
             m[size..].iter().all(|&b| b == 0x55),
             "written past {size} bytes"
@@ -575,5 +579,196 @@ fn messages_are_cut_to_any_buffer_size() {
         assert_eq!(text, &whole[..whole.len().min(size - 1)], "{size} bytes");
     }
     let st = unsafe { ismc_nn3_init(&mut *c, &s, std::ptr::null_mut(), 100) };
-    assert_eq!(st, IsmcNnStatus::BadSettings);
+    assert_eq!(st, ISMC_NN_STATUS_BAD_SETTINGS);
+}
+
+/// Every struct's size is the header's constant, and the settings have no padding: their size
+/// is the sum of their fields' (31 or 37 four-byte fields and four one-byte switches).
+#[test]
+fn struct_sizes_are_the_headers_and_the_settings_have_no_padding() {
+    assert_eq!(size_of::<IsmcNn3Settings>(), ISMC_NN3_SETTINGS_SIZE);
+    assert_eq!(size_of::<IsmcNn5Settings>(), ISMC_NN5_SETTINGS_SIZE);
+    assert_eq!(ISMC_NN3_SETTINGS_SIZE, 31 * 4 + 4);
+    assert_eq!(ISMC_NN5_SETTINGS_SIZE, 37 * 4 + 4);
+    assert_eq!(size_of::<IsmcNn3Output>(), ISMC_NN3_OUTPUT_SIZE);
+    assert_eq!(size_of::<IsmcNn5Output>(), ISMC_NN5_OUTPUT_SIZE);
+    assert_eq!(size_of::<IsmcNn3State>(), ISMC_NN3_STATE_SIZE);
+    assert_eq!(size_of::<IsmcNn5State>(), ISMC_NN5_STATE_SIZE);
+    assert_eq!(size_of::<IsmcNnStatus>(), 4);
+    assert_eq!(ismc_nn_abi_version(), ISMC_NN_ABI_VERSION);
+}
+
+/// A 3-node controller that has learned for 2000 samples of a 1 Hz sine.
+fn learned3() -> Box<IsmcNn3> {
+    let mut c = zeroed3();
+    assert_eq!(init3(&mut c, &defaults3()).0, ISMC_NN_STATUS_OK);
+    let mut out = IsmcNn3Output::default();
+    for k in 0..2000 {
+        let t = k as f32 * 1e-4;
+        let w = std::f32::consts::TAU;
+        // measured 1 um behind the reference, at its speed: the network sees v != 0
+        let (x_d, v_d) = ((w * t).sin(), w * (w * t).cos());
+        let st =
+            unsafe { ismc_nn3_step(&mut *c, x_d, v_d, -w * w * x_d, x_d - 1e-3, v_d, &mut out) };
+        assert_eq!(st, ISMC_NN_STATUS_OK);
+    }
+    c
+}
+
+fn state3(c: &IsmcNn3) -> IsmcNn3State {
+    let mut st = IsmcNn3State::default();
+    assert_eq!(unsafe { ismc_nn3_state(c, &mut st) }, ISMC_NN_STATUS_OK);
+    st
+}
+
+/// Saved learned state restored into a fresh controller: the same `W`, `km`, `z`, and the same
+/// next output as the controller it came from.
+#[test]
+fn saved_state_restores_w_km_and_z() {
+    let c = learned3();
+    let mut blob = [0u8; ISMC_NN3_SAVED_SIZE];
+    assert_eq!(
+        unsafe { ismc_nn3_save(&*c, blob.as_mut_ptr(), blob.len()) },
+        ISMC_NN_STATUS_OK
+    );
+    assert_eq!(&blob[..4], b"INNW");
+    let before = state3(&c);
+    assert!(
+        before.w.iter().any(|w| *w != 0.0) && before.km > 0.0,
+        "{before:?}"
+    );
+    let mut fresh = zeroed3();
+    assert_eq!(init3(&mut fresh, &defaults3()).0, ISMC_NN_STATUS_OK);
+    assert_eq!(
+        unsafe { ismc_nn3_restore(&mut *fresh, blob.as_ptr(), blob.len()) },
+        ISMC_NN_STATUS_OK
+    );
+    let after = state3(&fresh);
+    assert_eq!(
+        (after.w, after.km, after.z),
+        (before.w, before.km, before.z)
+    );
+    // a buffer too small: nothing written
+    let mut small = [0xAAu8; ISMC_NN3_SAVED_SIZE - 1];
+    assert_eq!(
+        unsafe { ismc_nn3_save(&*c, small.as_mut_ptr(), small.len()) },
+        ISMC_NN_STATUS_BUFFER_TOO_SMALL
+    );
+    assert!(small.iter().all(|b| *b == 0xAA));
+    // 5 nodes: their own size and format
+    let mut c5 = Box::new(IsmcNn5 {
+        opaque: [0; ISMC_NN5_WORDS],
+    });
+    assert_eq!(
+        unsafe { ismc_nn5_init(&mut *c5, &defaults5(), std::ptr::null_mut(), 0) },
+        ISMC_NN_STATUS_OK
+    );
+    let mut blob5 = [0u8; ISMC_NN5_SAVED_SIZE];
+    assert_eq!(
+        unsafe { ismc_nn5_save(&*c5, blob5.as_mut_ptr(), blob5.len()) },
+        ISMC_NN_STATUS_OK
+    );
+    assert_eq!(
+        unsafe { ismc_nn5_restore(&mut *c5, blob5.as_ptr(), blob5.len()) },
+        ISMC_NN_STATUS_OK
+    );
+    // a 5-node blob is not 3-node state
+    assert_eq!(
+        unsafe { ismc_nn3_restore(&mut *fresh, blob5.as_ptr(), ISMC_NN3_SAVED_SIZE) },
+        ISMC_NN_STATUS_BAD_SAVED_STATE
+    );
+}
+
+/// Bytes that are not saved state are refused and leave the controller as it was: any one
+/// byte changed (the checksum or the marker fails), another size, a NaN weight with its
+/// checksum right, a negative km.
+#[test]
+fn damaged_saved_state_is_refused() {
+    let c = learned3();
+    let mut blob = [0u8; ISMC_NN3_SAVED_SIZE];
+    assert_eq!(
+        unsafe { ismc_nn3_save(&*c, blob.as_mut_ptr(), blob.len()) },
+        ISMC_NN_STATUS_OK
+    );
+    let mut target = zeroed3();
+    assert_eq!(init3(&mut target, &defaults3()).0, ISMC_NN_STATUS_OK);
+    let untouched = state3(&target);
+    let refused = |bytes: &[u8], target: &mut IsmcNn3| {
+        assert_eq!(
+            unsafe { ismc_nn3_restore(target, bytes.as_ptr(), bytes.len()) },
+            ISMC_NN_STATUS_BAD_SAVED_STATE,
+            "{bytes:?}"
+        );
+    };
+    for i in 0..blob.len() {
+        let mut bad = blob;
+        bad[i] ^= 0x10;
+        refused(&bad, &mut target);
+    }
+    refused(&blob[..blob.len() - 1], &mut target);
+    // values checked after the checksum: re-sum a NaN weight and a negative km
+    let fnv = |bytes: &[u8]| {
+        bytes.iter().fold(0x811c_9dc5u32, |h, b| {
+            (h ^ u32::from(*b)).wrapping_mul(0x0100_0193)
+        })
+    };
+    for (at, value) in [(8, f32::NAN), (8 + 12, -1.0)] {
+        let mut bad = blob;
+        bad[at..at + 4].copy_from_slice(&value.to_le_bytes());
+        let sum = fnv(&bad[..ISMC_NN3_SAVED_SIZE - 4]);
+        bad[ISMC_NN3_SAVED_SIZE - 4..].copy_from_slice(&sum.to_le_bytes());
+        refused(&bad, &mut target);
+    }
+    assert_eq!(state3(&target), untouched);
+    assert_eq!(
+        unsafe { ismc_nn3_restore(&mut *target, std::ptr::null(), ISMC_NN3_SAVED_SIZE) },
+        ISMC_NN_STATUS_NULL_POINTER
+    );
+}
+
+/// A storage whose second marker word is not this library's layout (a byte copy made by
+/// another version, or by the version before the layout word, whose controller began there)
+/// is refused with its own status by every entry point that uses it, and never read further.
+#[test]
+fn a_storage_of_another_version_is_refused() {
+    let mut c = learned3();
+    let mut out = IsmcNn3Output::default();
+    c.opaque[1] ^= 1;
+    let st = unsafe { ismc_nn3_step(&mut *c, 0.0, 0.0, 0.0, 0.0, 0.0, &mut out) };
+    assert_eq!(st, ISMC_NN_STATUS_OTHER_VERSION);
+    let mut view = IsmcNn3State::default();
+    assert_eq!(
+        unsafe { ismc_nn3_state(&*c, &mut view) },
+        ISMC_NN_STATUS_OTHER_VERSION
+    );
+    assert_eq!(
+        unsafe { ismc_nn3_reset(&mut *c) },
+        ISMC_NN_STATUS_OTHER_VERSION
+    );
+    let mut blob = [0u8; ISMC_NN3_SAVED_SIZE];
+    assert_eq!(
+        unsafe { ismc_nn3_save(&*c, blob.as_mut_ptr(), blob.len()) },
+        ISMC_NN_STATUS_OTHER_VERSION
+    );
+    let text = unsafe { CStr::from_ptr(ismc_nn_status_text(ISMC_NN_STATUS_OTHER_VERSION)) };
+    assert!(text.to_string_lossy().contains("another version"));
+    // init again makes it usable
+    assert_eq!(init3(&mut c, &defaults3()).0, ISMC_NN_STATUS_OK);
+    let st = unsafe { ismc_nn3_step(&mut *c, 0.0, 0.0, 0.0, 0.0, 0.0, &mut out) };
+    assert_eq!(st, ISMC_NN_STATUS_OK);
+}
+
+/// `message_size` is taken up to `ISMC_NN_MAX_MESSAGE_BYTES`: SIZE_MAX (no slice of more than
+/// isize::MAX bytes may exist) gives the message, and the bytes past the bound are not touched.
+#[test]
+fn a_huge_message_size_is_bounded() {
+    let mut c = zeroed3();
+    let mut s = defaults3();
+    s.k1 = -1.0;
+    let mut m = vec![0xAAu8; ISMC_NN_MAX_MESSAGE_BYTES + 64];
+    let st = unsafe { ismc_nn3_init(&mut *c, &s, m.as_mut_ptr().cast(), usize::MAX) };
+    assert_eq!(st, ISMC_NN_STATUS_BAD_SETTINGS);
+    let text = CStr::from_bytes_until_nul(&m).expect("NUL-terminated");
+    assert_eq!(text.to_str(), Ok("`k1` = -1: must be > 0"));
+    assert!(m[ISMC_NN_MAX_MESSAGE_BYTES..].iter().all(|b| *b == 0xAA));
 }

@@ -36,23 +36,17 @@ fn iso_c90(header: &str) -> String {
             _ => l.to_string(),
         })
         .collect();
+    // (a C enum's last enumerator would lose its comma here; the header has none: the statuses
+    // are int32_t constants)
     let mut out = String::with_capacity(header.len());
-    let mut enums = 0;
     for (i, line) in lines.iter().enumerate() {
         let closes = lines.get(i + 1).is_some_and(|next| next.starts_with('}'));
         match line.strip_suffix(',') {
-            Some(last) if closes && line.starts_with("  ") => {
-                out.push_str(last);
-                enums += 1;
-            }
+            Some(last) if closes && line.starts_with("  ") => out.push_str(last),
             _ => out.push_str(line),
         }
         out.push('\n');
     }
-    assert!(
-        enums > 0,
-        "no enum's last enumerator found: see iso_c90 in tests/header.rs"
-    );
     out
 }
 
@@ -103,14 +97,23 @@ fn header_carries_the_docs_a_guard_and_extern_c() {
         "#ifndef ISMC_NN_H",
         "#define ISMC_NN_H",
         "extern \"C\" {",
-        "#define ISMC_NN3_SIZE 324",
+        "#define ISMC_NN3_SIZE 328",
         "#define ISMC_NN3_ALIGN 4",
-        "#define ISMC_NN5_SIZE 372",
+        "#define ISMC_NN5_SIZE 376",
         "IsmcNnStatus ismc_nn3_step(",
         "IsmcNnStatus ismc_nn5_init(",
         // a doc comment of a field, carried over from the Rust source
         "`k1` of eq. (8) (dimensionless), > 0. Paper: 10.",
-        "ISMC_NN_STATUS_BAD_SETTINGS = 4",
+        "#define ISMC_NN_STATUS_BAD_SETTINGS 4",
+        // statuses of a fixed size, not a C enum
+        "typedef int32_t IsmcNnStatus;",
+        "#define ISMC_NN_ABI_VERSION 2",
+        "uint32_t ismc_nn_abi_version(void);",
+        "IsmcNnStatus ismc_nn3_save(",
+        "IsmcNnStatus ismc_nn5_restore(",
+        "#define ISMC_NN3_SAVED_SIZE 32",
+        "#define ISMC_NN3_SETTINGS_SIZE 128",
+        "_Static_assert(sizeof(IsmcNn3Settings) == ISMC_NN3_SETTINGS_SIZE",
     ] {
         assert!(h.contains(needle), "the header has no {needle:?}");
     }
@@ -264,4 +267,35 @@ fn header_compiles_as_cpp98() {
 #[test]
 fn header_compiles_as_cpp17() {
     compile("g++", "c++17", "cpp");
+}
+
+/// `make no-panic` (firmware/c-demo) checks every entry point of the header: its list names
+/// each function the header declares.
+#[test]
+fn the_no_panic_check_covers_every_entry_point() {
+    let h = std::fs::read_to_string(header_path()).expect("the header is checked in");
+    let makefile = std::fs::read_to_string(crate_dir().join("../../firmware/c-demo/Makefile"))
+        .expect("firmware/c-demo/Makefile");
+    let listed = makefile
+        .split("ENTRY_POINTS :=")
+        .nth(1)
+        .expect("ENTRY_POINTS in the Makefile")
+        .split("\n\n")
+        .next()
+        .unwrap_or_default()
+        .replace('\\', " ");
+    let listed: Vec<&str> = listed.split_whitespace().collect();
+    // declarations start at the line's start: `IsmcNnStatus ismc_nn3_init(`,
+    // `const char *ismc_nn_status_text(`
+    let declared: Vec<&str> = h
+        .lines()
+        .filter(|l| !l.starts_with([' ', '*', '/', '#']))
+        .filter_map(|l| l.find("ismc_nn").map(|at| &l[at..]))
+        .filter_map(|rest| rest.split_once('(').map(|(name, _)| name))
+        .filter(|name| name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'))
+        .collect();
+    assert_eq!(declared.len(), 16, "{declared:?}");
+    for name in declared {
+        assert!(listed.contains(&name), "{name} is not in ENTRY_POINTS");
+    }
 }
