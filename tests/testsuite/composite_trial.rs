@@ -247,7 +247,7 @@ fn a_staircase_longer_than_the_run_is_warned_about() {
     );
     let err = text(&out.stderr);
     assert!(
-        err.contains("warning: `reference.speeds`") && err.contains("speeds[0] = 1000000000 mm/s"),
+        err.contains("warning: `reference.speeds`") && err.contains("speeds[0] = 1e9 mm/s"),
         "{err}"
     );
     // 1000 speeds of 0.01 i mm/s: the round trips from 0.7 mm/s on end after 10 s, and the

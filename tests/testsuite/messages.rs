@@ -61,3 +61,159 @@ fn control_characters_of_the_name_are_printed_escaped() {
         );
     }
 }
+
+fn paper_in(dir: &std::path::Path) {
+    let paper =
+        std::fs::read_to_string(crate::support::configs().join("paper.toml")).expect("paper");
+    std::fs::write(dir.join("p.toml"), paper).expect("write");
+}
+
+/// Extreme numbers are printed in exponent form (Rust's `{}` writes 1e-300 as 300 digits), and
+/// the `# composite = (unset: ...)` line of `check` keeps its whole text, parentheses and all.
+#[test]
+fn numbers_are_short_and_check_lines_whole() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    paper_in(dir.path());
+    let out = usm(
+        &[
+            "check",
+            "p.toml",
+            "--set",
+            "duration=1e-300",
+            "--set",
+            "plant.b0=-1e300",
+        ],
+        dir.path(),
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
+    assert!(
+        stdout.lines().any(|l| l.starts_with("duration = 1e-300")),
+        "{stdout}"
+    );
+    assert!(stdout.contains("b0 = -1e300"), "{stdout}");
+    assert!(stderr.contains("(duration = 1e-300 s)"), "{stderr}");
+    for line in stdout.lines().chain(stderr.lines()) {
+        assert!(!line.contains("00000000000000000000"), "{line}");
+    }
+    // the value printed reads back as the same number
+    std::fs::write(dir.path().join("back.toml"), &stdout).expect("write");
+    let again = usm(&["check", "back.toml", "--json"], dir.path());
+    assert_eq!(again.status.code(), Some(0), "{}", text(&again.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&again.stdout).expect("json");
+    assert_eq!(json["duration"], 1e-300);
+    let out = usm(&["check", "p.toml"], dir.path());
+    let stdout = text(&out.stdout);
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("# composite = "))
+        .expect("the composite line");
+    assert_eq!(
+        line.matches('(').count(),
+        line.matches(')').count(),
+        "{line}"
+    );
+    assert!(line.ends_with(')'), "{line}");
+}
+
+/// Smaller messages: a distribution with no numbers says none; a seed beyond TOML's integers
+/// says so (not "the text"); an empty shard says it ran nothing; a long first line is quoted
+/// briefly; `merge -o -` writes to stdout, not to a file named `-`.
+#[test]
+fn smaller_messages_say_what_happened() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    paper_in(d);
+    let out = usm(&["sweep", "p.toml", "--vary", "plant.b0=uniform()"], d);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        text(&out.stderr).contains("takes two numbers, found none"),
+        "{}",
+        text(&out.stderr)
+    );
+    let out = usm(
+        &["check", "p.toml", "--set", "seed=18446744073709551616"],
+        d,
+    );
+    assert_eq!(out.status.code(), Some(2));
+    let err = text(&out.stderr);
+    assert!(
+        err.contains("beyond the largest whole number") && !err.contains("the text"),
+        "{err}"
+    );
+    let short = ["--set", "duration=0.01", "--set", "metrics.t_settle=0.005"];
+    let out = usm(
+        &[
+            &["sweep", "p.toml", "--samples", "2", "--shard", "0/4"][..],
+            &short,
+        ]
+        .concat(),
+        d,
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let stdout = text(&out.stdout);
+    assert!(
+        stdout.contains("this part of the sweep is empty"),
+        "{stdout}"
+    );
+    assert!(!stdout.contains("each diverged or failed"), "{stdout}");
+    std::fs::write(
+        d.join("long.csv"),
+        format!("# usm-cli sweep {}\n", "z".repeat(500_000)),
+    )
+    .expect("write");
+    let out = usm(&["merge", "long.csv", "-o", "o.csv"], d);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        out.stderr.len() < 1000,
+        "{} bytes of stderr",
+        out.stderr.len()
+    );
+    assert!(
+        text(&out.stderr).contains("(500016 characters)"),
+        "{}",
+        text(&out.stderr)
+    );
+    for (k, name) in [("0/2", "a.csv"), ("1/2", "b.csv")] {
+        let out = usm(
+            &[
+                &[
+                    "sweep",
+                    "p.toml",
+                    "--samples",
+                    "2",
+                    "--shard",
+                    k,
+                    "--csv",
+                    name,
+                ][..],
+                &short,
+            ]
+            .concat(),
+            d,
+        );
+        assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    }
+    let out = usm(&["merge", "a.csv", "b.csv", "-o", "-"], d);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert!(!d.join("-").exists());
+    assert!(
+        text(&out.stdout).starts_with("# usm-cli sweep "),
+        "{}",
+        text(&out.stdout)
+    );
+    assert!(text(&out.stderr).contains("merged 2 shards to stdout"));
+    let whole = usm(
+        &[
+            &["sweep", "p.toml", "--samples", "2", "--csv", "all.csv"][..],
+            &short,
+        ]
+        .concat(),
+        d,
+    );
+    assert_eq!(whole.status.code(), Some(0));
+    assert_eq!(
+        out.stdout,
+        std::fs::read(d.join("all.csv")).expect("all.csv")
+    );
+}

@@ -305,7 +305,7 @@ pub struct MergeArgs {
     /// order.
     #[arg(required = true, value_name = "FILES")]
     pub files: Vec<PathBuf>,
-    /// The merged CSV file: the bytes `sweep --csv` writes for the whole sweep.
+    /// The merged CSV file: the bytes `sweep --csv` writes for the whole sweep (`-` for stdout).
     #[arg(short, long, value_name = "FILE")]
     pub output: PathBuf,
 }

@@ -543,6 +543,38 @@ pub fn describe(path: &str) -> Result<String, String> {
     Ok(out)
 }
 
+/// The text of `after_open` (what follows a `(`) up to its matching `)`, parentheses inside it
+/// counted: `eq. (20) alone) ...` gives `eq. (20) alone`.
+fn parenthesised(after_open: &str) -> Option<&str> {
+    let mut depth = 0usize;
+    for (i, c) in after_open.char_indices() {
+        match c {
+            '(' => depth += 1,
+            ')' if depth == 0 => return Some(&after_open[..i]),
+            ')' => depth -= 1,
+            _ => {}
+        }
+    }
+    None
+}
+
+/// `line` (`key = value`) with a floating-point value of more than 24 characters written in
+/// Rust's shortest form with an exponent (`1e-300` for the 300-digit decimal the TOML writer
+/// gives): the same number, readable.
+fn short_float(line: &str) -> std::borrow::Cow<'_, str> {
+    if let Some((key, value)) = line.split_once(" = ")
+        && value.len() > 24
+        && value
+            .bytes()
+            .all(|b| b.is_ascii_digit() || b == b'.' || b == b'-')
+        && let Ok(x) = value.parse::<f64>()
+        && x.is_finite()
+    {
+        return std::borrow::Cow::Owned(format!("{key} = {x:?}"));
+    }
+    std::borrow::Cow::Borrowed(line)
+}
+
 /// What an unset optional setting means, from its description's "default none ..." or
 /// "absent = ..." clause: `unset: no derivative filter`; `unset` when it says no more.
 pub fn unset_words(description: &str) -> String {
@@ -555,8 +587,8 @@ pub fn unset_words(description: &str) -> String {
                 .to_owned();
             let rest = rest
                 .strip_prefix('(')
-                .and_then(|r| r.split_once(')'))
-                .map(|(inside, _)| inside.to_owned())
+                .and_then(parenthesised)
+                .map(str::to_owned)
                 .unwrap_or_else(|| meaning(&rest));
             let rest = rest
                 .trim()
@@ -653,7 +685,7 @@ pub fn annotate_toml(text: &str, value: &Value) -> String {
             out.push('\n');
         }
         pending_blank = 0;
-        out.push_str(line);
+        out.push_str(&short_float(line));
         if !trimmed.starts_with('[')
             && let Some((key, _)) = trimmed.split_once('=')
             && let Some((node, here)) = &table

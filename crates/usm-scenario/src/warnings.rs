@@ -17,6 +17,7 @@
 //! - an encoder `resolution` coarser than 1/100 of the reference's amplitude (half the range
 //!   of `x_d` over the run): the motion is read in fewer than 100 counts per amplitude.
 
+use ismc_nn::Number;
 use std::fmt;
 use std::path::Path;
 
@@ -75,9 +76,9 @@ pub fn warnings(scenario: &Scenario, kinds: &[ControllerKind], base_dir: &Path) 
                 "the move to target = {} mm ends at t = {} s, after the run's duration = {} s: \
                  the run never sees it reach its target (make duration longer than {} s, or \
                  the move faster with v_max, a_max, j_max, or start it earlier with t_start)",
-                p.target,
+                Number(p.target),
                 round(plan.t_end()),
-                duration,
+                Number(duration),
                 round(plan.t_end()),
             ),
         ));
@@ -93,9 +94,11 @@ pub fn warnings(scenario: &Scenario, kinds: &[ControllerKind], base_dir: &Path) 
         out.push(Warning::new(
             "metrics.t_settle",
             format!(
-                "t_settle = {t_settle} s is not before the end of the run (duration = {duration} \
-                 s): e_ss, the error band from t_settle on, is scored over {} (set t_settle \
-                 below duration, after the start-up transient)",
+                "t_settle = {} s is not before the end of the run (duration = {} s): e_ss, the \
+                 error band from t_settle on, is scored over {} (set t_settle below duration, \
+                 after the start-up transient)",
+                Number(t_settle),
+                Number(duration),
                 if t_settle == duration {
                     "the last sample alone"
                 } else {
@@ -160,19 +163,20 @@ fn staircase_warning(
     Some(Warning::new(
         "reference.speeds",
         format!(
-            "the staircase's round trips end at t = {} s, after the run's duration = {duration} \
-             s: the run never completes the round trip at {cut} (the round trip at speed v \
+            "the staircase's round trips end at t = {} s, after the run's duration = {} s: the \
+             run never completes the round trip at {cut} (the round trip at speed v \
              takes 2 (2 T_a + cruise + hold), T_a >= v / a_max the time to reach v; make \
              duration at least {} s, or use fewer or lower speeds, a shorter cruise or hold)",
             round(last),
+            Number(duration),
             round(last),
         ),
     ))
 }
 
-/// A number for a message: six significant digits.
-fn round(x: f64) -> f64 {
-    format!("{x:.6e}").parse().unwrap_or(x)
+/// A number for a message: six significant digits, in exponent form outside 1e-4 to 1e7.
+fn round(x: f64) -> Number {
+    Number(format!("{x:.6e}").parse().unwrap_or(x))
 }
 
 /// A controller's limits against the actuator's (when the controller sets neither, it takes the

@@ -187,6 +187,15 @@ impl std::str::FromStr for Override {
                 key.trim()
             ));
         }
+        // Nor is a whole number too large for TOML's 64-bit signed integers (a seed of 2^64 - 1).
+        let digits = raw.strip_prefix(['+', '-']).unwrap_or(raw).replace('_', "");
+        if parsed.is_none() && !digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit()) {
+            return Err(format!(
+                "`{}`: {raw} is beyond the largest whole number a scenario can hold, \
+                 9223372036854775807 (2^63 - 1, TOML's integers)",
+                key.trim()
+            ));
+        }
         let value = parsed.unwrap_or_else(|| toml::Value::String(raw.to_owned()));
         Ok(Self { path, value })
     }

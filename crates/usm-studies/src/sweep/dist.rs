@@ -140,11 +140,18 @@ impl std::str::FromStr for Dist {
             .split_once('(')
             .and_then(|(name, rest)| Some((name.trim(), rest.trim().strip_suffix(')')?)))
             .ok_or_else(|| format!("`{text}` is not a distribution; {EXPECTED}"))?;
-        let args: Vec<&str> = args.split(',').collect();
+        let args: Vec<&str> = if args.is_empty() {
+            Vec::new()
+        } else {
+            args.split(',').collect()
+        };
         let [first, second] = args[..] else {
             return Err(format!(
                 "`{text}`: {name}() takes two numbers, found {}; {EXPECTED}",
-                args.len()
+                match args.len() {
+                    0 => "none".to_owned(),
+                    n => n.to_string(),
+                }
             ));
         };
         let (a, a_rel) = number(first).map_err(|e| format!("`{text}`: {e}"))?;

@@ -237,10 +237,20 @@ fn check_row(row: &str, sample: u64, keys: usize) -> Result<(), String> {
 
 /// A cell as a message quotes it: at most 40 characters.
 fn clip(text: &str) -> String {
-    if text.chars().count() <= 40 {
+    quote(text, 40)
+}
+
+/// `text` as a message quotes it: its first `most` characters, and its length when it is
+/// longer.
+fn quote(text: &str, most: usize) -> String {
+    let n = text.chars().count();
+    if n <= most {
         text.to_owned()
     } else {
-        format!("{}...", text.chars().take(40).collect::<String>())
+        format!(
+            "{}... ({n} characters)",
+            text.chars().take(most).collect::<String>()
+        )
     }
 }
 
@@ -249,7 +259,10 @@ fn shard_line(name: &str, line: &str) -> Result<(Shard, std::ops::Range<u64>), S
     let wrong = || {
         bad(
             name,
-            format!("`{line}` is not a shard line: expected `# shard K/N samples A..B`"),
+            format!(
+                "`{}` is not a shard line: expected `# shard K/N samples A..B`",
+                quote(line, 80)
+            ),
         )
     };
     let rest = line.strip_prefix("# shard ").ok_or_else(wrong)?;
@@ -296,8 +309,9 @@ fn read<'a>(name: &'a str, text: &'a str) -> Result<Part<'a>, SweepError> {
             bad(
                 name,
                 format!(
-                    "not the CSV file of a sweep: its first line is `{first}`, expected \
-                     `# usm-cli sweep ID samples=N` (as `usm-cli sweep --csv FILE` writes it)"
+                    "not the CSV file of a sweep: its first line is `{}`, expected \
+                     `# usm-cli sweep ID samples=N` (as `usm-cli sweep --csv FILE` writes it)",
+                    quote(first, 80)
                 ),
             )
         })?;
@@ -440,10 +454,12 @@ pub fn merge(files: &[(String, String)]) -> Result<String, SweepError> {
                 });
             return Err(SweepError::Usage(format!(
                 "{} and {} are shards of different sweeps (their scenario, variations, seed, \
-                 sample count, controllers, reference data or tool version differ): `{a}` \
-                 against `{b}`",
+                 sample count, controllers, reference data or tool version differ): `{}` \
+                 against `{}`",
                 first.described(),
-                other.described()
+                other.described(),
+                quote(&a, 120),
+                quote(&b, 120)
             )));
         }
         if other.shard.n != first.shard.n {

@@ -240,7 +240,11 @@ impl Summary {
                 )
             })
             .collect();
-        if self.controllers.iter().all(|c| c.ended == 0) {
+        if samples == 0 {
+            text.push_str(
+                "e_ss: none scored (no sample to run: this part of the sweep is empty)\n",
+            );
+        } else if self.controllers.iter().all(|c| c.ended == 0) {
             text.push_str(
                 "e_ss: none scored (no run ended: each diverged or failed), so no sample has a \
                  winner\n",
