@@ -166,9 +166,47 @@ pub fn summarize(result: &SweepResult) -> Summary {
     }
 }
 
-/// A number for the table, as the metrics tables of `run` and `compare` print it.
-fn cell(x: Option<f64>) -> String {
-    usm_sim::report::number(x)
+/// How one metric's numbers are printed, the same for every controller and column, so that
+/// they compare at a glance: 4 significant digits of the smallest, in fixed point when every
+/// value lies in [1e-3, 1e4), else all in exponent form (`2.300e-3` beside `9.865e-4`, never
+/// `0.0023` beside `9.865e-4`); `-` for none.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Style {
+    /// Fixed point with this many decimals.
+    Fixed(usize),
+    /// `{:.3e}`.
+    Exponent,
+}
+
+impl Style {
+    /// The style for `values` (finite, non-zero ones decide).
+    fn of(values: impl Iterator<Item = f64>) -> Self {
+        let magnitudes: Vec<f64> = values
+            .filter(|x| x.is_finite() && *x != 0.0)
+            .map(f64::abs)
+            .collect();
+        let (Some(lo), Some(hi)) = (
+            magnitudes.iter().copied().reduce(f64::min),
+            magnitudes.iter().copied().reduce(f64::max),
+        ) else {
+            return Style::Fixed(0);
+        };
+        if lo >= 1e-3 && hi < 1e4 {
+            Style::Fixed((3 - lo.log10().floor() as i32).max(0) as usize)
+        } else {
+            Style::Exponent
+        }
+    }
+
+    fn cell(self, x: Option<f64>) -> String {
+        match (x, self) {
+            (None, _) => "-".to_owned(),
+            (Some(0.0), _) => "0".to_owned(),
+            (Some(x), _) if !x.is_finite() => format!("{x}"),
+            (Some(x), Style::Fixed(d)) => format!("{x:.d$}"),
+            (Some(x), Style::Exponent) => format!("{x:.3e}"),
+        }
+    }
 }
 
 impl Summary {
@@ -177,18 +215,32 @@ impl Summary {
     pub fn table(&self, samples: usize) -> String {
         let mut rows: Vec<[String; 5]> =
             vec![["controller", "metric", "p50", "p95", "max"].map(str::to_owned)];
+        type Pick = fn(&ControllerSummary) -> Option<Spread>;
+        let metrics: [(&str, Pick); 3] = [
+            ("e_ss (mm)", |c| c.e_ss),
+            ("e_rms (mm)", |c| c.e_rms),
+            ("u_tv (V/s)", |c| c.u_tv),
+        ];
+        let styles: Vec<Style> = metrics
+            .iter()
+            .map(|(_, pick)| {
+                Style::of(
+                    self.controllers
+                        .iter()
+                        .filter_map(pick)
+                        .flat_map(|s| [s.p50, s.p95, s.max]),
+                )
+            })
+            .collect();
         for c in &self.controllers {
-            for (name, spread) in [
-                ("e_ss (mm)", c.e_ss),
-                ("e_rms (mm)", c.e_rms),
-                ("u_tv (V/s)", c.u_tv),
-            ] {
+            for ((name, pick), style) in metrics.iter().zip(&styles) {
+                let spread = pick(c);
                 rows.push([
                     c.controller.name().to_owned(),
-                    name.to_owned(),
-                    cell(spread.map(|s| s.p50)),
-                    cell(spread.map(|s| s.p95)),
-                    cell(spread.map(|s| s.max)),
+                    (*name).to_owned(),
+                    style.cell(spread.map(|s| s.p50)),
+                    style.cell(spread.map(|s| s.p95)),
+                    style.cell(spread.map(|s| s.max)),
                 ]);
             }
         }
@@ -294,5 +346,29 @@ mod tests {
         assert_eq!(winner(&[Some(1.0), Some(1.0), Some(3.0)]), Winner::Tie);
         assert_eq!(winner(&[None, Some(5.0), Some(3.0)]), Winner::One(2));
         assert_eq!(winner(&[None, None]), Winner::Nobody);
+    }
+}
+
+#[cfg(test)]
+mod style_tests {
+    use super::Style;
+
+    /// One style per metric, by hand: 4 significant digits of the smallest value in fixed
+    /// point inside [1e-3, 1e4), else exponent form for all.
+    #[test]
+    fn a_metric_is_printed_in_one_style() {
+        let fixed = Style::of([0.0017, 0.0018].into_iter());
+        assert_eq!(fixed, Style::Fixed(6));
+        assert_eq!(fixed.cell(Some(0.0017)), "0.001700");
+        assert_eq!(fixed.cell(Some(0.0018)), "0.001800");
+        let mixed = Style::of([0.0023, 9.865e-4].into_iter());
+        assert_eq!(mixed, Style::Exponent);
+        assert_eq!(mixed.cell(Some(0.0023)), "2.300e-3");
+        assert_eq!(mixed.cell(Some(9.865e-4)), "9.865e-4");
+        let volts = Style::of([751.8382, 830.6635].into_iter());
+        assert_eq!(volts.cell(Some(751.8382)), "751.8");
+        assert_eq!(Style::of([1e5, 2.0].into_iter()), Style::Exponent);
+        assert_eq!(volts.cell(None), "-");
+        assert_eq!(volts.cell(Some(0.0)), "0");
     }
 }
