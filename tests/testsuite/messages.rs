@@ -217,3 +217,30 @@ fn smaller_messages_say_what_happened() {
         std::fs::read(d.join("all.csv")).expect("all.csv")
     );
 }
+
+/// A grid of more than 2^64 combinations says so, rather than a size of 2^64 - 1.
+#[test]
+fn a_grid_beyond_2_64_combinations_says_so() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    paper_in(dir.path());
+    let list = format!(
+        "[{}]",
+        (0..2000)
+            .map(|i| i.to_string())
+            .collect::<Vec<_>>()
+            .join(",")
+    );
+    let mut scenario = std::fs::read_to_string(dir.path().join("p.toml")).expect("read");
+    scenario.push_str("\n[sweep]\ngrid = true\n[sweep.vary]\n");
+    for key in [
+        "plant.b0", "plant.a1", "plant.a0", "plant.x0", "plant.v0", "duration",
+    ] {
+        scenario.push_str(&format!("\"{key}\" = \"{list}\"\n"));
+    }
+    std::fs::write(dir.path().join("g.toml"), scenario).expect("write");
+    let out = usm(&["sweep", "g.toml"], dir.path());
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("more than 2^64 combinations"), "{err}");
+    assert!(!err.contains("18446744073709551615"), "{err}");
+}

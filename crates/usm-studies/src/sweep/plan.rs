@@ -278,7 +278,14 @@ impl Plan {
                         v.text.split('(').next().unwrap_or("continuous").trim()
                     )));
                 };
-                product = product.saturating_mul(len as u64);
+                product = product.checked_mul(len as u64).ok_or_else(|| {
+                    SweepError::Usage(format!(
+                        "the grid's lists multiply to more than 2^64 combinations (by `{}`, \
+                         with {len} values): a grid runs every combination, and a sweep at most \
+                         {MAX_SAMPLES} samples; give shorter lists, or draw at random (no grid)",
+                        v.key
+                    ))
+                })?;
             }
             if let Some(n) = asked
                 && n != product
