@@ -244,3 +244,46 @@ fn a_grid_beyond_2_64_combinations_says_so() {
     assert!(err.contains("more than 2^64 combinations"), "{err}");
     assert!(!err.contains("18446744073709551615"), "{err}");
 }
+
+/// `[sweep] controllers` takes a list of names as well as one text of them, and `describe
+/// sweep` prints its default whole (a dotted key, `controller.kind`, did not end it).
+#[test]
+fn sweep_controllers_take_a_list_and_describe_says_the_default_whole() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let pid =
+        std::fs::read_to_string(crate::support::configs().join("paper-pid.toml")).expect("read");
+    let short = ["--set", "duration=0.01", "--set", "metrics.t_settle=0.005"];
+    for (name, value) in [("list", r#"["pid"]"#), ("text", r#""pid""#)] {
+        let file = format!("{name}.toml");
+        std::fs::write(
+            dir.path().join(&file),
+            format!("{pid}\n[sweep]\nsamples = 1\ncontrollers = {value}\n"),
+        )
+        .expect("write");
+        let out = usm(&[&["sweep", &file][..], &short].concat(), dir.path());
+        assert_eq!(out.status.code(), Some(0), "{name}: {}", text(&out.stderr));
+        assert!(
+            text(&out.stdout).contains("1 controller (1 run)"),
+            "{}",
+            text(&out.stdout)
+        );
+    }
+    std::fs::write(
+        dir.path().join("bad.toml"),
+        format!("{pid}\n[sweep]\ncontrollers = 5\n"),
+    )
+    .expect("write");
+    let out = usm(&["sweep", "bad.toml"], dir.path());
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        text(&out.stderr).contains("as a list ([\"ismc-nn\", \"pid\"])"),
+        "{}",
+        text(&out.stderr)
+    );
+    let out = usm(&["describe", "sweep"], dir.path());
+    let stdout = text(&out.stdout);
+    assert!(
+        stdout.contains("`controller.kind` first (as `compare`)  "),
+        "{stdout}"
+    );
+}

@@ -607,9 +607,11 @@ pub fn unset_words(description: &str) -> String {
         let value = text[i + "default".len()..].trim_start_matches([':', ' ']);
         let rest = format!("default {value}");
         let rest = rest.as_str();
-        let end = rest.find(['.', ';']).filter(|e| {
-            // a decimal point is not the clause's end
-            !rest[e + 1..].starts_with(|c: char| c.is_ascii_digit())
+        // the clause ends at a `.` or `;` before a space or the end: a decimal point
+        // (`1e-3.5`) or a dotted key (`controller.kind`) does not end it
+        let end = rest.char_indices().find_map(|(e, c)| {
+            let at_end = rest[e + 1..].chars().next().is_none_or(char::is_whitespace);
+            (matches!(c, '.' | ';') && at_end).then_some(e)
         });
         let clause = &rest[..end.unwrap_or(rest.len())];
         return format!("unset: {}", clause.trim());

@@ -221,10 +221,11 @@ pub struct SweepSection {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub seed: Option<u64>,
     /// The controllers each sample runs under, as one text of names separated by commas
-    /// (`"ismc-nn, ismc, pid"`, as `--controllers` takes them); default: every one the scenario
-    /// has settings for, `controller.kind` first (as `compare`).
+    /// (`"ismc-nn, ismc, pid"`, as `--controllers` takes them) or a list of names
+    /// (`["ismc-nn", "pid"]`); default: every one the scenario has settings for,
+    /// `controller.kind` first (as `compare`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub controllers: Option<String>,
+    pub controllers: Option<ControllerNames>,
     /// Enumerate every combination of the listed values instead of drawing at random; default
     /// false. Every distribution must then be a list.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -235,6 +236,26 @@ pub struct SweepSection {
     /// `[-10%, 0%, 10%]`) are relative: the scenario's value times (1 + x/100). Default none.
     #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
     pub vary: std::collections::BTreeMap<String, String>,
+}
+
+/// `[sweep] controllers`: names separated by commas in one text, or a list of names.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(untagged)]
+pub enum ControllerNames {
+    /// `"ismc-nn, ismc, pid"`.
+    Text(String),
+    /// `["ismc-nn", "pid"]`.
+    List(Vec<String>),
+}
+
+impl ControllerNames {
+    /// The names as one text separated by commas, as `--controllers` takes them.
+    pub fn joined(&self) -> String {
+        match self {
+            Self::Text(text) => text.clone(),
+            Self::List(names) => names.join(","),
+        }
+    }
 }
 
 impl<const N: usize> Scenario<IsmcNnSection<N>> {

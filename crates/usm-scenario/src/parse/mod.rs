@@ -384,15 +384,15 @@ fn prepare_json(
     Ok((text, l, regenerated, positional))
 }
 
-/// The keys whose value is a list of numbers: the per-node vectors of `[controller.ismc-nn]`
-/// and a staircase reference's `speeds`. Every other list in a scenario holds tables (fault
+/// The keys whose value is a list of values: the per-node vectors of `[controller.ismc-nn]`, a
+/// staircase reference's `speeds` and `[sweep] controllers` (names). Every other list in a scenario holds tables (fault
 /// intervals, sine components, disturbance terms).
-const NUMBER_LISTS: [&str; 4] = ["l", "lambda", "w0", "speeds"];
+const NUMBER_LISTS: [&str; 5] = ["l", "lambda", "w0", "speeds", "controllers"];
 
 /// What a list where settings by name are expected is told.
 const LISTED_SETTINGS: &str = "found a list of values where settings go by name: expected a \
     table (such as { a1 = 202.0, a0 = 248.4 }) or a list of tables; only `l`, `lambda`, `w0` \
-    and a staircase's `speeds` take a list of numbers";
+    and a staircase's `speeds` take a list of numbers (and `sweep.controllers` one of names)";
 
 /// The key path of the first list in `table` (at `prefix`) that holds values other than tables
 /// at a key that takes no list of numbers (a table of settings given by position, which the
@@ -579,6 +579,14 @@ fn plain_words(path: Option<String>, message: &str) -> (Option<String>, String) 
         return (
             path,
             format!("found \"{}\", expected {expected}", clipped(name)),
+        );
+    }
+    if message == "data did not match any variant of untagged enum ControllerNames" {
+        return (
+            path,
+            "expected the controllers' names, in one text separated by commas \
+             (\"ismc-nn, pid\") or as a list ([\"ismc-nn\", \"pid\"])"
+                .to_owned(),
         );
     }
     if message == "invalid type: unit variant, expected struct variant"

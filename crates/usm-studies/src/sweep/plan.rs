@@ -315,8 +315,8 @@ impl Plan {
         let controllers = if !flags.controllers.is_empty() {
             flags.controllers.clone()
         } else {
-            match &section.controllers {
-                Some(names) => parse_controllers(names).map_err(|e| {
+            match section.controllers.as_ref().map(|c| c.joined()) {
+                Some(names) => parse_controllers(&names).map_err(|e| {
                     SweepError::Usage(format!("{shown}: `sweep.controllers` = {names:?}: {e}"))
                 })?,
                 None => base.available,
