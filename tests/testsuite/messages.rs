@@ -287,3 +287,50 @@ fn sweep_controllers_take_a_list_and_describe_says_the_default_whole() {
         "{stdout}"
     );
 }
+
+/// `--vary` of a key of a composite table the scenario does not have says that every sample
+/// turns the composite law on, as `--set` of such a key does.
+#[test]
+fn varying_a_composite_key_of_a_scenario_without_one_says_so() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    paper_in(dir.path());
+    let out = usm(
+        &[
+            "sweep",
+            "p.toml",
+            "--samples",
+            "1",
+            "--vary",
+            "controller.ismc-nn.composite.kappa=[2]",
+            "--set",
+            "duration=0.01",
+        ],
+        dir.path(),
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stderr)
+            .contains("has no [controller.ismc-nn.composite] table, so each sample adds one"),
+        "{}",
+        text(&out.stderr)
+    );
+    // a scenario that has the table: no such note
+    let composite =
+        std::fs::read_to_string(crate::support::configs().join("composite.toml")).expect("read");
+    std::fs::write(dir.path().join("c.toml"), composite).expect("write");
+    let out = usm(
+        &[
+            "sweep",
+            "c.toml",
+            "--samples",
+            "1",
+            "--vary",
+            "controller.ismc-nn.composite.kappa=[2]",
+            "--set",
+            "duration=0.01",
+        ],
+        dir.path(),
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert!(!text(&out.stderr).contains("so each sample adds one"));
+}

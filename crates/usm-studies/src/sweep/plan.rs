@@ -369,6 +369,7 @@ impl Plan {
             })
             .unwrap_or_default();
         warnings.extend(model_follows_plant(&base.json, &controllers, &variations));
+        warnings.extend(composite_added(&base.json, &variations));
         Ok(Self {
             reference: base.reference,
             sources,
@@ -593,6 +594,27 @@ fn sources(reference: Option<&Path>) -> Vec<String> {
         ));
     }
     lines
+}
+
+/// A note for each variation of a key of `[controller.ismc-nn.composite]` when the scenario has
+/// no such table: each sample then adds one and turns the composite law on (as `--set` of such
+/// a key says), every other key of it at its recommended value.
+fn composite_added(scenario: &serde_json::Value, variations: &[Variation]) -> Vec<String> {
+    const TABLE: &str = "controller.ismc-nn.composite";
+    if lookup(scenario, TABLE).is_some_and(|v| !v.is_null()) {
+        return Vec::new();
+    }
+    variations
+        .iter()
+        .filter(|v| v.key.starts_with(&format!("{TABLE}.")))
+        .map(|v| {
+            format!(
+                "{}: the scenario has no [{TABLE}] table, so each sample adds one and turns the \
+                 composite law on, every other key of it at its recommended value",
+                v.named()
+            )
+        })
+        .collect()
 }
 
 /// A warning when ISMC-NN or ISMC runs without a `model` (in `[controller.ismc-nn]`, which
