@@ -252,7 +252,17 @@ impl Dist {
     /// A draw from `rng`.
     pub fn draw(&self, rng: &mut SplitMix64) -> Draw {
         match *self {
-            Dist::Uniform { a, b, .. } => Draw::Number(a + (b - a) * rng.unit()),
+            Dist::Uniform { a, b, .. } => {
+                let u = rng.unit();
+                // b - a overflows for bounds near +-f64::MAX (uniform(-1e308, 1e308)): then the
+                // weighted mean, which cannot (the usual form elsewhere, for the same draws)
+                let width = b - a;
+                Draw::Number(if width.is_finite() {
+                    a + width * u
+                } else {
+                    a * (1.0 - u) + b * u
+                })
+            }
             Dist::Normal { mean, std, .. } => Draw::Number(mean + std * rng.normal()),
             Dist::LogUniform { a, b } => {
                 let (la, lb) = (a.ln(), b.ln());
@@ -490,5 +500,23 @@ mod tests {
             let d = dist(text);
             assert_eq!(dist(&d.to_string()), d, "{text} -> {d}");
         }
+    }
+
+    /// Bounds near +-f64::MAX, whose width overflows: every draw finite and within them, and
+    /// about as many below 0 as above (a uniform on the symmetric range).
+    #[test]
+    fn uniform_draws_stay_finite_at_the_largest_bounds() {
+        let xs = numbers(&dist("uniform(-1e308, 1e308)"), 2000);
+        assert!(
+            xs.iter().all(|x| x.is_finite() && x.abs() <= 1e308),
+            "{xs:?}"
+        );
+        let below = xs.iter().filter(|x| **x < 0.0).count();
+        assert!((900..1100).contains(&below), "{below} of 2000 below 0");
+        let edge = numbers(
+            &dist("uniform(-1.7976931348623157e308, 1.7976931348623157e308)"),
+            100,
+        );
+        assert!(edge.iter().all(|x| x.is_finite()));
     }
 }
