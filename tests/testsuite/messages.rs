@@ -334,3 +334,29 @@ fn varying_a_composite_key_of_a_scenario_without_one_says_so() {
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
     assert!(!text(&out.stderr).contains("so each sample adds one"));
 }
+
+/// A setting of the scenario that no variation touches, and that every sample therefore has,
+/// is the scenario's error, not sample 0's.
+#[test]
+fn a_bad_setting_of_the_scenario_itself_is_not_blamed_on_sample_0() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    paper_in(dir.path());
+    let out = usm(
+        &[
+            "sweep",
+            "p.toml",
+            "--samples",
+            "2",
+            "--vary",
+            "plant.a1=uniform(-5%, 5%)",
+            "--set",
+            "controller.ismc-nn.k1=-1",
+        ],
+        dir.path(),
+    );
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("`controller.ismc-nn.k1`: found -1"), "{err}");
+    assert!(err.contains("the scenario's own setting"), "{err}");
+    assert!(!err.contains("in sample 0"), "{err}");
+}

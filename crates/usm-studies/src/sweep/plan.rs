@@ -432,6 +432,18 @@ impl Plan {
         Ok(all)
     }
 
+    /// The first error of the scenario itself, without the variations, under the controllers.
+    fn base_error(&self) -> Option<ScenarioError> {
+        parse::parse(&self.bytes, self.format, &self.set)
+            .and_then(|p| {
+                for &kind in &self.controllers {
+                    RunPlan::new(&p.scenario, &p.source, kind, &self.base_dir)?;
+                }
+                Ok(())
+            })
+            .err()
+    }
+
     /// An error in sample `i` (with `values`), naming the variation whose key it is at.
     fn sample_error(&self, i: u64, values: &[String], err: ScenarioError) -> SweepError {
         let at = err.path.clone().unwrap_or_default();
@@ -443,6 +455,7 @@ impl Plan {
                     || v.key.starts_with(&format!("{at}."))
                     || v.key.starts_with(&format!("{at}[")))
         });
+        let words = err.to_string();
         let message = err.in_file(self.file.clone()).to_string();
         SweepError::Usage(match culprit {
             Some((v, value)) => format!(
@@ -451,6 +464,13 @@ impl Plan {
                 v.key
             ),
             None if values.is_empty() => message,
+            // the scenario's own setting, which every sample has: not the sample's fault
+            None if self.base_error().is_some_and(|e| e.to_string() == words) => {
+                format!(
+                    "{message} (the scenario's own setting, which no variation changes: every \
+                     sample has it)"
+                )
+            }
             None => format!(
                 "{message} (in sample {i}, with {})",
                 self.variations
