@@ -360,3 +360,22 @@ fn a_bad_setting_of_the_scenario_itself_is_not_blamed_on_sample_0() {
     assert!(err.contains("the scenario's own setting"), "{err}");
     assert!(!err.contains("in sample 0"), "{err}");
 }
+
+/// A whole number below its setting's least value is told that value (`sim.substeps` takes 1
+/// and more), not its type's 0, and the schema says the same.
+#[test]
+fn a_whole_number_is_told_its_settings_least_value() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    paper_in(dir.path());
+    let out = usm(&["check", "p.toml", "--set", "sim.substeps=-1"], dir.path());
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("expected a whole number from 1 to 4294967295"),
+        "{err}"
+    );
+    let out = usm(&["schema"], dir.path());
+    let schema: serde_json::Value = serde_json::from_slice(&out.stdout).expect("the schema");
+    let substeps = &schema["definitions"]["SimConfig"]["properties"]["substeps"];
+    assert_eq!(substeps["minimum"], 1, "{substeps}");
+}

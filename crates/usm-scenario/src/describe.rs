@@ -429,6 +429,17 @@ fn default_words(schema: &Value, required: Option<&str>) -> String {
     }
 }
 
+/// The schema's `minimum` of the setting at the key path `path` (`sim.substeps`), if it gives
+/// one: for a message to say the least value the setting takes, not its type's.
+pub fn minimum(path: &str) -> Option<f64> {
+    let schema = scenario_schema();
+    let mut node = Node::new(&schema, &schema);
+    for key in path.split('.') {
+        node = node.field(None, key)?;
+    }
+    node.schema.get("minimum")?.as_f64()
+}
+
 /// The reference of the section, variant or key at `path` (`plant.friction.karnopp`); empty:
 /// the top-level sections. An unknown path is an error that lists what exists at that level.
 pub fn describe(path: &str) -> Result<String, String> {

@@ -68,6 +68,7 @@ pub struct SimConfig {
     pub integrator: IntegratorKind,
     /// RK4 only: substeps per controller sample, `>= 1`; default 10.
     #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
+    #[cfg_attr(feature = "schema", schemars(range(min = 1)))]
     pub substeps: Option<u32>,
     /// Dormand-Prince only: relative tolerance (dimensionless), `> 0`; default 1e-8.
     #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]

@@ -468,7 +468,16 @@ fn deserialize<const N: usize>(
             e.path = Some(full);
             e.message = message;
         }
-        let (path, message) = plain_words(e.path.take(), &e.message);
+        let (path, mut message) = plain_words(e.path.take(), &e.message);
+        // a whole number whose setting takes more than its type's 0 (`sim.substeps` >= 1)
+        if let Some(min) = path.as_deref().and_then(crate::describe::minimum)
+            && min > 0.0
+        {
+            message = message.replace(
+                "a whole number from 0 to",
+                &format!("a whole number from {min} to"),
+            );
+        }
         e.path = path;
         e.message = message;
         // a per-node vector of the wrong length: say where the node count comes from
