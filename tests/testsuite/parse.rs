@@ -344,7 +344,7 @@ fn messages_name_the_key_and_speak_plainly() {
             "a count too large for its type",
             format!("{CORE}[sim]\nsubsteps = 99999999999\n"),
             "99999999999",
-            &["`sim.substeps`: found 99999999999, expected a whole number from 0 to 4294967295"],
+            &["`sim.substeps`: found 99999999999, expected a whole number from 1 to 4294967295"],
         ),
         (
             "an unknown friction model",
