@@ -379,3 +379,35 @@ fn a_whole_number_is_told_its_settings_least_value() {
     let substeps = &schema["definitions"]["SimConfig"]["properties"]["substeps"];
     assert_eq!(substeps["minimum"], 1, "{substeps}");
 }
+
+/// The default `sim.max_speed` is twice the reference's peak speed to three significant
+/// digits: the paper's sine (1 mm at 1 Hz) peaks at 2 pi mm/s, so 4 pi = 12.566... prints
+/// as 12.6; a sine of 15/(2 pi) mm at 1 Hz peaks at 15 mm/s (15.000000000000002 in f64) and
+/// gives 30.0, not 30.000000000000004.
+#[test]
+fn the_default_speed_bound_is_a_short_number() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    paper_in(dir.path());
+    let max_speed = |set: &[&str]| {
+        let mut args = vec!["check", "p.toml"];
+        for s in set {
+            args.extend(["--set", s]);
+        }
+        let out = usm(&args, dir.path());
+        assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+        let stdout = text(&out.stdout);
+        stdout
+            .lines()
+            .find_map(|l| l.strip_prefix("max_speed = "))
+            .map(|v| v.split_whitespace().next().unwrap_or("").to_owned())
+            .expect("a max_speed line")
+    };
+    assert_eq!(max_speed(&[]), "12.6");
+    let amplitude = format!(
+        "reference.amplitude={}",
+        15.0 / (2.0 * std::f64::consts::PI)
+    );
+    assert_eq!(max_speed(&[&amplitude]), "30.0");
+    // a slow reference keeps the floor of 10 mm/s
+    assert_eq!(max_speed(&["reference.amplitude=0.1"]), "10.0");
+}

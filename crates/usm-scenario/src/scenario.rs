@@ -359,7 +359,8 @@ impl Scenario {
             && self.sim.max_speed.is_none()
             && let Some(peak) = self.reference_peak_speed(reference, ts)
         {
-            self.sim.max_speed = Some(usm_plant::integrate::DEFAULT_MAX_SPEED.max(2.0 * peak));
+            let bound = significant3(2.0 * peak);
+            self.sim.max_speed = Some(usm_plant::integrate::DEFAULT_MAX_SPEED.max(bound));
         }
         self.sim = self.sim.resolved(ts);
     }
@@ -422,4 +423,11 @@ impl Scenario {
             .fold(0.0_f64, f64::max);
         peak.is_finite().then_some(peak)
     }
+}
+
+/// `x` rounded to three significant digits (the nearest, as `{:.2e}` prints it): the default
+/// `sim.max_speed` is a margin of twice the peak speed, and 12.6 reads better than
+/// 12.566370614359172 or 30.000000000000004 in `check` and in a trace's scenario.
+fn significant3(x: f64) -> f64 {
+    format!("{x:.2e}").parse().unwrap_or(x)
 }

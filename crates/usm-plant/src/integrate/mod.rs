@@ -81,8 +81,8 @@ pub struct SimConfig {
     #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub h_min: Option<f64>,
     /// RK4 only: the speed (mm/s) up to which the substep is checked against the friction's
-    /// stiffness (docs/design.md §6), `> 0`; default twice the reference's peak speed, at
-    /// least 10.
+    /// stiffness (docs/design.md §6), `> 0`; default twice the reference's peak speed to three
+    /// significant digits, at least 10.
     #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub max_speed: Option<f64>,
 }
