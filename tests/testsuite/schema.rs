@@ -713,3 +713,72 @@ fn the_schema_and_the_readers_agree_on_presets() {
         assert!(!validator.is_valid(&toml_value(&contents)), "{kind}");
     }
 }
+
+/// Every key path of every shipped config, as `check --json` resolves it (list elements
+/// `l[0]` and `terms[1].std` included), is a key path `--set` takes; `describe` takes each of
+/// them too, and refuses what `--set` refuses with `--set`'s words.
+#[test]
+fn describe_takes_the_paths_set_takes() {
+    fn paths(value: &Value, prefix: &str, out: &mut Vec<String>) {
+        match value {
+            Value::Object(map) => {
+                for (k, v) in map {
+                    let here = if prefix.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{prefix}.{k}")
+                    };
+                    out.push(here.clone());
+                    paths(v, &here, out);
+                }
+            }
+            Value::Array(items) => {
+                for (i, v) in items.iter().enumerate() {
+                    let here = format!("{prefix}[{i}]");
+                    out.push(here.clone());
+                    paths(v, &here, out);
+                }
+            }
+            _ => {}
+        }
+    }
+    let mut all = Vec::new();
+    for path in configs() {
+        if path.extension().and_then(|e| e.to_str()) != Some("toml") {
+            continue;
+        }
+        let out = usm(
+            &["check", path.to_str().expect("utf-8"), "--json"],
+            &root().join("configs"),
+        );
+        assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+        let json: Value = serde_json::from_slice(&out.stdout).expect("json");
+        paths(&json, "", &mut all);
+    }
+    // a `[sweep.vary]` key is itself a key path (`"plant.a0"`), which no `--set` reaches
+    all.retain(|p| !p.starts_with("sweep.vary."));
+    all.sort();
+    all.dedup();
+    // the shipped configs reach into tagged sections, lists of tables and lists of numbers
+    for probe in [
+        "plant.friction.alpha0",
+        "reference.path",
+        "controller.ismc-nn.l[0]",
+    ] {
+        assert!(all.iter().any(|p| p == probe), "{probe} in {all:?}");
+    }
+    for path in &all {
+        assert!(
+            usm_scenario::describe::describe(path).is_ok(),
+            "describe {path}: {:?}",
+            usm_scenario::describe::describe(path)
+        );
+    }
+    for bad in ["plant.", ".plant", "plant..b0", "plant.b0]"] {
+        let set = format!("{bad}=1")
+            .parse::<usm_scenario::parse::Override>()
+            .expect_err("--set refuses it");
+        let described = usm_scenario::describe::describe(bad).expect_err("describe refuses it");
+        assert_eq!(described, format!("describe: {set}"), "{bad}");
+    }
+}

@@ -142,6 +142,27 @@ impl<'a> Node<'a> {
             })
     }
 
+    /// A key of a tagged section's variants (`alpha0` of `plant.friction`, as `--set` takes
+    /// it): its requirement and node in the first variant that has it, and the tag and the
+    /// variants that have it.
+    #[allow(clippy::type_complexity)]
+    fn variant_key(
+        &self,
+        key: &str,
+    ) -> Option<(Option<&'a str>, Node<'a>, Option<(&'a str, Vec<&'a str>)>)> {
+        let (tag, variants) = self.variants()?;
+        let with: Vec<(&'a str, Node<'a>)> = variants
+            .into_iter()
+            .map(|(name, v)| (name, Node::new(self.root, v)))
+            .filter(|(_, v)| v.properties().is_some_and(|p| p.contains_key(key)))
+            .collect();
+        let (_, first) = with.first()?;
+        let requirement = first.requirement(key);
+        let child = first.child(key)?;
+        let names = with.iter().map(|(n, _)| *n).collect();
+        Some((requirement, child, Some((tag, names))))
+    }
+
     /// The child at `key` of a value `here` of this node: for a tagged section, the field of
     /// the variant that `here`'s tag names.
     fn field(&self, here: Option<&Value>, key: &str) -> Option<Node<'a>> {
@@ -447,33 +468,64 @@ pub fn describe(path: &str) -> Result<String, String> {
     let root = Node::new(&schema, &schema);
     let mut node = Node::new(&schema, &schema);
     let mut walked: Vec<&str> = Vec::new();
-    let segments: Vec<&str> = path.split('.').filter(|s| !s.is_empty()).collect();
+    let parts = if path.trim().is_empty() {
+        Vec::new()
+    } else {
+        crate::parse::key_path(path).map_err(|e| format!("describe: {e}"))?
+    };
     // whether the node is required by the table it is in (see `Node::requirement`)
     let mut requirement = None;
-    for segment in &segments {
-        match node.child(segment) {
-            Some(child) => {
-                requirement = node.requirement(segment);
-                node = child;
-            }
-            None => {
-                let here = if walked.is_empty() {
-                    "the top level".to_owned()
-                } else {
-                    format!("`{}`", walked.join("."))
-                };
-                let children = node.children();
-                let expected = if children.is_empty() {
-                    format!("{here} is a value and has nothing under it")
-                } else {
-                    format!("expected one of: {}", children.join(", "))
-                };
-                return Err(format!(
-                    "describe: `{path}`: no key or variant `{segment}` in {here}; {expected}"
-                ));
-            }
+    // for a key of some variants of a tagged section only: the tag and those variants
+    let mut only_in = None;
+    // for an element of a list: the list's path and meaning
+    let mut element_of = None;
+    // the path whose variants are `NAME` in `describe PATH.NAME` (a tag's own key is its section)
+    let mut section = String::new();
+    for part in &parts {
+        let segment = crate::parse::keypath::segment(part).map_err(|e| format!("describe: {e}"))?;
+        let key = segment.key;
+        if node.variants().is_some_and(|(tag, _)| tag == key) && segment.indexes.is_empty() {
+            walked.push(part);
+            continue;
         }
-        walked.push(segment);
+        let found = match node.child(key) {
+            Some(child) => Some((node.requirement(key), child, None)),
+            None => node.variant_key(key),
+        };
+        let Some((required, child, variants)) = found else {
+            let here = if walked.is_empty() {
+                "the top level".to_owned()
+            } else {
+                format!("`{}`", walked.join("."))
+            };
+            let children = node.children();
+            let expected = if children.is_empty() {
+                format!("{here} is a value and has nothing under it")
+            } else {
+                format!("expected one of: {}", children.join(", "))
+            };
+            return Err(format!(
+                "describe: `{path}`: no key or variant `{key}` in {here}; {expected}"
+            ));
+        };
+        (requirement, node, only_in, element_of) = (required, child, variants, None);
+        let list = walked
+            .iter()
+            .copied()
+            .chain([key])
+            .collect::<Vec<_>>()
+            .join(".");
+        walked.push(part);
+        for _ in &segment.indexes {
+            let Some(items) = node.schema.get("items") else {
+                return Err(format!(
+                    "describe: `{path}`: `{list}` is not a list, so it has no element `{part}`"
+                ));
+            };
+            element_of = Some((list.clone(), node.description()));
+            (requirement, node, only_in) = (None, Node::new(&schema, items), None);
+        }
+        section = walked.join(".");
     }
     let _ = root;
     let title = if path.is_empty() {
@@ -481,7 +533,18 @@ pub fn describe(path: &str) -> Result<String, String> {
     } else {
         path.to_owned()
     };
-    let mut out = format!("{title}: {}\n", meaning(node.description()));
+    // an element has its list's meaning and unit
+    let about = element_of.as_ref().map_or(node.description(), |(_, d)| *d);
+    let mut out = match &element_of {
+        Some((list, _)) => format!(
+            "{title}: an element of the list `{list}`: {}\n",
+            meaning(about)
+        ),
+        None => format!("{title}: {}\n", meaning(about)),
+    };
+    if let Some((tag, names)) = only_in {
+        out.push_str(&format!("(a key of `{tag}` = {})\n", names.join(", ")));
+    }
     if let Some((tag, variants)) = node.variants() {
         let list = if node.schema.get("items").is_some() {
             "a list ([[...]] in TOML); each entry "
@@ -489,7 +552,7 @@ pub fn describe(path: &str) -> Result<String, String> {
             ""
         };
         out.push_str(&format!(
-            "\n{list}chosen by `{tag}` = one of (then `usm-cli describe {path}.NAME`):\n"
+            "\n{list}chosen by `{tag}` = one of (then `usm-cli describe {section}.NAME`):\n"
         ));
         let width = variants.iter().map(|(n, _)| n.len()).max().unwrap_or(0);
         for (name, variant) in variants {
@@ -505,7 +568,7 @@ pub fn describe(path: &str) -> Result<String, String> {
         out.push_str(&format!(
             "\ntype: {}\nunit: {}\ndefault: {}\n",
             type_words(&schema, node.raw),
-            unit(node.description()).unwrap_or_else(|| "-".to_owned()),
+            unit(about).unwrap_or_else(|| "-".to_owned()),
             default_words(node.raw, requirement)
         ));
         return Ok(out);

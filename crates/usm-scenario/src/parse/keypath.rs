@@ -7,7 +7,7 @@ use super::ScenarioError;
 /// One part of a key path between dots: a key and the list indexes after it (`terms[1]` is
 /// `terms` and `[1]`; `l[0][2]` has two).
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub(super) struct Segment<'a> {
+pub(crate) struct Segment<'a> {
     /// The key.
     pub key: &'a str,
     /// The indexes, outermost first.
@@ -15,7 +15,7 @@ pub(super) struct Segment<'a> {
 }
 
 /// Reads one part of a key path; the error says what a part looks like.
-pub(super) fn segment(part: &str) -> Result<Segment<'_>, String> {
+pub(crate) fn segment(part: &str) -> Result<Segment<'_>, String> {
     let expected = "an element of a list is named by its index from 0 in brackets after the \
                     key, e.g. terms[1] or l[0]";
     let (key, mut rest) = match part.find(['[', ']']) {

@@ -8,7 +8,7 @@ use crate::composite_section::IsmcNnSection;
 use crate::nodes::Nodes;
 use crate::scenario::{MAX_NODES, Scenario};
 
-mod keypath;
+pub(crate) mod keypath;
 
 /// The largest scenario file read (bytes): 1 MiB, more than eighty times the longest scenario
 /// in `configs/` (12 KB). Reading stops there whatever the file is (a regular file, a pipe, a device), and
@@ -158,6 +158,20 @@ pub struct Override {
     pub value: toml::Value,
 }
 
+/// The parts of a key path between its dots (`disturbance.terms[1].std` is `disturbance`,
+/// `terms[1]`, `std`), each checked as `--set` and `describe` take it: names separated by
+/// single dots, list elements by their index in brackets.
+pub fn key_path(key: &str) -> Result<Vec<String>, String> {
+    let path: Vec<String> = key.trim().split('.').map(|p| p.trim().to_owned()).collect();
+    if path.iter().any(String::is_empty) {
+        return Err(format!("`{key}`: a key path is names separated by dots"));
+    }
+    for part in &path {
+        keypath::segment(part).map_err(|e| format!("`{}`: {e}", key.trim()))?;
+    }
+    Ok(path)
+}
+
 impl std::str::FromStr for Override {
     type Err = String;
 
@@ -165,13 +179,7 @@ impl std::str::FromStr for Override {
         let (key, raw) = s
             .split_once('=')
             .ok_or_else(|| format!("`{s}`: expected key.path=value"))?;
-        let path: Vec<String> = key.trim().split('.').map(|p| p.trim().to_owned()).collect();
-        if path.iter().any(String::is_empty) {
-            return Err(format!("`{key}`: a key path is names separated by dots"));
-        }
-        for part in &path {
-            keypath::segment(part).map_err(|e| format!("`{}`: {e}", key.trim()))?;
-        }
+        let path = key_path(key)?;
         let raw = raw.trim();
         let parsed = toml::from_str::<toml::Table>(&format!("v = {raw}"))
             .ok()
