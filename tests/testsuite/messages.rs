@@ -411,3 +411,47 @@ fn the_default_speed_bound_is_a_short_number() {
     // a slow reference keeps the floor of 10 mm/s
     assert_eq!(max_speed(&["reference.amplitude=0.1"]), "10.0");
 }
+
+/// An unquoted date or time is a TOML datetime, which the reader receives as a table: the
+/// message names the date, in the file and through `--set`, not "a table".
+#[test]
+fn a_toml_date_is_called_a_date() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    paper_in(dir.path());
+    let paper = std::fs::read_to_string(dir.path().join("p.toml")).expect("read");
+    let dated: String = paper
+        .lines()
+        .map(|l| {
+            if l.starts_with("duration") {
+                "duration = 1979-05-27".to_owned()
+            } else {
+                l.to_owned()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    std::fs::write(dir.path().join("d.toml"), dated).expect("write");
+    let out = usm(&["check", "d.toml"], dir.path());
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = text(&out.stderr);
+    assert!(
+        stderr.contains("`duration`: found the date or time 1979-05-27")
+            && !stderr.contains("a table"),
+        "{stderr}"
+    );
+    let out = usm(&["check", "p.toml", "--set", "name=07:32:00"], dir.path());
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = text(&out.stderr);
+    assert!(
+        stderr.contains("`name`: found the date or time 07:32:00")
+            && stderr.contains("expected text in quotes"),
+        "{stderr}"
+    );
+    // a real table is still a table
+    let out = usm(&["check", "p.toml", "--set", "duration={a=1}"], dir.path());
+    assert!(
+        text(&out.stderr).contains("found a table"),
+        "{}",
+        text(&out.stderr)
+    );
+}

@@ -486,6 +486,19 @@ fn deserialize<const N: usize>(
                 &format!("a whole number from {min} to"),
             );
         }
+        // TOML hands a date or time to serde as a table: say what it is
+        if source.format == Format::Toml
+            && message.starts_with("found a table")
+            && let Some(when) = path.as_deref().and_then(|p| datetime_at(text, p))
+        {
+            message = message.replacen(
+                "found a table",
+                &format!(
+                    "found the date or time {when} (TOML reads an unquoted date or time as one)"
+                ),
+                1,
+            );
+        }
         e.path = path;
         e.message = message;
         // a per-node vector of the wrong length: say where the node count comes from
@@ -831,6 +844,27 @@ fn toml_span(text: &str, path: &str) -> Option<Range<usize>> {
 }
 
 /// `l[1][2]` -> (`l`, [1, 2]).
+/// The TOML date or time at the key path `path` of the document `text`, if that is what is
+/// there.
+fn datetime_at(text: &str, path: &str) -> Option<String> {
+    let root: toml::Table = toml::from_str(text).ok()?;
+    let mut value: Option<&toml::Value> = None;
+    for part in path.split('.') {
+        let (key, indexes) = split_indexes(part);
+        value = match value {
+            None => root.get(key),
+            Some(v) => v.get(key),
+        };
+        for i in indexes {
+            value = value?.get(i);
+        }
+    }
+    match value? {
+        toml::Value::Datetime(when) => Some(when.to_string()),
+        _ => None,
+    }
+}
+
 fn split_indexes(part: &str) -> (&str, Vec<usize>) {
     let (key, rest) = part.split_once('[').map_or((part, ""), |(k, r)| (k, r));
     let indexes = rest
