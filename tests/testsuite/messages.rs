@@ -455,3 +455,66 @@ fn a_toml_date_is_called_a_date() {
         text(&out.stderr)
     );
 }
+
+/// Composite settings that would keep the law off are refused (a rank-1 memory, a gate above
+/// what `lambda_min(Q)` can be, a filter whose pole rounds to 1) or warned about (a filter
+/// slower than the run; a gate `lambda_min(Q)` cannot reach by the run's end:
+/// `(1 - e^(-0.5 * 0.5)) / 0.5 = 0.44` s for forgetting 0.5 1/s over 0.5 s).
+#[test]
+fn composite_settings_that_keep_the_law_off_are_told() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let composite =
+        std::fs::read_to_string(crate::support::configs().join("composite.toml")).expect("read");
+    std::fs::write(dir.path().join("c.toml"), composite).expect("write");
+    let check = |set: &[&str]| {
+        let mut args = vec!["check", "c.toml"];
+        for s in set {
+            args.extend(["--set", s]);
+        }
+        let out = usm(&args, dir.path());
+        (out.status.code(), text(&out.stderr))
+    };
+    let key = "controller.ismc-nn.composite";
+    for (setting, blamed, words) in [
+        (
+            "forgetting=1e300",
+            "gate_threshold",
+            "lambda_min(Q) can be, 0 ",
+        ),
+        (
+            "gate_threshold=1e300",
+            "gate_threshold",
+            "lambda_min(Q) can be, 2.00005",
+        ),
+        ("filter_hz=1e-300", "filter_hz", "rounds to 1"),
+    ] {
+        let (code, stderr) = check(&[&format!("{key}.{setting}")]);
+        assert_eq!(code, Some(2), "{setting}: {stderr}");
+        assert!(
+            stderr.contains(&format!("`{key}.{blamed}`")) && stderr.contains(words),
+            "{setting}: {stderr}"
+        );
+    }
+    let (code, stderr) = check(&[&format!("{key}.filter_hz=0.01")]);
+    assert_eq!(code, Some(0), "{stderr}");
+    assert!(
+        stderr.contains("warning: `controller.ismc-nn.composite.filter_hz`")
+            && stderr.contains("15.91549 s is longer than the run"),
+        "{stderr}"
+    );
+    let (code, stderr) = check(&[
+        "duration=0.5",
+        "metrics.t_settle=0.2",
+        &format!("{key}.gate_threshold=0.6"),
+    ]);
+    assert_eq!(code, Some(0), "{stderr}");
+    assert!(
+        stderr.contains("warning: `controller.ismc-nn.composite.gate_threshold`")
+            && stderr.contains("at most 0.44240"),
+        "{stderr}"
+    );
+    // the shipped settings draw neither
+    let (code, stderr) = check(&[]);
+    assert_eq!(code, Some(0));
+    assert!(!stderr.contains("composite"), "{stderr}");
+}

@@ -209,6 +209,26 @@ impl<'a> MessageBuf<'a> {
                 self.text("` = ");
                 self.number(bound);
             }
+            Problem::TooLowForSampleTime { min_hz } => {
+                self.text(
+                    "is too low for the sample time: the pole exp(-2 pi value ts) rounds to 1 and \
+                     the filter never moves, so at least ",
+                );
+                self.number(min_hz);
+                self.text(" Hz");
+            }
+            Problem::NeverReached {
+                quantity,
+                most,
+                why,
+            } => {
+                self.text("is above the most ");
+                self.text(quantity);
+                self.text(" can be, ");
+                self.number(most);
+                self.text(" = ");
+                self.text(why);
+            }
             _ => self.text("is not admissible"),
         }
     }
@@ -285,5 +305,54 @@ mod tests {
         w.terminate();
         let end = b.iter().position(|&c| c == 0).unwrap_or(b.len());
         assert_eq!(std::str::from_utf8(&b[..end]), Ok(e.to_string().as_str()));
+        use ismc_nn::{ConfigError, Problem};
+        let problems = [
+            Problem::NotFinite,
+            Problem::NotPositive,
+            Problem::Negative,
+            Problem::Zero,
+            Problem::Missing,
+            Problem::AboveNyquist { nyquist_hz: 5000.0 },
+            Problem::TooFastForSampleTime { max: 1e4 },
+            Problem::TooLargeForSampleTime {
+                product: "ts * kappa * max(l)",
+                max: 25.0,
+            },
+            Problem::OutOfRange { lo: 0.0, hi: 1.0 },
+            Problem::Excludes {
+                other: "velocity = estimated",
+            },
+            Problem::Requires {
+                other: "model_errors = true",
+            },
+            Problem::NotAbove {
+                other: "u_min",
+                bound: -1.5,
+            },
+            Problem::Above {
+                other: "u_max",
+                bound: 2.5,
+            },
+            Problem::TooLowForSampleTime { min_hz: 0.25 },
+            Problem::NeverReached {
+                quantity: "lambda_min(Q)",
+                most: 2.5,
+                why: "the reason",
+            },
+        ];
+        for problem in problems {
+            let e = ConfigError {
+                parameter: "x",
+                index: Some(2),
+                found: 1.5,
+                problem,
+            };
+            let mut b = [0u8; 512];
+            let mut w = MessageBuf::new(&mut b);
+            w.config_error(&e);
+            w.terminate();
+            let end = b.iter().position(|&c| c == 0).unwrap_or(b.len());
+            assert_eq!(std::str::from_utf8(&b[..end]), Ok(e.to_string().as_str()));
+        }
     }
 }

@@ -314,6 +314,20 @@ impl<T: Real> CompositeConfig<T> {
             ));
         }
         let gate_threshold = check::positive("gate_threshold", self.gate_threshold)?;
+        let decay = (-forgetting * ts).exp();
+        let most = lambda_min_reach(ts, decay, N, None);
+        if gate_threshold > most {
+            return Err(ConfigError::new(
+                "gate_threshold",
+                to_f64(gate_threshold),
+                Problem::NeverReached {
+                    quantity: "lambda_min(Q)",
+                    most: to_f64(most),
+                    why: "ts min(1, N d^(N-1)) / (1 - d) with d = exp(-forgetting ts): the \
+                          gate would never open fully",
+                },
+            ));
+        }
         let trace_floor = check::positive("trace_floor", self.trace_floor)?;
         if let CompositeForm::Newton { delta } = self.form {
             check::positive("delta", delta)?;
@@ -337,7 +351,7 @@ impl<T: Real> CompositeConfig<T> {
             inv_ts2: T::one() / (ts * ts),
             half_inv_ts: c::<T>(0.5) / ts,
             ts_12: ts / c(12.0),
-            decay: (-forgetting * ts).exp(),
+            decay,
             pole,
             gain: T::one() - pole,
             ts_l: base.l * ts,
@@ -349,6 +363,42 @@ impl<T: Real> CompositeConfig<T> {
             model,
         })
     }
+}
+
+/// The most `lambda_min(Q)` (s) can be after `samples` intervals (`None`: ever), at sample
+/// time `ts` (s) and memory decay `d = exp(-forgetting ts)` per sample, for `nodes` nodes
+/// (step 4: `Q_k = d Q_(k-1) + Ts phi_f phi_f^T`).
+///
+/// Every node of eq. (3) lies in [0, 1], and so does its filtered value, so `|phi_f|^2 <= N`.
+/// Two bounds follow for `Q_k = Ts sum_j d^j phi_j phi_j^T` (`j` samples ago, `j < k`):
+/// `lambda_min <= tr Q / N <= Ts sum_j d^j`, and, since the `N - 1` newest terms have rank
+/// `N - 1` at most, `lambda_min` is at most the largest eigenvalue of the rest (Weyl),
+/// `<= Ts N sum_(j >= N-1) d^j`. So `lambda_min(Q) <= Ts min(S_0, N S_(N-1))` with
+/// `S_a = sum_(j=a)^(k-1) d^j`: `Ts min(1, N d^(N-1)) / (1 - d)` for ever. With the model-error
+/// regressors, `Q` is replaced by a Schur complement, which is no larger. A gate threshold
+/// above this bound never opens the gate fully (`forgetting = 1e300` keeps one sample in
+/// memory, a rank-1 `Q` whose `lambda_min` is 0 for `N >= 2`).
+pub fn lambda_min_reach<T: Real>(ts: T, decay: T, nodes: usize, samples: Option<u64>) -> T {
+    let n: T = c(nodes as f64);
+    let skip = nodes.saturating_sub(1);
+    // sum_(j=a)^(k-1) d^j
+    let tail = |a: usize| -> T {
+        let k = samples.map(|k| k as f64);
+        if k.is_some_and(|k| k <= a as f64) {
+            return T::zero();
+        }
+        if decay >= T::one() {
+            return match k {
+                Some(k) => c::<T>(k - a as f64),
+                // never forgetting: Q grows without bound
+                None => T::one() / T::zero(),
+            };
+        }
+        let from = decay.powi(i32::try_from(a).unwrap_or(i32::MAX));
+        let to = k.map_or(T::zero(), |k| decay.powf(c(k)));
+        (from - to) / (T::one() - decay)
+    };
+    ts * tail(0).min(n * tail(skip))
 }
 
 /// One residual of step 1 before its sign is removed.

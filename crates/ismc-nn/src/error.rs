@@ -66,6 +66,21 @@ pub enum Problem {
         /// The other parameter's value.
         bound: f64,
     },
+    /// A cutoff so low that the filter's pole `exp(-2 pi f Ts)` rounds to 1 in the scalar type:
+    /// the filter would never move from its first value.
+    TooLowForSampleTime {
+        /// The lowest cutoff (Hz) whose pole is below 1 at this sample time.
+        min_hz: f64,
+    },
+    /// A threshold the quantity it is compared with can never reach.
+    NeverReached {
+        /// The quantity, as it is written (e.g. `lambda_min(Q)`).
+        quantity: &'static str,
+        /// The most the quantity can be.
+        most: f64,
+        /// How `most` follows from the settings, and what the threshold would then do.
+        why: &'static str,
+    },
 }
 
 /// A settings parameter that cannot make a working controller: which one, its value, and why.
@@ -134,6 +149,21 @@ impl fmt::Display for Problem {
             Problem::Above { other, bound } => {
                 write!(f, "must not exceed `{other}` = {}", Number(bound))
             }
+            Problem::TooLowForSampleTime { min_hz } => write!(
+                f,
+                "is too low for the sample time: the pole exp(-2 pi value ts) rounds to 1 and the \
+                 filter never moves, so at least {} Hz",
+                Number(min_hz)
+            ),
+            Problem::NeverReached {
+                quantity,
+                most,
+                why,
+            } => write!(
+                f,
+                "is above the most {quantity} can be, {} = {why}",
+                Number(most)
+            ),
         }
     }
 }

@@ -143,8 +143,9 @@ impl<T: Real> Differentiator<T> {
 }
 
 /// The pole `p = exp(-2 pi f_c Ts)` of a first-order low-pass with cutoff `f_c` (Hz) at sample
-/// time `ts` (s, already checked), after checking that `f_c` is finite, > 0 and below the
-/// Nyquist frequency `1 / (2 ts)`; errors name `parameter`.
+/// time `ts` (s, already checked), after checking that `f_c` is finite, > 0, below the
+/// Nyquist frequency `1 / (2 ts)` and high enough that `p` is below 1 in `T` (else the filter
+/// would never move); errors name `parameter`.
 fn matched_pole<T: Real>(parameter: &'static str, cutoff_hz: T, ts: T) -> Result<T, ConfigError> {
     let f = check::positive(parameter, cutoff_hz)?;
     let nyquist = c::<T>(0.5) / ts;
@@ -157,7 +158,18 @@ fn matched_pole<T: Real>(parameter: &'static str, cutoff_hz: T, ts: T) -> Result
             },
         ));
     }
-    Ok((-T::two_pi() * f * ts).exp())
+    let pole = (-T::two_pi() * f * ts).exp();
+    if pole >= T::one() {
+        // 1 - x is below 1 for x >= epsilon, and exp(-x) rounds to it
+        return Err(ConfigError::new(
+            parameter,
+            to_f64(f),
+            Problem::TooLowForSampleTime {
+                min_hz: to_f64(T::default_epsilon() / (T::two_pi() * ts)),
+            },
+        ));
+    }
+    Ok(pole)
 }
 
 /// A first-order low-pass with its pole matched to the continuous one (unit gain at DC):

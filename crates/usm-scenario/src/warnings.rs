@@ -15,7 +15,11 @@
 //!   `model = "stribeck"`, `sign = "paper"` and the paper's five parameters, 0.2 to 0.4 mV) is
 //!   what the paper simulates and is not warned about;
 //! - an encoder `resolution` coarser than 1/100 of the reference's amplitude (half the range
-//!   of `x_d` over the run): the motion is read in fewer than 100 counts per amplitude.
+//!   of `x_d` over the run): the motion is read in fewer than 100 counts per amplitude;
+//! - a composite law that stays (nearly) off for the whole run: its filter's time constant
+//!   `1 / (2 pi filter_hz)` longer than `duration` (the filtered residual and regressor barely
+//!   rise), or a `gate_threshold` that `lambda_min(Q)` cannot reach by the run's end
+//!   ([`ismc_nn::composite::lambda_min_reach`]).
 
 use ismc_nn::Number;
 use std::fmt;
@@ -137,6 +141,62 @@ pub fn warnings(scenario: &Scenario, kinds: &[ControllerKind], base_dir: &Path) 
     }
     out.extend(friction_warning(scenario));
     out.extend(resolution_warning(scenario, base_dir));
+    if ismc && finite_duration {
+        out.extend(composite_warnings(scenario));
+    }
+    out
+}
+
+/// A composite law that cannot act within the run: a filter slower than the run, or a gate
+/// that cannot open fully before it ends.
+fn composite_warnings(scenario: &Scenario) -> Vec<Warning> {
+    let mut out = Vec::new();
+    let Some(section) = scenario.controller.ismc_nn.as_ref() else {
+        return out;
+    };
+    let Some(composite) = section.composite() else {
+        return out;
+    };
+    let (ts, duration) = (section.ts(), scenario.duration);
+    let key = "controller.ismc-nn.composite";
+    let tau = 1.0 / (2.0 * std::f64::consts::PI * composite.filter_hz);
+    if composite.filter_hz > 0.0 && tau > duration {
+        out.push(Warning::new(
+            format!("{key}.filter_hz"),
+            format!(
+                "filter_hz = {} Hz: the filter's time constant 1/(2 pi filter_hz) = {} s is \
+                 longer than the run (duration = {} s), so the filtered residual and regressor \
+                 barely rise and the composite law stays nearly off (the recommended cutoff is \
+                 {} Hz)",
+                Number(composite.filter_hz),
+                round(tau),
+                Number(duration),
+                Number(ismc_nn::composite::CompositeConfig::<f64>::recommended().filter_hz),
+            ),
+        ));
+    }
+    if !(ts.is_finite() && ts > 0.0 && composite.forgetting >= 0.0) {
+        return out;
+    }
+    let decay = (-composite.forgetting * ts).exp();
+    let samples = (duration / ts).floor().min(u64::MAX as f64) as u64;
+    let most = ismc_nn::composite::lambda_min_reach(ts, decay, section.count(), Some(samples));
+    // a threshold never reached at all is the controller's error, not a warning
+    let ever = ismc_nn::composite::lambda_min_reach(ts, decay, section.count(), None);
+    if composite.gate_threshold > most && composite.gate_threshold <= ever {
+        out.push(Warning::new(
+            format!("{key}.gate_threshold"),
+            format!(
+                "gate_threshold = {} s: by the run's end (duration = {} s) lambda_min(Q) is at \
+                 most {} s (each node of eq. (3) is at most 1), so the excitation gate never \
+                 opens fully and the composite law's data term stays (nearly) off (lower \
+                 gate_threshold, or run longer)",
+                Number(composite.gate_threshold),
+                Number(duration),
+                round(most),
+            ),
+        ));
+    }
     out
 }
 

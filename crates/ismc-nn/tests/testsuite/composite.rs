@@ -256,6 +256,123 @@ fn memory_is_the_closed_form_sum_for_a_constant_regressor() {
     assert!(lambda_min(&memory.q).abs() < 1e-12 * memory.q.trace());
 }
 
+/// `lambda_min_reach` bounds the memory the law accumulates: on random regressors in
+/// [0, 1]^3 (as every node of eq. (3) is), at memories from one sample to never forgetting,
+/// `lambda_min(Q)` never exceeds it; its closed forms hold (`d = 0`: a rank-1 memory, 0 for
+/// three nodes; `d = 1`: `Ts min(k, 3 (k - 2))`); and for one node, whose regressor is 1
+/// throughout, `Q` reaches it (the bound is tight).
+#[test]
+fn the_memorys_reach_bounds_lambda_min() {
+    use ismc_nn::composite::lambda_min_reach;
+    let mut rng = Rng(11);
+    for forgetting in [0.0, 0.5, 50.0, 5e3, 5e4] {
+        let law = law(&CompositeConfig {
+            forgetting,
+            gate_threshold: 1e-12,
+            ..CompositeConfig::recommended()
+        });
+        let d = law.decay();
+        let mut memory = CompositeMemory::<f64, 3>::empty();
+        for k in 1..=20_000u64 {
+            let phi = SVector::from([1.0, rng.next(), rng.next() * rng.next()]);
+            law.accumulate(&mut memory, 0.0, &phi);
+            if k % 997 == 0 || k < 5 {
+                let most = lambda_min_reach(TS, d, 3, Some(k));
+                let lambda = lambda_min(&memory.q);
+                assert!(
+                    // to rounding: a rank-deficient Q's lambda_min is 0 to about eps tr Q
+                    lambda <= most * (1.0 + 1e-12) + 1e-12 * memory.q.trace(),
+                    "forgetting {forgetting}, k = {k}: lambda_min {lambda} > {most}"
+                );
+            }
+        }
+        let ever = lambda_min_reach(TS, d, 3, None);
+        assert!(
+            lambda_min(&memory.q) <= ever * (1.0 + 1e-12),
+            "{forgetting}"
+        );
+    }
+    assert_eq!(lambda_min_reach(TS, 0.0, 3, None), 0.0);
+    assert_eq!(lambda_min_reach(TS, 0.0, 1, None), TS);
+    for k in [1u64, 2, 3, 10, 1000] {
+        let want = TS * (k as f64).min(3.0 * (k as f64 - 2.0).max(0.0));
+        assert!((lambda_min_reach(TS, 1.0, 3, Some(k)) - want).abs() <= 1e-15 * want.max(TS));
+    }
+    assert!(lambda_min_reach(TS, 1.0, 3, None).is_infinite());
+    // one node: phi = 1 always, so Q = Ts sum d^j phi_f^2 -> Ts / (1 - d), the bound itself
+    let paper = IsmcNnConfig::<f64, 3>::paper();
+    let one = IsmcNnConfig::<f64, 1>::new(
+        paper.gains(),
+        paper.model.expect("the paper's model"),
+        SVector::from([100.0]),
+        paper.gamma,
+    );
+    let law = CompositeConfig::recommended()
+        .build(&one)
+        .expect("valid settings");
+    let mut memory = CompositeMemory::<f64, 1>::empty();
+    for _ in 0..200_000 {
+        law.accumulate(&mut memory, 0.0, &SVector::from([1.0]));
+    }
+    let most = lambda_min_reach(TS, law.decay(), 1, None);
+    let q = memory.q[(0, 0)];
+    assert!(q <= most && q > 0.99 * most, "Q = {q}, bound {most}");
+}
+
+/// Settings that would switch the composite law off without a word are refused: a forgetting
+/// rate that keeps one sample (a rank-1 `Q`, `lambda_min = 0`), a gate threshold above what
+/// `lambda_min(Q)` can ever be, and a filter cutoff whose pole rounds to 1 (the filtered
+/// signals stay 0).
+#[test]
+fn settings_that_switch_the_law_off_are_refused() {
+    let paper = IsmcNnConfig::<f64, 3>::paper();
+    let refused = |cc: CompositeConfig<f64>| cc.build(&paper).expect_err("refused");
+    let recommended = CompositeConfig::recommended();
+    let e = refused(CompositeConfig {
+        forgetting: 1e300,
+        ..recommended
+    });
+    assert_eq!(e.parameter, "gate_threshold");
+    assert!(matches!(e.problem, Problem::NeverReached { most, .. } if most == 0.0));
+    let e = refused(CompositeConfig {
+        gate_threshold: 1e300,
+        ..recommended
+    });
+    // Ts / (1 - exp(-0.5 Ts)), about 2 s
+    let want = TS / -(-0.5 * TS).exp_m1();
+    assert!(
+        matches!(e.problem, Problem::NeverReached { most, .. } if (most - want).abs() < 1e-9 * want),
+        "{e}"
+    );
+    // a threshold at the bound is taken
+    assert!(
+        CompositeConfig {
+            gate_threshold: 1.9,
+            ..recommended
+        }
+        .build(&paper)
+        .is_ok()
+    );
+    let e = refused(CompositeConfig {
+        filter_hz: 1e-300,
+        ..recommended
+    });
+    assert_eq!(e.parameter, "filter_hz");
+    // the lowest cutoff is eps / (2 pi Ts), about 3.5e-13 Hz, and it is taken
+    let Problem::TooLowForSampleTime { min_hz } = e.problem else {
+        panic!("{e}")
+    };
+    assert!((min_hz - f64::EPSILON / (2.0 * std::f64::consts::PI * TS)).abs() < 1e-25);
+    assert!(
+        CompositeConfig {
+            filter_hz: min_hz,
+            ..recommended
+        }
+        .build(&paper)
+        .is_ok()
+    );
+}
+
 // ---------------------------------------------------------------------------------------------
 // The closed loop
 
