@@ -518,3 +518,22 @@ fn composite_settings_that_keep_the_law_off_are_told() {
     assert_eq!(code, Some(0));
     assert!(!stderr.contains("composite"), "{stderr}");
 }
+
+/// A plant gain whose reciprocal is subnormal (b0 = 8e307) is refused where the controller
+/// divides by it, and the message says the model was the plant's.
+#[test]
+fn a_b0_whose_reciprocal_is_subnormal_is_refused() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    paper_in(dir.path());
+    let out = usm(&["check", "p.toml", "--set", "plant.b0=8e307"], dir.path());
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = text(&out.stderr);
+    assert!(
+        stderr.contains("`controller.ismc-nn.model.b0`: found 8e307")
+            && stderr.contains("reciprocal are normal numbers")
+            && stderr.contains("so it is the plant's: `plant.b0`"),
+        "{stderr}"
+    );
+    let out = usm(&["check", "p.toml", "--set", "plant.b0=4e307"], dir.path());
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+}

@@ -217,6 +217,13 @@ impl<'a> MessageBuf<'a> {
                 self.number(min_hz);
                 self.text(" Hz");
             }
+            Problem::MagnitudeOutOfRange { lo, hi } => {
+                self.text("must have a magnitude in [");
+                self.number(lo);
+                self.text(", ");
+                self.number(hi);
+                self.text("], so that it and its reciprocal are normal numbers");
+            }
             Problem::NeverReached {
                 quantity,
                 most,
@@ -334,6 +341,7 @@ mod tests {
                 bound: 2.5,
             },
             Problem::TooLowForSampleTime { min_hz: 0.25 },
+            Problem::MagnitudeOutOfRange { lo: 0.5, hi: 2.0 },
             Problem::NeverReached {
                 quantity: "lambda_min(Q)",
                 most: 2.5,

@@ -72,6 +72,15 @@ pub enum Problem {
         /// The lowest cutoff (Hz) whose pole is below 1 at this sample time.
         min_hz: f64,
     },
+    /// A gain whose magnitude must lie in `[lo, hi]`: `lo` the smallest normal number and `hi`
+    /// its reciprocal, so that the gain and its reciprocal are both normal numbers (a `b0` of
+    /// 8e307 makes `u = .../b0` subnormal, and the law's precision is lost).
+    MagnitudeOutOfRange {
+        /// The smallest admissible magnitude.
+        lo: f64,
+        /// The largest admissible magnitude.
+        hi: f64,
+    },
     /// A threshold the quantity it is compared with can never reach.
     NeverReached {
         /// The quantity, as it is written (e.g. `lambda_min(Q)`).
@@ -154,6 +163,13 @@ impl fmt::Display for Problem {
                 "is too low for the sample time: the pole exp(-2 pi value ts) rounds to 1 and the \
                  filter never moves, so at least {} Hz",
                 Number(min_hz)
+            ),
+            Problem::MagnitudeOutOfRange { lo, hi } => write!(
+                f,
+                "must have a magnitude in [{}, {}], so that it and its reciprocal are normal \
+                 numbers",
+                Number(lo),
+                Number(hi)
             ),
             Problem::NeverReached {
                 quantity,
@@ -239,6 +255,32 @@ pub(crate) mod check {
         }
     }
 
+    /// The magnitudes `[4 / MAX, MAX / 4]` of `T`: each of them and its reciprocal is a
+    /// normal number (`4 / MAX` is the smallest normal number, `MIN_POSITIVE`, to one ulp).
+    pub(crate) fn invertible_range<T: Real>() -> (T, T) {
+        let max = T::max_value().unwrap_or_else(T::one);
+        let four = T::one() + T::one() + T::one() + T::one();
+        (four / max, max / four)
+    }
+
+    /// A gain that is divided by: non-zero, and it and its reciprocal normal numbers of `T`.
+    pub(crate) fn invertible<T: Real>(name: &'static str, x: T) -> Result<T, ConfigError> {
+        non_zero(name, x)?;
+        let (lo, hi) = invertible_range::<T>();
+        if x.abs() >= lo && x.abs() <= hi {
+            Ok(x)
+        } else {
+            Err(ConfigError::new(
+                name,
+                to_f64(x),
+                Problem::MagnitudeOutOfRange {
+                    lo: to_f64(lo),
+                    hi: to_f64(hi),
+                },
+            ))
+        }
+    }
+
     /// A decay rate applied by explicit Euler: `0 <= rate` and `ts * rate <= 1`.
     pub(crate) fn euler_rate<T: Real>(
         name: &'static str,
@@ -256,6 +298,23 @@ pub(crate) mod check {
                     max: 1.0 / to_f64(ts),
                 },
             ))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_invertible_range_is_normal_both_ways() {
+        let (lo, hi) = super::check::invertible_range::<f64>();
+        assert_eq!(lo, f64::MIN_POSITIVE.next_up());
+        for x in [lo, hi, 1.0 / lo, 1.0 / hi] {
+            assert!(x.is_normal(), "{x}");
+        }
+        let (lo, hi) = super::check::invertible_range::<f32>();
+        assert!(lo >= f32::MIN_POSITIVE && lo <= f32::MIN_POSITIVE.next_up());
+        for x in [lo, hi, 1.0 / lo, 1.0 / hi] {
+            assert!(x.is_normal(), "{x}");
         }
     }
 }

@@ -16,7 +16,8 @@ pub struct NominalModel<T> {
     pub a1: T,
     /// Position coefficient `a0` (1/s^2). Eq. (26): 248.4.
     pub a0: T,
-    /// Input gain `b0` (mm/(V s^2)). Eq. (26): 4940. Must be non-zero.
+    /// Input gain `b0` (mm/(V s^2)). Eq. (26): 4940. Must be non-zero, with `b0` and `1 / b0`
+    /// normal numbers.
     pub b0: T,
 }
 
@@ -30,11 +31,14 @@ impl<T: Real> NominalModel<T> {
         }
     }
 
-    /// Checks that `a1`, `a0` are finite and `b0` is finite and non-zero.
+    /// Checks that `a1`, `a0` are finite and `b0` is finite and non-zero, with `b0` and
+    /// `1 / b0` normal numbers of `T` (`|b0|` from `4 / MAX` to `MAX / 4`: 2.2e-308 to 4.5e307
+    /// in f64, 1.2e-38 to 8.5e37 in f32): every term of eq. (22) divides by `b0`, and a subnormal quotient loses
+    /// its digits.
     pub fn validate(&self) -> Result<(), ConfigError> {
         check::finite("a1", self.a1)?;
         check::finite("a0", self.a0)?;
-        check::non_zero("b0", self.b0)?;
+        check::invertible("b0", self.b0)?;
         Ok(())
     }
 }

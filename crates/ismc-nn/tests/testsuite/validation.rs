@@ -127,3 +127,39 @@ fn missing_model_says_it_is_required() {
     let err = error_of(|c| c.model = None);
     assert_eq!(err.to_string(), "`model` is required but was not given");
 }
+
+/// `b0` and `1 / b0` must be normal numbers of the scalar type: a `b0` of 8e307 in f64 (or
+/// 1e38 in f32) would make every term of eq. (22), divided by it, subnormal.
+#[test]
+fn b0_and_its_reciprocal_are_normal_numbers() {
+    use ismc_nn::NominalModel;
+    let with_b0 = |b0: f64| {
+        let mut c = IsmcNnConfig::<f64, 3>::paper();
+        c.model = Some(NominalModel {
+            b0,
+            ..NominalModel::paper()
+        });
+        c.build().map(|_| ())
+    };
+    for b0 in [8e307, -8e307, 1e-310, f64::MIN_POSITIVE / 2.0] {
+        let e = with_b0(b0).expect_err("refused");
+        assert_eq!(e.parameter, "b0");
+        assert!(
+            matches!(e.problem, Problem::MagnitudeOutOfRange { .. }),
+            "{e}"
+        );
+    }
+    for b0 in [4e307, -4e307, 3e-308, 4940.0] {
+        assert!(with_b0(b0).is_ok(), "{b0}");
+    }
+    let with_b0_f32 = |b0: f32| {
+        let mut c = IsmcNnConfig::<f32, 3>::paper();
+        c.model = Some(NominalModel {
+            b0,
+            ..NominalModel::paper()
+        });
+        c.build().map(|_| ())
+    };
+    assert!(with_b0_f32(1e38).is_err());
+    assert!(with_b0_f32(1e37).is_ok());
+}

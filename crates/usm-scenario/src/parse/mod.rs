@@ -238,6 +238,33 @@ pub struct Source {
 }
 
 impl Source {
+    /// Whether the document gives the key at `path` (`controller.ismc-nn.model`), or it is
+    /// left to its default.
+    pub fn has(&self, path: &str) -> bool {
+        match self.format {
+            Format::Toml => toml_value_at(&self.text, path).is_some(),
+            Format::Json => {
+                let Ok(mut value) = serde_json::from_str::<serde_json::Value>(&self.text) else {
+                    return false;
+                };
+                for part in path.split('.') {
+                    let (key, indexes) = split_indexes(part);
+                    let Some(next) = value.get_mut(key).map(std::mem::take) else {
+                        return false;
+                    };
+                    value = next;
+                    for i in indexes {
+                        let Some(next) = value.get_mut(i).map(std::mem::take) else {
+                            return false;
+                        };
+                        value = next;
+                    }
+                }
+                true
+            }
+        }
+    }
+
     /// Locates a key path in the file: an error at `path` with `message`, with the line and
     /// column of the value when the format allows.
     pub fn error_at(&self, path: &str, message: impl Into<String>) -> ScenarioError {
@@ -843,10 +870,8 @@ fn toml_span(text: &str, path: &str) -> Option<Range<usize>> {
     Some(span)
 }
 
-/// `l[1][2]` -> (`l`, [1, 2]).
-/// The TOML date or time at the key path `path` of the document `text`, if that is what is
-/// there.
-fn datetime_at(text: &str, path: &str) -> Option<String> {
+/// The value at the key path `path` of the TOML document `text`, if it has one.
+fn toml_value_at(text: &str, path: &str) -> Option<toml::Value> {
     let root: toml::Table = toml::from_str(text).ok()?;
     let mut value: Option<&toml::Value> = None;
     for part in path.split('.') {
@@ -859,12 +884,19 @@ fn datetime_at(text: &str, path: &str) -> Option<String> {
             value = value?.get(i);
         }
     }
-    match value? {
+    value.cloned()
+}
+
+/// The TOML date or time at the key path `path` of the document `text`, if that is what is
+/// there.
+fn datetime_at(text: &str, path: &str) -> Option<String> {
+    match toml_value_at(text, path)? {
         toml::Value::Datetime(when) => Some(when.to_string()),
         _ => None,
     }
 }
 
+/// `l[1][2]` -> (`l`, [1, 2]).
 fn split_indexes(part: &str) -> (&str, Vec<usize>) {
     let (key, rest) = part.split_once('[').map_or((part, ""), |(k, r)| (k, r));
     let indexes = rest

@@ -61,7 +61,7 @@ pub(super) fn controller_error(
     if let Some(i) = err.index {
         path.push_str(&format!("[{i}]"));
     }
-    let message = if matches!(
+    let mut message = if matches!(
         err.problem,
         ismc_nn::Problem::Missing | ismc_nn::Problem::Requires { .. }
     ) {
@@ -69,6 +69,15 @@ pub(super) fn controller_error(
     } else {
         format!("found {}, {}", ismc_nn::Number(err.found), err.problem)
     };
+    // a nominal model the file does not give is the plant's: say where the value came from
+    if let Some((table, coefficient)) = key.split_once('.')
+        && matches!(table, "model" | "feedforward")
+        && !source.has(&format!("{section}.{table}"))
+    {
+        message.push_str(&format!(
+            " (`{section}.{table}` is not given, so it is the plant's: `plant.{coefficient}`)"
+        ));
+    }
     source.error_at(&path, message)
 }
 
