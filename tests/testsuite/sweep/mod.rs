@@ -684,3 +684,58 @@ fn a_sweep_whose_runs_all_diverge_says_why_nothing_is_scored() {
 }
 
 mod refusals;
+
+/// A sweep that will take more than an hour says so before it starts, with the time of a
+/// sample it measured (10 million samples of the paper's 5 s scenario, 50 000 controller
+/// steps each, on one thread: more than an hour at any speed above 7 ns a step); a short one
+/// says nothing of the kind. Ctrl-C then stops the long one.
+#[test]
+fn a_sweep_of_more_than_an_hour_says_so_first() {
+    use std::io::BufRead;
+    let dir = tempfile::tempdir().expect("temp dir");
+    let paper = paper();
+    let mut child = Command::new(BIN)
+        .args(["sweep", &paper, "--samples", "10000000", "--threads", "1"])
+        .current_dir(dir.path())
+        .stderr(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .expect("the binary runs");
+    let stderr = child.stderr.take().expect("stderr");
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        for line in std::io::BufReader::new(stderr)
+            .lines()
+            .map_while(Result::ok)
+        {
+            let _ = tx.send(line);
+        }
+    });
+    let line = rx
+        .recv_timeout(std::time::Duration::from_secs(60))
+        .expect("a first line on stderr");
+    let killed = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill runs");
+    assert!(killed.success());
+    let status = child.wait().expect("waits");
+    assert!(
+        line.starts_with("warning: this sweep will take about ")
+            && line.contains(": 10000000 samples at about ")
+            && line.contains("on 1 worker thread;")
+            && line.contains("--shard"),
+        "{line}"
+    );
+    assert_eq!(status.code(), Some(130));
+    let out = usm(
+        &["sweep", &paper, "--samples", "2", "--set", "duration=0.2"],
+        dir.path(),
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert!(
+        !text(&out.stderr).contains("will take"),
+        "{}",
+        text(&out.stderr)
+    );
+}

@@ -180,6 +180,32 @@ fn read_scenario(path: &Path, stop: &AtomicBool) -> Result<Vec<u8>, SweepError> 
     })
 }
 
+/// A sweep estimated to take longer than this (s) says so before it starts: an hour.
+const LONG_SWEEP_SECONDS: f64 = 3600.0;
+
+/// The warning of a sweep of `samples` samples that will take about `estimate.total`.
+fn long_sweep_warning(estimate: &usm_studies::sweep::Estimate, samples: u64) -> String {
+    let total = estimate.total;
+    let (amount, unit) = if total >= 2.0 * 86_400.0 {
+        (total / 86_400.0, "days")
+    } else {
+        (total / 3600.0, "h")
+    };
+    format!(
+        "warning: this sweep will take about {amount:.1} {unit}: {samples} samples at about {} \
+         ms each (every controller, timed on the first sample's first {} s) on {} worker \
+         thread{}; run fewer with --samples, or split it with --shard K/N (on Slurm: \
+         docs/sweeps.md)",
+        // three significant digits
+        format!("{:.2e}", estimate.per_sample * 1e3)
+            .parse::<f64>()
+            .map_or_else(|_| "?".to_owned(), |ms| ismc_nn::Number(ms).to_string()),
+        usm_studies::sweep::PROBE_SECONDS,
+        estimate.threads,
+        if estimate.threads == 1 { "" } else { "s" }
+    )
+}
+
 /// Runs `usm-cli sweep`: returns what goes to stdout (the table, or the JSON summary), after
 /// writing the CSV file if asked. `stop` is the binary's signal flag.
 fn run_sweep(args: SweepArgs, stop: &AtomicBool) -> Result<String, SweepError> {
@@ -255,6 +281,11 @@ fn run_sweep(args: SweepArgs, stop: &AtomicBool) -> Result<String, SweepError> {
     let result = {
         let bar = SweepBar::new();
         let work = || {
+            if let Some(estimate) = plan.estimate(rayon::current_num_threads(), stop)
+                && estimate.total > LONG_SWEEP_SECONDS
+            {
+                bar.note(&long_sweep_warning(&estimate, range.end - range.start));
+            }
             bar.phase("checking", plan.samples, "samples");
             plan.check(stop, &|done| bar.update(done))?;
             // as `run`, warnings only for a scenario that can run

@@ -36,7 +36,7 @@ mod tests;
 mod variation;
 
 pub use error::SweepError;
-pub use plan::{DEFAULT_SAMPLES, MAX_SAMPLES, Plan, SweepFlags};
+pub use plan::{DEFAULT_SAMPLES, Estimate, MAX_SAMPLES, PROBE_SECONDS, Plan, SweepFlags};
 pub use result::{Distribution, RunStatus, SampleRow, SweepResult};
 pub use shard::{Shard, shard_from_env};
 pub use variation::{Origin, Variation};

@@ -22,6 +22,20 @@ pub const DEFAULT_SAMPLES: u64 = 100;
 /// The most samples a sweep may have (a grid's product included).
 pub const MAX_SAMPLES: u64 = 10_000_000;
 
+/// The simulated time (s) of each controller's probe run in [`Plan::estimate`].
+pub const PROBE_SECONDS: f64 = 0.1;
+
+/// How long a sweep will take, about ([`Plan::estimate`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Estimate {
+    /// Wall-clock time of one sample under every controller, on one thread (s).
+    pub per_sample: f64,
+    /// Wall-clock time of the plan's samples on `threads` threads (s).
+    pub total: f64,
+    /// The worker threads the estimate assumes.
+    pub threads: usize,
+}
+
 /// What the flags ask of a sweep (each overrides the file's `[sweep]`).
 #[derive(Clone, Debug, Default)]
 pub struct SweepFlags {
@@ -532,6 +546,41 @@ impl Plan {
         }
         let plan = RunPlan::new(&scenario, &source, kind, &self.base_dir)?;
         Ok(runner::run(plan, stop).map(|outcome| outcome.metrics))
+    }
+
+    /// How long this plan's runs will take, about, on `threads` worker threads: each
+    /// controller runs the first sample of the range for a probe of its duration (at most
+    /// [`PROBE_SECONDS`] of simulated time), timed and scaled to the whole duration and to every
+    /// sample. `None` when the first sample does not run (the check says why) or nothing is
+    /// to run. A clock, not a model: the figure is this machine's.
+    pub fn estimate(&self, threads: usize, stop: &AtomicBool) -> Option<Estimate> {
+        let range = self.range();
+        let runs = range.end - range.start;
+        if runs == 0 || self.controllers.is_empty() {
+            return None;
+        }
+        let values = self.values(range.start);
+        let mut overrides = self.overrides(range.start, &values).ok()?;
+        let duration = parse::parse(&self.bytes, self.format, &overrides)
+            .ok()?
+            .scenario
+            .duration;
+        if !(duration.is_finite() && duration > 0.0) {
+            return None;
+        }
+        let probe = duration.min(PROBE_SECONDS);
+        overrides.push(format!("duration={probe:e}").parse().ok()?);
+        let started = std::time::Instant::now();
+        for &kind in &self.controllers {
+            let parsed = parse::parse(&self.bytes, self.format, &overrides).ok()?;
+            self.run_sample(parsed, kind, stop).ok()?.ok()?;
+        }
+        let per_sample = started.elapsed().as_secs_f64() * duration / probe;
+        Some(Estimate {
+            per_sample,
+            total: per_sample * runs.div_ceil(threads.max(1) as u64) as f64,
+            threads: threads.max(1),
+        })
     }
 
     /// Runs this plan's samples under each controller, in parallel on the current rayon pool,
