@@ -16,7 +16,7 @@
 
 use ismc_nn::IsmcNnState;
 
-use crate::types::Status;
+use crate::types::{FNV1A32_BASIS, Status, fnv1a32_byte};
 
 /// The first bytes of saved state.
 const MARKER: [u8; 4] = *b"INNW";
@@ -31,9 +31,7 @@ pub(crate) const fn saved_size(n: usize) -> usize {
 
 /// FNV-1a (32 bits) of `bytes`.
 fn checksum(bytes: impl Iterator<Item = u8>) -> u32 {
-    bytes.fold(0x811c_9dc5, |h, b| {
-        (h ^ u32::from(b)).wrapping_mul(0x0100_0193)
-    })
+    bytes.fold(FNV1A32_BASIS, fnv1a32_byte)
 }
 
 /// Four bytes from `it`, if it has them.

@@ -221,11 +221,19 @@ pub(crate) const fn magic(n: usize) -> u32 {
     0x4953_4d00 | (n as u32 & 0xff)
 }
 
+/// FNV-1a's 32-bit offset basis: the hash of no bytes.
+pub(crate) const FNV1A32_BASIS: u32 = 0x811c_9dc5;
+
+/// One byte of FNV-1a, 32 bits: `(hash ^ byte) * 16777619`.
+pub(crate) const fn fnv1a32_byte(hash: u32, byte: u8) -> u32 {
+    (hash ^ byte as u32).wrapping_mul(0x0100_0193)
+}
+
 /// FNV-1a over `bytes`, 32 bits, continuing from `hash`.
 pub(crate) const fn fnv1a32(mut hash: u32, bytes: &[u8]) -> u32 {
     let mut i = 0;
     while i < bytes.len() {
-        hash = (hash ^ bytes[i] as u32).wrapping_mul(0x0100_0193);
+        hash = fnv1a32_byte(hash, bytes[i]);
         i += 1;
     }
     hash
@@ -235,7 +243,7 @@ pub(crate) const fn fnv1a32(mut hash: u32, bytes: &[u8]) -> u32 {
 /// library's version and the sizes and alignments of what the storage holds, so that a storage
 /// written by another version (whose layout may differ) is refused, not used.
 pub(crate) const fn layout(n: usize) -> u32 {
-    let mut h = fnv1a32(0x811c_9dc5, &ISMC_NN_ABI_VERSION.to_le_bytes());
+    let mut h = fnv1a32(FNV1A32_BASIS, &ISMC_NN_ABI_VERSION.to_le_bytes());
     h = fnv1a32(h, env!("CARGO_PKG_VERSION").as_bytes());
     let sizes = [
         n,
