@@ -88,21 +88,6 @@ fn bad(name: &str, what: impl std::fmt::Display) -> SweepError {
     SweepError::Usage(format!("{name}: {what}"))
 }
 
-/// The number of cells of a CSV line, commas inside quotes not counting (RFC 4180, as
-/// [`super::csv::cell`] quotes them).
-fn cells(line: &str) -> usize {
-    let mut quoted = false;
-    1 + line
-        .chars()
-        .filter(|&c| {
-            if c == '"' {
-                quoted = !quoted;
-            }
-            c == ',' && !quoted
-        })
-        .count()
-}
-
 /// The cells of a CSV line as written (each in its raw, possibly quoted, form), or why it is
 /// not a line `sweep` writes: a quote inside an unquoted cell, or a quoted cell not closed or
 /// followed by more than a comma.
@@ -169,16 +154,23 @@ fn expected_header(identity: &[&str]) -> Option<String> {
     Some(cells.join(","))
 }
 
-/// Checks that `row` (of sample `sample`, `keys` varied settings) holds exactly the cells
-/// `sweep` writes: the sample's index, each value as [`cell`] writes it, and per controller a
-/// status (`ok`, `diverged`, `failed`) and its metrics as Rust's shortest `f64` text, `faults`
-/// as a count (empty for a run that did not end, and `e_ss` may be empty for one that did).
-fn check_row(row: &str, sample: u64, keys: usize) -> Result<(), String> {
+/// Checks that `row` (of sample `sample`, `keys` varied settings, `columns` cells in the
+/// header) holds exactly the cells `sweep` writes: the sample's index, each value as [`cell`]
+/// writes it, and per controller a status (`ok`, `diverged`, `failed`) and its metrics as
+/// Rust's shortest `f64` text, `faults` as a count (empty for a run that did not end, and
+/// `e_ss` may be empty for one that did).
+fn check_row(row: &str, sample: u64, keys: usize, columns: usize) -> Result<(), String> {
     let cells = split_cells(row)?;
     if cells[0] != sample.to_string() {
         return Err(format!(
             "a row starts with sample `{}` where sample {sample} was expected",
             clip(cells[0])
+        ));
+    }
+    if cells.len() != columns {
+        return Err(format!(
+            "the row of sample {sample} has {} cells where the header has {columns}",
+            cells.len()
         ));
     }
     for value in &cells[1..=keys.min(cells.len() - 1)] {
@@ -383,34 +375,14 @@ fn read<'a>(name: &'a str, text: &'a str) -> Result<Part<'a>, SweepError> {
             ),
         ));
     }
-    let columns = cells(part.header);
+    let columns = split_cells(part.header).map_or(0, |c| c.len());
     let keys = part
         .identity
         .iter()
         .filter(|l| l.starts_with("# vary "))
         .count();
     for (row, sample) in part.rows.iter().zip(part.range.clone()) {
-        let first = row.split(',').next().unwrap_or("");
-        if first.parse::<u64>().ok() != Some(sample) {
-            return Err(bad(
-                &part.described(),
-                format!(
-                    "a row starts with sample `{}` where sample {sample} was expected",
-                    clip(first)
-                ),
-            ));
-        }
-        let found = cells(row);
-        if found != columns {
-            return Err(bad(
-                &part.described(),
-                format!(
-                    "the row of sample {sample} has {found} cells where the header has \
-                     {columns}: the file was edited or damaged"
-                ),
-            ));
-        }
-        check_row(row, sample, keys).map_err(|e| {
+        check_row(row, sample, keys, columns).map_err(|e| {
             bad(
                 &part.described(),
                 format!("{e}: the file was edited or damaged"),
@@ -526,14 +498,21 @@ pub fn merge(files: &[(String, String)]) -> Result<String, SweepError> {
 
 #[cfg(test)]
 mod tests {
-    use super::cells;
+    use super::split_cells;
 
-    /// Cells counted by hand: commas inside quotes (and doubled quotes) do not split a cell.
+    /// Cells split by hand: commas inside quotes (and doubled quotes) do not split a cell; a
+    /// quote inside an unquoted cell, an unclosed quote or text after a closing one is refused.
     #[test]
     fn cells_of_quoted_lines() {
-        assert_eq!(cells("0"), 1);
-        assert_eq!(cells("0,1.5,ok,,"), 5);
-        assert_eq!(cells("3,\"[1, 2]\",ok"), 3);
-        assert_eq!(cells("3,\"\"\"pid\"\"\",\"a,\"\"b\"\",c\",x"), 4);
+        assert_eq!(split_cells("0"), Ok(vec!["0"]));
+        assert_eq!(split_cells("0,1.5,ok,,"), Ok(vec!["0", "1.5", "ok", "", ""]));
+        assert_eq!(split_cells("3,\"[1, 2]\",ok"), Ok(vec!["3", "\"[1, 2]\"", "ok"]));
+        assert_eq!(
+            split_cells("3,\"\"\"pid\"\"\",\"a,\"\"b\"\",c\",x").map(|c| c.len()),
+            Ok(4)
+        );
+        assert!(split_cells("3,a\"b").is_err());
+        assert!(split_cells("3,\"ab").is_err());
+        assert!(split_cells("3,\"a\"b").is_err());
     }
 }
