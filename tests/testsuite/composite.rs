@@ -8,7 +8,7 @@ use crate::support::{configs, json_stdout, mcap_messages, text, usm};
 /// The paper scenario (configs/paper.toml) with `v_s = 0.19` and this composite table, written
 /// into `dir` as `name`, with `extra` lines appended to the file.
 fn scenario_with(dir: &Path, name: &str, composite: Option<&str>, extra: &[&str]) -> String {
-    let paper = std::fs::read_to_string(configs().join("paper.toml")).expect("paper.toml");
+    let paper = crate::support::shipped("paper.toml");
     let mut file = paper.replace(
         "km0 = 0.0               # km(0) = 0\n",
         "km0 = 0.0\nv_s = 0.19\n",
@@ -191,7 +191,7 @@ fn bad_composite_settings_are_named() {
     }
     // not a table
     let file = dir.path().join("scalar.toml");
-    let paper = std::fs::read_to_string(configs().join("paper.toml")).expect("paper.toml");
+    let paper = crate::support::shipped("paper.toml");
     std::fs::write(
         &file,
         paper.replace("km0 = 0.0 ", "composite = 3\nkm0 = 0.0 "),

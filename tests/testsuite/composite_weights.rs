@@ -214,8 +214,7 @@ fn on_the_50_s_sine_the_weights_settle_near_the_best_fit() {
 fn staircase_speeds_errors_name_the_element() {
     let dir = tempfile::tempdir().expect("temp dir");
     let d = dir.path();
-    let shipped = std::fs::read_to_string(configs().join("composite-staircase.toml"))
-        .expect("composite-staircase.toml");
+    let shipped = crate::support::shipped("composite-staircase.toml");
     let line = shipped
         .lines()
         .find(|l| l.starts_with("speeds = "))

@@ -78,7 +78,7 @@ fn the_override_is_what_the_trace_says_ran() {
 /// `ts_nn`, the PID `ts_pid`. `h_min` is left to its default, `Ts / 1000` of the controller
 /// that runs (SimConfig's documented default).
 fn two_rates(ts_nn: f64, ts_pid: f64) -> String {
-    let paper = std::fs::read_to_string(configs().join("paper-pid.toml")).expect("paper-pid.toml");
+    let paper = crate::support::shipped("paper-pid.toml");
     let mut out = String::new();
     let mut section = String::new();
     for line in paper.lines() {

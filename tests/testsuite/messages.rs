@@ -63,9 +63,7 @@ fn control_characters_of_the_name_are_printed_escaped() {
 }
 
 fn paper_in(dir: &std::path::Path) {
-    let paper =
-        std::fs::read_to_string(crate::support::configs().join("paper.toml")).expect("paper");
-    std::fs::write(dir.join("p.toml"), paper).expect("write");
+    crate::support::copy_shipped("paper.toml", dir, "p.toml");
 }
 
 /// Extreme numbers are printed in exponent form (Rust's `{}` writes 1e-300 as 300 digits), and
@@ -250,8 +248,7 @@ fn a_grid_beyond_2_64_combinations_says_so() {
 #[test]
 fn sweep_controllers_take_a_list_and_describe_says_the_default_whole() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let pid =
-        std::fs::read_to_string(crate::support::configs().join("paper-pid.toml")).expect("read");
+    let pid = crate::support::shipped("paper-pid.toml");
     let short = ["--set", "duration=0.01", "--set", "metrics.t_settle=0.005"];
     for (name, value) in [("list", r#"["pid"]"#), ("text", r#""pid""#)] {
         let file = format!("{name}.toml");
@@ -315,9 +312,7 @@ fn varying_a_composite_key_of_a_scenario_without_one_says_so() {
         text(&out.stderr)
     );
     // a scenario that has the table: no such note
-    let composite =
-        std::fs::read_to_string(crate::support::configs().join("composite.toml")).expect("read");
-    std::fs::write(dir.path().join("c.toml"), composite).expect("write");
+    crate::support::copy_shipped("composite.toml", dir.path(), "c.toml");
     let out = usm(
         &[
             "sweep",
@@ -463,9 +458,7 @@ fn a_toml_date_is_called_a_date() {
 #[test]
 fn composite_settings_that_keep_the_law_off_are_told() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let composite =
-        std::fs::read_to_string(crate::support::configs().join("composite.toml")).expect("read");
-    std::fs::write(dir.path().join("c.toml"), composite).expect("write");
+    crate::support::copy_shipped("composite.toml", dir.path(), "c.toml");
     let check = |set: &[&str]| {
         let mut args = vec!["check", "c.toml"];
         for s in set {

@@ -131,7 +131,7 @@ fn an_explicit_key_wins_over_the_preset() {
 /// prints the same.
 #[test]
 fn the_preset_is_configs_paper_toml() {
-    let paper = std::fs::read_to_string(configs().join("paper.toml")).expect("paper.toml");
+    let paper = crate::support::shipped("paper.toml");
     let start = paper.find("[controller.ismc-nn]").expect("section");
     let end = start + paper[start..].find("\n[sim]").expect("next section");
     let preset = format!(

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use super::{configs, mcap_messages, text, usm};
+use super::{mcap_messages, text, usm};
 
 /// Runs the scenario `file` in `dir` with a CSV trace `name` and an MCAP trace `name.mcap`
 /// beside it, and returns the CSV's text and the MCAP's step records.
@@ -31,7 +31,7 @@ pub fn csv_and_steps(dir: &Path, file: &str, name: &str) -> (String, Vec<serde_j
 /// configs/composite.toml with `replace` pairs applied (each must match once), written into
 /// `dir` as `name`.
 pub fn composite_with(dir: &Path, name: &str, replace: &[(&str, &str)]) -> String {
-    let mut file = std::fs::read_to_string(configs().join("composite.toml")).expect("composite");
+    let mut file = crate::support::shipped("composite.toml");
     for (from, to) in replace {
         assert_eq!(file.matches(from).count(), 1, "composite.toml: {from}");
         file = file.replace(from, to);

@@ -40,6 +40,16 @@ pub fn configs() -> PathBuf {
     root().join("configs")
 }
 
+/// The text of the shipped config `name` (`paper.toml`).
+pub fn shipped(name: &str) -> String {
+    std::fs::read_to_string(configs().join(name)).unwrap_or_else(|e| panic!("configs/{name}: {e}"))
+}
+
+/// Copies the shipped config `name` into `dir` as `as_name`.
+pub fn copy_shipped(name: &str, dir: &Path, as_name: &str) {
+    std::fs::write(dir.join(as_name), shipped(name)).expect("write the copy");
+}
+
 /// The text of a page of the documentation: `README.md`, or `docs/NAME`.
 pub fn doc(page: &str) -> String {
     let path = if page == "README.md" {

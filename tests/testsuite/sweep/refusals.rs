@@ -41,7 +41,7 @@ fn bad_variations_are_named_and_nothing_is_written() {
     }
     // the same in the file's [sweep.vary]: named as the file gives it
     let file = dir.path().join("s.toml");
-    let paper = std::fs::read_to_string(configs().join("paper.toml")).expect("paper");
+    let paper = crate::support::shipped("paper.toml");
     std::fs::write(
         &file,
         format!("{paper}\n[sweep]\nsamples = 2\n[sweep.vary]\n\"plant.b0\" = \"[true]\"\n"),
@@ -75,7 +75,7 @@ fn bad_variations_are_named_and_nothing_is_written() {
 #[test]
 fn the_sweep_section_is_read_and_overridden() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let paper = std::fs::read_to_string(configs().join("paper.toml")).expect("paper");
+    let paper = crate::support::shipped("paper.toml");
     let file = format!(
         "{paper}\n[sweep]\nsamples = 3\nseed = 4\ncontrollers = \"ismc\"\n\
          [sweep.vary]\n\"plant.b0\" = \"uniform(4000, 6000)\"\n"
@@ -295,7 +295,7 @@ fn a_setting_varied_twice_or_the_controller_kind_is_refused() {
         "{err}"
     );
     // in the file's [sweep.vary] too
-    let paper = std::fs::read_to_string(configs().join("paper.toml")).expect("paper");
+    let paper = crate::support::shipped("paper.toml");
     std::fs::write(
         dir.path().join("k.toml"),
         format!(
@@ -412,7 +412,7 @@ fn an_inconsistent_environment_is_refused() {
 #[test]
 fn merge_refuses_shards_of_other_reference_data_or_another_version() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let scenario = std::fs::read_to_string(configs().join("csv-reference.toml")).expect("config");
+    let scenario = crate::support::shipped("csv-reference.toml");
     std::fs::write(dir.path().join("s.toml"), scenario).expect("write");
     let reference = configs().join("csv-reference.csv");
     let data = std::fs::read_to_string(&reference).expect("reference");

@@ -505,8 +505,14 @@ mod tests {
     #[test]
     fn cells_of_quoted_lines() {
         assert_eq!(split_cells("0"), Ok(vec!["0"]));
-        assert_eq!(split_cells("0,1.5,ok,,"), Ok(vec!["0", "1.5", "ok", "", ""]));
-        assert_eq!(split_cells("3,\"[1, 2]\",ok"), Ok(vec!["3", "\"[1, 2]\"", "ok"]));
+        assert_eq!(
+            split_cells("0,1.5,ok,,"),
+            Ok(vec!["0", "1.5", "ok", "", ""])
+        );
+        assert_eq!(
+            split_cells("3,\"[1, 2]\",ok"),
+            Ok(vec!["3", "\"[1, 2]\"", "ok"])
+        );
         assert_eq!(
             split_cells("3,\"\"\"pid\"\"\",\"a,\"\"b\"\",c\",x").map(|c| c.len()),
             Ok(4)
