@@ -782,3 +782,26 @@ fn describe_takes_the_paths_set_takes() {
         assert_eq!(described, format!("describe: {set}"), "{bad}");
     }
 }
+
+/// describe's type column says what each form of a key takes: `[sweep] controllers` is a
+/// text or a list of texts (not "value"), and a whole number's least value is its setting's
+/// (`samples` and `substeps` take 1 and more, `seed` 0 and more).
+#[test]
+fn describe_types_name_every_form_and_least_value() {
+    let row = |section: &str, key: &str| -> String {
+        let (code, out, stderr) = describe(&[section]);
+        assert_eq!(code, Some(0), "{stderr}");
+        out.lines()
+            .find(|l| l.trim_start().starts_with(&format!("{key} ")))
+            .unwrap_or_else(|| panic!("{key} in {out}"))
+            .to_owned()
+    };
+    assert!(
+        row("sweep", "controllers").contains("text | list of texts, optional"),
+        "{}",
+        row("sweep", "controllers")
+    );
+    assert!(row("sweep", "samples").contains("whole number >= 1"));
+    assert!(row("sweep", "seed").contains("whole number >= 0"));
+    assert!(row("sim", "substeps").contains("whole number >= 1"));
+}

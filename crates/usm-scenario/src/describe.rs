@@ -344,6 +344,20 @@ fn type_words(root: &Value, schema: &Value) -> String {
     if let Some(c) = schema.get("const") {
         return c.to_string();
     }
+    // one of several forms (`"a, b"` or `["a", "b"]`): each in words; an `anyOf` of
+    // `required` lists (a preset or the keys) is one table, not forms
+    if let Some(forms) = schema.get("anyOf").and_then(Value::as_array)
+        && forms
+            .iter()
+            .all(|f| !is_null(f) && (f.get("type").is_some() || f.get("$ref").is_some()))
+    {
+        let words: Vec<String> = forms.iter().map(|f| type_words(root, f)).collect();
+        let mut words = words.join(" | ");
+        if optional {
+            words.push_str(", optional");
+        }
+        return words;
+    }
     if let Some(names) = schema.get("enum").and_then(Value::as_array) {
         let names: Vec<String> = names.iter().map(Value::to_string).collect();
         return names.join(" | ");
@@ -391,7 +405,10 @@ fn type_words(root: &Value, schema: &Value) -> String {
         };
         match ty.as_str() {
             "number" => "number".to_owned(),
-            "integer" => "whole number >= 0".to_owned(),
+            "integer" => format!(
+                "whole number >= {}",
+                schema.get("minimum").and_then(Value::as_u64).unwrap_or(0)
+            ),
             "string" => "text".to_owned(),
             "boolean" => "true | false".to_owned(),
             "object" => "table".to_owned(),

@@ -215,6 +215,7 @@ pub struct SweepSection {
     /// Number of Monte Carlo samples (dimensionless), >= 1; default 100. With `grid = true`
     /// the samples are the lists' Cartesian product, and a `samples` given must equal its size.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(range(min = 1))]
     pub samples: Option<u64>,
     /// Seed of the parameters' draws (dimensionless); default 0. Sample `i`'s values depend on
     /// this seed and `i` only; the scenario's own `seed` still drives its noise.

@@ -508,10 +508,12 @@ fn deserialize<const N: usize>(
         if let Some(min) = path.as_deref().and_then(crate::describe::minimum)
             && min > 0.0
         {
-            message = message.replace(
-                "a whole number from 0 to",
-                &format!("a whole number from {min} to"),
-            );
+            message = message
+                .replace(
+                    "a whole number from 0 to",
+                    &format!("a whole number from {min} to"),
+                )
+                .replace("a whole number >= 0", &format!("a whole number >= {min}"));
         }
         // TOML hands a date or time to serde as a table: say what it is
         if source.format == Format::Toml
