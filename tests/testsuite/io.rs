@@ -354,6 +354,48 @@ fn a_closed_stdout_ends_every_command_quietly() {
     }
 }
 
+/// A stdout closed before the start (`>&-`, which the Rust runtime hides behind /dev/null):
+/// every command, `--help` too, ends with 141 and says why before it does anything; a run
+/// writes no trace. A stdout on /dev/null is not closed: the run goes on (status 0).
+#[test]
+#[cfg(target_os = "linux")]
+fn a_stdout_closed_at_the_start_stops_every_command_first() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let paper = paper();
+    let shell = |line: &str| {
+        let out = Command::new("sh")
+            .args(["-c", line, "sh", BIN, &paper])
+            .current_dir(dir.path())
+            .output()
+            .expect("sh runs");
+        (out.status.code(), text(&out.stderr))
+    };
+    for line in [
+        r#"exec "$1" check "$2" >&-"#,
+        r#"exec "$1" run "$2" -o t.mcap --set duration=0.01 >&-"#,
+        r#"exec "$1" --help >&-"#,
+    ] {
+        let (code, stderr) = shell(line);
+        assert_eq!(code, Some(141), "{line}: {stderr}");
+        assert!(
+            stderr.contains("error: stdout is closed (`>&-`)")
+                && stderr.contains("nothing was done"),
+            "{line}: {stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{line}: {stderr}");
+    }
+    assert_eq!(
+        names(dir.path()),
+        Vec::<String>::new(),
+        "no trace was written"
+    );
+    let (code, stderr) = shell(
+        r#"exec "$1" run "$2" -o t.mcap --set duration=0.01 --set metrics.t_settle=0 > /dev/null"#,
+    );
+    assert_eq!(code, Some(0), "{stderr}");
+    assert_eq!(names(dir.path()), vec!["t.mcap".to_owned()]);
+}
+
 /// `--csv -` into a pipe whose reader stops reading mid-run: the run ends (141, at once, not
 /// after the whole simulation) and the MCAP trace is not left behind, under either name.
 #[test]

@@ -7,7 +7,8 @@
 //! any controller diverges, after printing the others' metrics), 128 + the signal's number
 //! when a signal stopped it (SIGHUP 129, SIGINT 130, SIGTERM 143: a run stops at its next
 //! sample and removes its temporary files), 141 when stdout was closed by its reader (the
-//! status of a program ended by SIGPIPE; nothing more is printed).
+//! status of a program ended by SIGPIPE; nothing more is printed), and 141 too, before anything
+//! is done, when stdout was closed at the start (`>&-`, on Linux).
 //!
 //! Output: `--csv -` writes the CSV trace to stdout as it is produced; the report then goes to
 //! stderr (and `--json`, which would share stdout with it, is refused). The MCAP trace needs a
@@ -40,6 +41,11 @@ mod render;
 mod signals;
 
 fn main() -> ExitCode {
+    if usm_stdio::stdout_was_closed() {
+        // every command reports on stdout (and --help too): refuse before anything is done,
+        // so that nothing runs whose report would be lost
+        return output::exit(Err(output::Failure::stdout_closed_at_start()));
+    }
     let cli = cli::Cli::parse();
     let signals = signals::Signals::catch();
     output::exit(commands::execute(cli.command, &signals))

@@ -67,6 +67,17 @@ impl Failure {
             message: String::new(),
         }
     }
+
+    /// Stdout was closed when the program started (`>&-`): the status of a closed stdout,
+    /// with a line that says so (nothing was done).
+    pub fn stdout_closed_at_start() -> Self {
+        Self {
+            code: 128 + SIGPIPE_NUMBER,
+            message: "stdout is closed (`>&-`), and every command reports there: nothing was \
+                      done; give it a file, a pipe or /dev/null"
+                .to_owned(),
+        }
+    }
 }
 
 /// Writes `text` to stdout (or stderr, when stdout carries a trace), its control characters
