@@ -79,3 +79,42 @@ fn two_runs_on_the_same_paths_leave_one_runs_pair() {
         );
     }
 }
+
+/// A set of figures is renamed into place under the same lock: while another holds the
+/// folder's lock, `run --plot` waits before any figure appears; once it is released, all do.
+#[test]
+fn a_figure_set_commits_only_when_it_holds_its_folders_lock() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::write(dir.path().join("s.toml"), MINIMAL_SCENARIO).expect("write");
+    let figures = dir.path().join("figs");
+    std::fs::create_dir(&figures).expect("the folder");
+    let lock = File::open(&figures).expect("the folder");
+    lock.lock().expect("the lock");
+    let mut child = Command::new(BIN)
+        .args(["run", "s.toml", "--no-trace", "--plot", "figs"])
+        .current_dir(dir.path())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary starts");
+    let svgs = || {
+        std::fs::read_dir(&figures)
+            .expect("the folder")
+            .filter_map(Result::ok)
+            .filter(|e| e.path().extension().is_some_and(|x| x == "svg"))
+            .count()
+    };
+    let started = Instant::now();
+    while started.elapsed() < Duration::from_secs(2) {
+        assert!(
+            child.try_wait().expect("wait").is_none(),
+            "the run ended while another held the lock"
+        );
+        assert_eq!(svgs(), 0, "a figure appeared while another held the lock");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    lock.unlock().expect("unlock");
+    let out = child.wait_with_output().expect("the run ends");
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert!(svgs() >= 4, "{} figures", svgs());
+}

@@ -118,6 +118,9 @@ pub fn write_all(files: Vec<(PathBuf, Vec<u8>)>) -> Result<Vec<PathBuf>, PlotErr
         temp.as_file().sync_all().map_err(io)?;
         staged.push((given, final_path, mode.is_some(), temp.into_temp_path()));
     }
+    // one set at a time in these folders, as a trace's MCAP and CSV (usm_sim::trace)
+    let finals: Vec<&Path> = staged.iter().map(|(_, f, _, _)| f.as_path()).collect();
+    let _locks = usm_sim::trace::lock_folders_of(&finals);
     let mut done: Vec<(PathBuf, bool)> = Vec::with_capacity(staged.len());
     let mut written = Vec::with_capacity(staged.len());
     for (given, final_path, existed, temp) in staged {

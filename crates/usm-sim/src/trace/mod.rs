@@ -26,7 +26,7 @@ mod writer;
 pub use csv_file::{CsvTrace, STDOUT};
 pub use error::TraceError;
 pub use mcap_file::{McapTrace, encode_step};
-pub use pending::{FolderProblem, final_path, output_folder};
+pub use pending::{FolderProblem, final_path, lock_folders_of, output_folder};
 pub use record::{
     METRICS_SCHEMA, METRICS_TOPIC, Reported, SCENARIO_KEY, SCENARIO_METADATA, STEP_FIELDS,
     STEP_SCHEMA, STEP_TOPIC, StepRecord, Weights, metrics_schema, step_schema,

@@ -349,11 +349,19 @@ impl PendingFile {
 /// other. Only commits take them: another program writing there is not held back. A folder that
 /// cannot be opened for its lock (one without read permission) is committed without it.
 fn lock_folders(files: &[PendingFile]) -> Vec<File> {
+    let paths: Vec<&Path> = files.iter().map(|f| f.target.path.as_path()).collect();
+    lock_folders_of(&paths)
+}
+
+/// The locks of the folders of the final paths `paths`, taken as a trace's commit takes them
+/// (see `lock_folders`): a set of files (figures) renamed into place while they are held is
+/// not interleaved with another commit of the same names. Dropping them releases them.
+pub fn lock_folders_of(paths: &[&Path]) -> Vec<File> {
     use std::os::unix::fs::MetadataExt;
-    let mut folders: Vec<((u64, u64), File)> = files
+    let mut folders: Vec<((u64, u64), File)> = paths
         .iter()
-        .filter_map(|file| {
-            let dir = match file.target.path.parent() {
+        .filter_map(|path| {
+            let dir = match path.parent() {
                 Some(p) if !p.as_os_str().is_empty() => p,
                 _ => Path::new("."),
             };
