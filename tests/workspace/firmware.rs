@@ -285,6 +285,9 @@ fn firmware_on_qemu_prints_the_host_line() {
         eprintln!("firmware_on_qemu_prints_the_host_line: SKIPPED: {why}");
         return;
     }
+    // The host example's build and run, meanwhile: the two builds are separate cargo runs
+    // (each in its own target directory), and together take about as long as the longer one.
+    let demo_host = std::thread::spawn(|| demo_host_line(STEPS));
     let elf = build_firmware(STEPS);
     let (status, stdout) = run_qemu(&elf);
     assert!(status.success(), "QEMU exited with {status}:\n{stdout}");
@@ -295,7 +298,9 @@ fn firmware_on_qemu_prints_the_host_line() {
         .collect();
     assert_eq!(results.len(), 1, "one result line expected:\n{stdout}");
     let m4 = results[0];
-    let demo_host = demo_host_line(STEPS);
+    let demo_host = demo_host
+        .join()
+        .unwrap_or_else(|e| std::panic::resume_unwind(e));
     println!("M4F (QEMU):                 {m4}");
     println!("host, the firmware's expf:  {demo_host}");
     assert_eq!(
