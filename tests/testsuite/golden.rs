@@ -781,6 +781,57 @@ fn record(case: &Case, dir: &Path) -> String {
     r
 }
 
+/// Whether `case` can run beside any other: it names no figure folder (`figs...`, which
+/// cases create and fill in turn), every path it names under `out/` (which the scratch folder
+/// has from the start) is one it writes, and no other case writes those. The others read what
+/// earlier cases wrote (a trace to plot, shards to merge) or write where another does, and
+/// keep their order.
+fn stands_alone(case: &Case, all: &[Case]) -> bool {
+    let own = |p: &String| case.writes.contains(p);
+    case.args.iter().all(|a| !a.starts_with("figs"))
+        && case.writes.iter().all(|w| w.starts_with("out/"))
+        && case.args.iter().filter(|a| a.starts_with("out/")).all(own)
+        && all
+            .iter()
+            .filter(|other| other.name != case.name)
+            .all(|other| other.writes.iter().all(|w| !case.writes.contains(w)))
+}
+
+/// The records of `cases` in their order, run in `dir`: first every case that stands alone
+/// ([`stands_alone`]), on as many threads as there are CPUs (the shipped configs' runs are
+/// most of the work), then the rest one after the other in their order.
+fn record_all(cases: &[Case], dir: &Path) -> Vec<(String, String)> {
+    use std::sync::Mutex;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let alone: Vec<usize> = (0..cases.len())
+        .filter(|&i| stands_alone(&cases[i], cases))
+        .collect();
+    let records: Mutex<Vec<Option<String>>> = Mutex::new(vec![None; cases.len()]);
+    let next = AtomicUsize::new(0);
+    let threads = std::thread::available_parallelism().map_or(2, |n| n.get());
+    std::thread::scope(|scope| {
+        for _ in 0..threads {
+            scope.spawn(|| {
+                while let Some(&i) = alone.get(next.fetch_add(1, Ordering::SeqCst)) {
+                    let r = record(&cases[i], dir);
+                    records.lock().expect("no panic while held")[i] = Some(r);
+                }
+            });
+        }
+    });
+    let mut records = records.into_inner().expect("no panic while held");
+    for (i, c) in cases.iter().enumerate() {
+        if records[i].is_none() {
+            records[i] = Some(record(c, dir));
+        }
+    }
+    cases
+        .iter()
+        .zip(records)
+        .map(|(c, r)| (c.name.clone(), r.unwrap_or_default()))
+        .collect()
+}
+
 fn digest(bytes: &[u8]) -> String {
     Sha256::digest(bytes)
         .iter()
@@ -821,10 +872,7 @@ fn golden_path() -> PathBuf {
 #[test]
 fn outputs_are_the_recorded_bytes() {
     let dir = scratch();
-    let records: Vec<(String, String)> = cases()
-        .iter()
-        .map(|c| (c.name.clone(), record(c, dir.path())))
-        .collect();
+    let records = record_all(&cases(), dir.path());
     let now: String = records.iter().map(|(_, r)| r.as_str()).collect();
     if std::env::var_os("USM_BLESS").is_some() {
         std::fs::write(golden_path(), &now).expect("write the record");
