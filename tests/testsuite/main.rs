@@ -19,6 +19,7 @@ mod ctl;
 mod damaged_traces;
 mod end_to_end;
 mod faults;
+mod feasibility;
 mod fit;
 mod fuzz_regressions;
 mod golden;

@@ -16,6 +16,9 @@
 //!   what the paper simulates and is not warned about;
 //! - an encoder `resolution` coarser than 1/100 of the reference's amplitude (half the range
 //!   of `x_d` over the run): the motion is read in fewer than 100 counts per amplitude;
+//! - a reference the drive cannot follow: the drive that eq. (1) needs to follow it exactly,
+//!   `u_d = (x_d'' + a1 x_d' + a0 x_d - F(x_d')) / b0` with the plant's own friction while it
+//!   slides (disturbance left out), beyond the actuator's `u_min`/`u_max` at some sample;
 //! - a composite law that stays (nearly) off for the whole run: its filter's time constant
 //!   `1 / (2 pi filter_hz)` longer than `duration` (the filtered residual and regressor barely
 //!   rise), or a `gate_threshold` that `lambda_min(Q)` cannot reach by the run's end
@@ -25,6 +28,7 @@ use ismc_nn::Number;
 use std::fmt;
 use std::path::Path;
 
+use usm_plant::reference::Reference as _;
 use usm_plant::{FrictionConfig, FrictionSign, ReferenceConfig, StribeckParams};
 
 use crate::scenario::{ControllerKind, Scenario};
@@ -141,6 +145,7 @@ pub fn warnings(scenario: &Scenario, kinds: &[ControllerKind], base_dir: &Path) 
     }
     out.extend(friction_warning(scenario));
     out.extend(resolution_warning(scenario, base_dir));
+    out.extend(drive_warning(scenario, base_dir));
     if ismc && finite_duration {
         out.extend(composite_warnings(scenario));
     }
@@ -361,6 +366,75 @@ fn resolution_warning(scenario: &Scenario, base_dir: &Path) -> Option<Warning> {
             round(amplitude),
             round(amplitude / resolution),
             round(amplitude / MIN_COUNTS_PER_AMPLITUDE),
+        ),
+    ))
+}
+
+/// The drive eq. (1) needs to follow the reference exactly, at every sample of the run (at
+/// most [`REFERENCE_POINTS`] times 10): `u_d = (x_d'' + a1 x_d' + a0 x_d - F(x_d')) / b0`, with
+/// the plant's friction while it slides ([`FrictionConfig::sliding`]) and without the
+/// disturbance. A warning when it leaves the actuator's range: the plant cannot follow the
+/// reference there, whatever the controller (a necessary condition, not a sufficient one: a
+/// controller needs some margin of drive to correct errors).
+fn drive_warning(scenario: &Scenario, base_dir: &Path) -> Option<Warning> {
+    let (lo, hi) = (scenario.actuator.u_min, scenario.actuator.u_max);
+    if lo.is_none() && hi.is_none() {
+        return None;
+    }
+    let (lo, hi) = (lo.unwrap_or(f64::NEG_INFINITY), hi.unwrap_or(f64::INFINITY));
+    let plant = &scenario.plant;
+    let (a1, a0, b0) = (plant.a1, plant.a0, plant.b0);
+    let duration = scenario.duration;
+    let ts = scenario.sample_time()?;
+    if !(duration.is_finite() && duration > 0.0 && ts.is_finite() && ts > 0.0 && b0 != 0.0) {
+        return None;
+    }
+    let reference = scenario.reference.build_with_base(base_dir).ok()?;
+    let points = (duration / ts).clamp(1.0, f64::from(REFERENCE_POINTS) * 10.0) as u64;
+    // the sample whose drive is the furthest beyond its limit, as a fraction of the limit
+    let mut worst: Option<(f64, f64, [f64; 5])> = None;
+    let mut peak_speed: f64 = 0.0;
+    for i in 0..=points {
+        let t = duration * i as f64 / points as f64;
+        let r = reference.sample(t);
+        peak_speed = peak_speed.max(r.v.abs());
+        let friction = plant.friction.sliding(r.v)?;
+        let u = (r.a + a1 * r.v + a0 * r.x - friction) / b0;
+        let beyond = if u > hi {
+            u / hi
+        } else if u < lo {
+            u / lo
+        } else {
+            continue;
+        };
+        if !beyond.is_finite() || worst.is_some_and(|(b, _, _)| b >= beyond) {
+            continue;
+        }
+        worst = Some((beyond, t, [u, r.a, a1 * r.v, a0 * r.x, friction]));
+    }
+    let (_, t, [u, a, viscous, spring, friction]) = worst?;
+    let (limit, name) = if u > hi { (hi, "u_max") } else { (lo, "u_min") };
+    let top = (b0 * limit / a1).abs();
+    Some(Warning::new(
+        "reference",
+        format!(
+            "the plant cannot follow the reference: at t = {} s eq. (1) needs u = (x_d'' + \
+             a1 x_d' + a0 x_d - F) / b0 = {} V (x_d'' = {}, a1 x_d' = {}, a0 x_d = {}, the \
+             friction F = {} mm/s^2, b0 = {} mm/(V s^2)), beyond the actuator's {name} = {} V; \
+             at that limit the plant's speed tops out near \
+             b0 {name} / a1 = {} mm/s, and the reference runs at up to {} mm/s. Make the \
+             reference slower or shorter (amplitude, frequency, v_max, a_max), or give the \
+             drive a wider range",
+            round(t),
+            round(u),
+            round(a),
+            round(viscous),
+            round(spring),
+            round(friction),
+            Number(b0),
+            Number(limit),
+            round(top),
+            round(peak_speed),
         ),
     ))
 }
