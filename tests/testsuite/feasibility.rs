@@ -55,6 +55,22 @@ fn a_reference_beyond_the_drive_is_warned_about_and_one_within_is_not() {
     );
     let stderr = check(1.1 * peak);
     assert!(!stderr.contains("cannot follow"), "{stderr}");
+    // analyze says it too: its linear loop does not see the limit
+    let out = usm(
+        &[
+            "analyze",
+            "p.toml",
+            "--set",
+            "actuator={ u_min = -0.2, u_max = 0.2 }",
+        ],
+        dir.path(),
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stderr).contains("cannot follow the reference"),
+        "{}",
+        text(&out.stderr)
+    );
 }
 
 /// The friction the drive must overcome counts: a Coulomb level of 1000 mm/s^2 (0.2 V at
