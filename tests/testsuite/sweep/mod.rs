@@ -255,7 +255,7 @@ fn percentiles_and_wins_of_a_case_computed_by_hand() {
     );
     let table = result.table();
     assert!(
-        table.contains("wins (lowest e_ss of a sample): ismc-nn 3 (60 %), pid 1 (20 %); ties 1"),
+        table.contains("wins (lowest e_ss of a sample, by more than 2 %): ismc-nn 3 (60 %), pid 1 (20 %); ties 1"),
         "{table}"
     );
     assert!(

@@ -6,9 +6,10 @@
 //! twenty values is the 19th smallest, p100 the largest. They are taken over the runs that
 //! ended (diverged and failed runs have no metrics, and are counted apart).
 //!
-//! A sample's winner is the controller with the lowest `e_ss` among those whose run ended; a
-//! sample in which two or more controllers share that lowest value exactly is a tie (no
-//! winner), and one in which no run ended has no winner either.
+//! A sample's winner is the controller with the lowest `e_ss` among those whose run ended,
+//! when every other's is more than [`TIE_MARGIN`] (2 %) above it; a sample in which another
+//! comes within that margin is a tie (no winner: 3.0935 against 3.0938 mm is not a victory),
+//! and one in which no run ended has no winner either.
 
 use serde::Serialize;
 
@@ -62,7 +63,7 @@ pub struct ControllerSummary {
     pub diverged: usize,
     /// Runs that failed otherwise (a simulation error or an overflowing metric).
     pub failed: usize,
-    /// Samples this controller won (lowest e_ss, alone).
+    /// Samples this controller won (lowest e_ss, by more than [`TIE_MARGIN`]).
     pub wins: usize,
     /// Steady-state error band (mm) over the runs that ended and scored one.
     pub e_ss: Option<Spread>,
@@ -77,7 +78,7 @@ pub struct ControllerSummary {
 pub struct Summary {
     /// Per controller, in the sweep's order.
     pub controllers: Vec<ControllerSummary>,
-    /// Samples in which two or more controllers shared the lowest e_ss.
+    /// Samples in which two or more controllers came within [`TIE_MARGIN`] of the lowest e_ss.
     pub ties: usize,
     /// Samples in which no controller's run ended with an e_ss.
     pub no_winner: usize,
@@ -94,13 +95,19 @@ pub enum Winner {
     Nobody,
 }
 
-/// The winner among `e_ss`, one per controller (none for a run without one).
+/// The relative margin by which a sample's lowest `e_ss` must beat every other to win: 2 %.
+pub const TIE_MARGIN: f64 = 0.02;
+
+/// The winner among `e_ss`, one per controller (none for a run without one): the lowest, if
+/// every other is above it by more than [`TIE_MARGIN`] of it, else a tie.
 pub fn winner(e_ss: &[Option<f64>]) -> Winner {
     let Some(best) = e_ss.iter().flatten().copied().min_by(f64::total_cmp) else {
         return Winner::Nobody;
     };
-    let at: Vec<usize> = (0..e_ss.len()).filter(|&i| e_ss[i] == Some(best)).collect();
-    match at[..] {
+    let close: Vec<usize> = (0..e_ss.len())
+        .filter(|&i| e_ss[i].is_some_and(|e| e <= best + TIE_MARGIN * best.abs()))
+        .collect();
+    match close[..] {
         [one] => Winner::One(one),
         _ => Winner::Tie,
     }
@@ -276,7 +283,7 @@ impl Summary {
             .map(|c| format!("{} {}{}", c.controller, c.wins, share(c.wins)))
             .collect();
         text.push_str(&format!(
-            "\nwins (lowest e_ss of a sample): {}; ties {}, no winner {}\n",
+            "\nwins (lowest e_ss of a sample, by more than 2 %): {}; ties {}, no winner {}\n",
             wins.join(", "),
             self.ties,
             self.no_winner
@@ -344,6 +351,12 @@ mod tests {
     fn winners_by_hand() {
         assert_eq!(winner(&[Some(2.0), Some(1.0), Some(3.0)]), Winner::One(1));
         assert_eq!(winner(&[Some(1.0), Some(1.0), Some(3.0)]), Winner::Tie);
+        // within 2 % of the lowest is a tie; beyond it, a win
+        assert_eq!(winner(&[Some(3.0938), Some(3.0935)]), Winner::Tie);
+        assert_eq!(winner(&[Some(1.0199), Some(1.0)]), Winner::Tie);
+        assert_eq!(winner(&[Some(1.0201), Some(1.0)]), Winner::One(1));
+        assert_eq!(winner(&[Some(0.0), Some(0.0)]), Winner::Tie);
+        assert_eq!(winner(&[Some(0.0), Some(1e-300)]), Winner::One(0));
         assert_eq!(winner(&[None, Some(5.0), Some(3.0)]), Winner::One(2));
         assert_eq!(winner(&[None, None]), Winner::Nobody);
     }
