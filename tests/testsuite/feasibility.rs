@@ -100,3 +100,77 @@ fn the_friction_counts_in_the_drive_needed() {
     assert!(check("plant.friction.alpha0=1000").contains("cannot follow"));
     assert!(!check("plant.friction.alpha0=10").contains("cannot follow"));
 }
+
+/// A run whose `u` sat at a limit for more than 1 % of its samples is marked in the table of
+/// `run` (and `compare`) and counted in the sweep's summary, text and JSON; the paper's run,
+/// which never reaches its +/-10 V, is not.
+#[test]
+fn runs_at_the_drives_limit_are_marked() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    copy_shipped("paper.toml", dir.path(), "p.toml");
+    let short = ["--set", "duration=0.5", "--set", "metrics.t_settle=0.2"];
+    let limited = ["--set", "actuator={ u_min = -0.2, u_max = 0.2 }"];
+    let run = |extra: &[&str]| {
+        let out = usm(
+            &[&["run", "p.toml", "--no-trace"], &short[..], extra].concat(),
+            dir.path(),
+        );
+        assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+        text(&out.stdout)
+    };
+    let stdout = run(&limited);
+    let line = stdout
+        .lines()
+        .find(|l| {
+            l.starts_with("saturated: u sat at a limit for more than 1 % of the run (ismc-nn ")
+        })
+        .unwrap_or_else(|| panic!("{stdout}"));
+    // the share it gives is sat_frac's (which the table rounds to 4 decimals)
+    let sat_frac: f64 = stdout
+        .lines()
+        .find_map(|l| l.strip_prefix("sat_frac"))
+        .and_then(|v| v.trim().parse().ok())
+        .expect("sat_frac");
+    let share: f64 = line
+        .split("(ismc-nn ")
+        .nth(1)
+        .and_then(|r| r.split(" %").next())
+        .and_then(|n| n.parse().ok())
+        .expect("the share");
+    assert!(
+        sat_frac > 0.01 && (share / 100.0 - sat_frac).abs() <= 5e-5,
+        "{line}: {sat_frac}"
+    );
+    assert!(
+        !run(&[]).contains("saturated"),
+        "the paper's run never saturates"
+    );
+    let out = usm(
+        &[
+            &["sweep", "p.toml", "--samples", "2", "--json"],
+            &short[..],
+            &limited[..],
+        ]
+        .concat(),
+        dir.path(),
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    assert_eq!(json["controllers"][0]["saturated"], 2, "{json}");
+    let out = usm(
+        &[
+            &["sweep", "p.toml", "--samples", "2"],
+            &short[..],
+            &limited[..],
+        ]
+        .concat(),
+        dir.path(),
+    );
+    assert!(
+        text(&out.stdout).contains(
+            "saturated (u at a limit for more than 1 % of the run): ismc-nn in 2 of 2 runs"
+        ),
+        "{}",
+        text(&out.stdout)
+    );
+}

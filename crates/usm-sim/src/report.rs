@@ -167,7 +167,30 @@ pub fn table(columns: &[(&str, &Metrics)]) -> String {
             out.push('\n');
         }
     }
+    let saturated: Vec<String> = columns
+        .iter()
+        .filter(|(_, m)| is_saturated(m))
+        .map(|(label, m)| format!("{label} {} %", number(Some(100.0 * m.sat_frac))))
+        .collect();
+    if !saturated.is_empty() {
+        let _ = writeln!(
+            out,
+            "\nsaturated: u sat at a limit for more than {} % of the run ({}): the errors are \
+             those of the drive's limit as much as the controller's",
+            100.0 * SATURATED_ABOVE,
+            saturated.join(", ")
+        );
+    }
     out
+}
+
+/// The fraction of a run's samples (`sat_frac`) above which its `u` is said to have sat at
+/// a limit: 1 %.
+pub const SATURATED_ABOVE: f64 = 0.01;
+
+/// Whether `m`'s run sat at a limit for more than [`SATURATED_ABOVE`] of its samples.
+pub fn is_saturated(m: &Metrics) -> bool {
+    m.sat_frac > SATURATED_ABOVE
 }
 
 #[cfg(test)]

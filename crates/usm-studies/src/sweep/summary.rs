@@ -65,6 +65,10 @@ pub struct ControllerSummary {
     pub failed: usize,
     /// Samples this controller won (lowest e_ss, by more than [`TIE_MARGIN`]).
     pub wins: usize,
+    /// Runs that ended with `u` at a limit for more than 1 % of their samples
+    /// ([`usm_sim::report::is_saturated`]): their errors are the drive's as much as the
+    /// controller's.
+    pub saturated: usize,
     /// Steady-state error band (mm) over the runs that ended and scored one.
     pub e_ss: Option<Spread>,
     /// RMS error (mm).
@@ -160,6 +164,10 @@ pub fn summarize(result: &SweepResult) -> Summary {
                     .filter(|r| matches!(r, RunStatus::Failed { .. }))
                     .count(),
                 wins: wins[c],
+                saturated: ended
+                    .iter()
+                    .filter(|m| usm_sim::report::is_saturated(m))
+                    .count(),
                 e_ss: metric(&|m| m.e_ss),
                 e_rms: metric(&|m| Some(m.e_rms)),
                 u_tv: metric(&|m| Some(m.u_tv)),
@@ -288,6 +296,18 @@ impl Summary {
             self.ties,
             self.no_winner
         ));
+        let saturated: Vec<String> = self
+            .controllers
+            .iter()
+            .filter(|c| c.saturated > 0)
+            .map(|c| format!("{} in {} of {} runs", c.controller, c.saturated, c.ended))
+            .collect();
+        if !saturated.is_empty() {
+            text.push_str(&format!(
+                "saturated (u at a limit for more than 1 % of the run): {}\n",
+                saturated.join(", ")
+            ));
+        }
         let lost: Vec<String> = self
             .controllers
             .iter()
