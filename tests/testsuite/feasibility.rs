@@ -145,6 +145,20 @@ fn runs_at_the_drives_limit_are_marked() {
         !run(&[]).contains("saturated"),
         "the paper's run never saturates"
     );
+    // --json says it as a flag, in run and compare
+    let json = |args: &[&str]| -> serde_json::Value {
+        let out = usm(&[args, &short[..], &["--json"]].concat(), dir.path());
+        serde_json::from_slice(&out.stdout).expect("json")
+    };
+    assert_eq!(
+        json(&[&["run", "p.toml", "--no-trace"], &limited[..]].concat())["saturated"],
+        true
+    );
+    assert_eq!(json(&["run", "p.toml", "--no-trace"])["saturated"], false);
+    assert_eq!(
+        json(&[&["compare", "p.toml"], &limited[..]].concat())["results"][0]["saturated"],
+        true
+    );
     let out = usm(
         &[
             &["sweep", "p.toml", "--samples", "2", "--json"],

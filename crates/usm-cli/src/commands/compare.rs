@@ -145,8 +145,12 @@ fn report_text(name: &str, outcomes: &[RunOutcome], diverged: &[Diverged], json:
         let results: Vec<_> = outcomes
             .iter()
             .map(|o| {
-                let mut result =
-                    serde_json::json!({ "controller": o.kind.name(), "metrics": o.metrics });
+                let mut result = serde_json::json!({
+                    "controller": o.kind.name(),
+                    "metrics": o.metrics,
+                    // u at a limit for more than 1 % of the samples
+                    "saturated": usm_sim::report::is_saturated(&o.metrics),
+                });
                 for (key, path) in [("trace", &o.mcap), ("csv", &o.csv)] {
                     if let Some(path) = path {
                         result[key] = serde_json::json!(path);

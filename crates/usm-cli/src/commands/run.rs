@@ -127,6 +127,8 @@ fn report_text(name: &str, outcome: &RunOutcome, json: bool) -> String {
             "scenario": name,
             "controller": outcome.kind.name(),
             "metrics": outcome.metrics,
+            // u at a limit for more than 1 % of the samples (usm_sim::report::is_saturated)
+            "saturated": usm_sim::report::is_saturated(&outcome.metrics),
             "trace": outcome.mcap,
             "csv": outcome.csv,
         });
