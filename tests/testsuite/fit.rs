@@ -5,6 +5,7 @@
 use std::path::Path;
 
 use crate::support::{configs, json_stdout, mcap_messages, text, usm};
+use serde_json::Value;
 
 /// Eq. (2) with the paper's parameters and sign, written out here.
 fn stribeck(v: f64) -> f64 {
@@ -344,4 +345,72 @@ fn the_table_prints_small_and_huge_numbers_in_exponent_form() {
     let t = text(&out.stdout);
     assert!(t.lines().all(|l| l.len() < 120), "{t}");
     assert!(t.contains("1.000e300"), "{t}");
+}
+
+/// With a scenario, the fit runs over the speeds its reference visits. A sine of amplitude
+/// 1/(2 pi) mm at 1 Hz over one period has `v = cos(2 pi t)` mm/s, whose values over time are
+/// those of Fig. 4's `v = sin(2 pi t)`: the fit of configs/paper.toml so cut is the fit without
+/// a scenario (the paper's friction), to the quadratures' difference. The weights are printed
+/// ready to paste, and pasted back they are the scenario's `w0` to the bit.
+#[test]
+fn a_scenarios_fit_runs_over_its_references_speeds_and_pastes_back() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    crate::support::copy_shipped("paper.toml", dir.path(), "p.toml");
+    let amplitude = format!("reference.amplitude={}", 1.0 / (2.0 * std::f64::consts::PI));
+    let weights = |args: &[&str]| -> Vec<f64> {
+        let out = usm(args, dir.path());
+        assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+        let json: Value = serde_json::from_slice(&out.stdout).expect("json");
+        json["weights"]
+            .as_array()
+            .unwrap_or_else(|| panic!("{json}"))
+            .iter()
+            .map(|w| w.as_f64().expect("a number"))
+            .collect()
+    };
+    let paper = weights(&["fit", "--json"]);
+    let cut = weights(&[
+        "fit",
+        "p.toml",
+        "--json",
+        "--set",
+        &amplitude,
+        "--set",
+        "duration=1",
+    ]);
+    for (a, b) in paper.iter().zip(&cut) {
+        assert!((a - b).abs() < 1e-3, "{paper:?} against {cut:?}");
+    }
+    let out = usm(&["fit", "p.toml"], dir.path());
+    let report = text(&out.stdout);
+    assert!(
+        report.contains("over the velocities x_d' of the scenario's reference, t in [0, 5.000] s (|v| up to 6.283 mm/s)"),
+        "{report}"
+    );
+    let set = report
+        .lines()
+        .find_map(|l| l.strip_prefix("or: "))
+        .unwrap_or_else(|| panic!("{report}"));
+    // --set A --set 'B': the two values, as a shell would pass them
+    let parts: Vec<String> = set
+        .split("--set ")
+        .filter(|p| !p.trim().is_empty())
+        .map(|p| p.trim().trim_matches('\'').to_owned())
+        .collect();
+    assert_eq!(parts.len(), 2, "{set}");
+    let out = usm(
+        &[
+            "check", "p.toml", "--json", "--set", &parts[0], "--set", &parts[1],
+        ],
+        dir.path(),
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let json: Value = serde_json::from_slice(&out.stdout).expect("json");
+    let w0: Vec<f64> = json["controller"]["ismc-nn"]["w0"]
+        .as_array()
+        .expect("w0")
+        .iter()
+        .map(|w| w.as_f64().expect("a number"))
+        .collect();
+    assert_eq!(w0, weights(&["fit", "p.toml", "--json"]));
 }

@@ -55,7 +55,7 @@ pub enum Command {
     /// Least-squares weights of the jump-basis network, eq. (3)-(5), for a friction model
     /// (Fig. 4), beside the paper's W = [2, -2.68, 2.05].
     #[command(
-        after_help = "The friction: eq. (2) with the paper's parameters and sign, or the [plant.friction] of\nSCENARIO (or of the trace). Over v = sin(2 pi t) mm/s, t in [0, 1] s, a range, or the\nvelocities of a run. --vs auto searches v_s from 1e-3 to 1e2 times the largest speed.\n\nExamples:\n  usm-cli fit\n  usm-cli fit --nodes 4 --vs auto --json\n  usm-cli fit configs/karnopp.toml --range -2,2\n  usm-cli fit --from paper.mcap\n  usm-cli fit --from composite.mcap --at 5 --after 1\n\nWith --from, two measures of the learned curve: the RMS error over the run's samples\n(time-weighted, `rms error`), and the range measure, the RMS error over |v| uniform in\n[0, vmax], vmax the largest |v| visited up to --at, each beside its least-squares floor\n(the range's is that of --range 0,VMAX). The range measure weighs each speed alike; the\nclaims of composite learning are stated on it (docs/design.md §9)."
+        after_help = "The friction: eq. (2) with the paper's parameters and sign, or the [plant.friction] of\nSCENARIO (or of the trace). Over the velocities SCENARIO's reference visits (without\none: v = sin(2 pi t) mm/s, t in [0, 1] s, Fig. 4), a range, or the velocities of a run.\nThe weights are printed ready to paste (v_s, w0) and as --set text. --vs auto searches\nv_s from 1e-3 to 1e2 times the largest speed.\n\nExamples:\n  usm-cli fit\n  usm-cli fit --nodes 4 --vs auto --json\n  usm-cli fit configs/karnopp.toml --range -2,2\n  usm-cli fit --from paper.mcap\n  usm-cli fit --from composite.mcap --at 5 --after 1\n\nWith --from, two measures of the learned curve: the RMS error over the run's samples\n(time-weighted, `rms error`), and the range measure, the RMS error over |v| uniform in\n[0, vmax], vmax the largest |v| visited up to --at, each beside its least-squares floor\n(the range's is that of --range 0,VMAX). The range measure weighs each speed alike; the\nclaims of composite learning are stated on it (docs/design.md §9)."
     )]
     Fit(FitArgs),
     /// Run a scenario over many samples of its uncertain settings (Monte Carlo or a grid),
@@ -196,8 +196,9 @@ pub struct CheckArgs {
 /// `usm-cli fit`'s arguments.
 #[derive(Clone, Debug, Args)]
 pub struct FitArgs {
-    /// A scenario whose [plant.friction] is fitted (.toml or .json); its network's node
-    /// count and v_s are the defaults. None: eq. (2) with the paper's parameters.
+    /// A scenario whose [plant.friction] is fitted (.toml or .json) over the speeds its
+    /// reference visits; its network's node count and v_s are the defaults. None: eq. (2)
+    /// with the paper's parameters over Fig. 4's sine.
     pub scenario: Option<PathBuf>,
     /// Nodes of the network, 1 to 8; default the scenario's or trace's network's, else 3.
     #[arg(long, value_parser = fit::parse_nodes)]

@@ -10,7 +10,42 @@ use usm_scenario::parse::{self, Format, Override};
 use usm_sim::trace::read::{ReadTraceError, TraceFile, read_trace};
 
 /// A scenario's friction, its network's node count and `v_s` (if it has ISMC-NN settings).
-pub(super) type FromScenario = (FrictionConfig, Option<(usize, f64)>);
+pub(super) type FromScenario = (
+    FrictionConfig,
+    Option<(usize, f64)>,
+    Option<ReferenceSpeeds>,
+);
+
+/// The velocities `x_d'` (mm/s) of a scenario's reference at the times `t` (s) of its run's
+/// samples (at most [`MAX_REFERENCE_POINTS`] + 1 of them, evenly spaced over `duration`).
+pub(super) struct ReferenceSpeeds {
+    pub(super) t: Vec<f64>,
+    pub(super) v: Vec<f64>,
+}
+
+/// The most intervals over which a scenario's reference speeds are taken.
+const MAX_REFERENCE_POINTS: f64 = 100_000.0;
+
+/// The reference speeds of `scenario` (a relative CSV path read from `base_dir`), or `None`
+/// when its duration, sample time or reference do not give them (the fit then falls back to
+/// the paper's sine).
+fn reference_speeds(scenario: &usm_scenario::Scenario, base_dir: &Path) -> Option<ReferenceSpeeds> {
+    use usm_plant::reference::Reference as _;
+    let duration = scenario.duration;
+    let ts = scenario.sample_time()?;
+    if !(duration.is_finite() && duration > 0.0 && ts.is_finite() && ts > 0.0) {
+        return None;
+    }
+    let reference = scenario.reference.build_with_base(base_dir).ok()?;
+    let points = (duration / ts).clamp(1.0, MAX_REFERENCE_POINTS) as usize;
+    let t: Vec<f64> = (0..=points)
+        .map(|i| duration * i as f64 / points as f64)
+        .collect();
+    let v: Vec<f64> = t.iter().map(|&t| reference.sample(t).v).collect();
+    v.iter()
+        .all(|v| v.is_finite())
+        .then_some(ReferenceSpeeds { t, v })
+}
 
 /// Reads `path` (with `set`) as a scenario: its friction and network.
 pub(super) fn read_scenario(path: &Path, set: &[Override]) -> Result<FromScenario, FitError> {
@@ -30,7 +65,9 @@ pub(super) fn read_scenario(path: &Path, set: &[Override]) -> Result<FromScenari
         .ismc_nn
         .as_ref()
         .map(|c| (c.count(), c.v_s()));
-    Ok((scenario.plant.friction, net))
+    let base_dir = path.parent().unwrap_or(Path::new("."));
+    let speeds = reference_speeds(&scenario, base_dir);
+    Ok((scenario.plant.friction, net, speeds))
 }
 
 /// What a trace gives a fit: its friction, its velocities, the learned network.

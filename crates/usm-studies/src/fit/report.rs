@@ -149,6 +149,14 @@ pub fn text(o: &FitOutcome) -> String {
         s.push_str(out.trim_end());
         s.push('\n');
     }
+    // the least-squares network, ready for a scenario (shortest text that reads back exact)
+    let w0: Vec<String> = o.fit.weights.iter().map(|w| format!("{w:?}")).collect();
+    let w0 = format!("[{}]", w0.join(", "));
+    s.push_str(&format!(
+        "\nto paste under [controller.ismc-nn]:\n  v_s = {:?}\n  w0 = {w0}\nor: --set \
+         controller.ismc-nn.v_s={:?} --set 'controller.ismc-nn.w0={w0}'\n",
+        o.fit.vs, o.fit.vs
+    ));
     if let Some((_, n)) = &o.learned {
         s.push_str(&format!(
             "\nover the run's velocities, the least-squares floor is {} mm/s^2 RMS and the\n\

@@ -49,7 +49,7 @@ pub fn run(args: &FitArgs) -> Result<FitOutcome, FitError> {
         ));
     }
     let (friction, friction_source, net) = match (&scenario, &from) {
-        (Some((f, net)), _) => (
+        (Some((f, net, _)), _) => (
             f.clone(),
             format!(
                 "the [plant.friction] of {}",
@@ -111,10 +111,25 @@ pub fn run(args: &FitArgs) -> Result<FitOutcome, FitError> {
             },
             format!("v uniform in [{}, {}] mm/s", sig(r.vmin), sig(r.vmax)),
         ),
-        (None, None) => (
-            Domain::Sine,
-            "v = sin(2 pi t) mm/s, t in [0, 1] s (Fig. 4)".to_owned(),
-        ),
+        (None, None) => match scenario.as_ref().and_then(|(_, _, speeds)| speeds.as_ref()) {
+            // the speeds the scenario's reference visits, at its run's samples
+            Some(speeds) => (
+                Domain::Samples {
+                    t: speeds.t.clone(),
+                    v: speeds.v.clone(),
+                },
+                format!(
+                    "the velocities x_d' of the scenario's reference, t in [0, {}] s (|v| up \
+                     to {} mm/s)",
+                    sig(speeds.t.last().copied().unwrap_or(0.0)),
+                    sig(speeds.v.iter().fold(0.0_f64, |m, v| m.max(v.abs())))
+                ),
+            ),
+            None => (
+                Domain::Sine,
+                "v = sin(2 pi t) mm/s, t in [0, 1] s (Fig. 4)".to_owned(),
+            ),
+        },
     };
     let q = Quadrature::new(&domain, 1)?;
     let (vs, vs_search) = match args.vs {
