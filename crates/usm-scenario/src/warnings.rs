@@ -372,7 +372,7 @@ fn resolution_warning(scenario: &Scenario, base_dir: &Path) -> Option<Warning> {
 
 /// The drive eq. (1) needs to follow the reference exactly, at every sample of the run (at
 /// most [`REFERENCE_POINTS`] times 10): `u_d = (x_d'' + a1 x_d' + a0 x_d - F(x_d')) / b0`, with
-/// the plant's friction while it slides ([`FrictionConfig::sliding`]) and without the
+/// the plant's friction while it slides ([`usm_plant::FrictionModel::steady`]) and without the
 /// disturbance. A warning when it leaves the actuator's range: the plant cannot follow the
 /// reference there, whatever the controller (a necessary condition, not a sufficient one: a
 /// controller needs some margin of drive to correct errors).
@@ -390,6 +390,7 @@ fn drive_warning(scenario: &Scenario, base_dir: &Path) -> Option<Warning> {
         return None;
     }
     let reference = scenario.reference.build_with_base(base_dir).ok()?;
+    let friction_model = plant.friction.build().ok()?;
     let points = (duration / ts).clamp(1.0, f64::from(REFERENCE_POINTS) * 10.0) as u64;
     // the sample whose drive is the furthest beyond its limit, as a fraction of the limit
     let mut worst: Option<(f64, f64, [f64; 5])> = None;
@@ -398,7 +399,7 @@ fn drive_warning(scenario: &Scenario, base_dir: &Path) -> Option<Warning> {
         let t = duration * i as f64 / points as f64;
         let r = reference.sample(t);
         peak_speed = peak_speed.max(r.v.abs());
-        let friction = plant.friction.sliding(r.v)?;
+        let friction = friction_model.steady(r.v);
         let u = (r.a + a1 * r.v + a0 * r.x - friction) / b0;
         let beyond = if u > hi {
             u / hi

@@ -364,30 +364,6 @@ impl schemars::JsonSchema for FrictionConfig {
 }
 
 impl FrictionConfig {
-    /// The friction `F` of eq. (1) (mm/s^2) while the mover slides at the constant velocity
-    /// `v` (mm/s): eq. (2)'s curve `Fmag(v)` with the model's sign for Stribeck (`sign`),
-    /// opposing the motion for Karnopp (beyond its stick band) and for LuGre at its steady
-    /// state (`z = g(v) sign(v) / sigma0`, so `F = -(g(v) sign(v) + sigma2 v)`). 0 at rest and
-    /// without friction; `None` for levels that do not validate.
-    pub fn sliding(&self, v: f64) -> Option<f64> {
-        let curve = |a0, a1, a2, b1, b2| StribeckCurve::new(a0, a1, a2, b1, b2).ok();
-        Some(match self {
-            Self::None => 0.0,
-            Self::Stribeck(p) => {
-                let c = curve(p.alpha0, p.alpha1, p.alpha2, p.beta1, p.beta2)?;
-                p.sign.factor() * c.magnitude(v) * sign(v)
-            }
-            Self::Karnopp(p) => {
-                let c = curve(p.alpha0, p.alpha1, p.alpha2, p.beta1, p.beta2)?;
-                -c.magnitude(v) * sign(v)
-            }
-            Self::Lugre(p) => {
-                let c = curve(p.alpha0, p.alpha1, p.alpha2, p.beta1, p.beta2)?;
-                -(c.magnitude(v) * sign(v) + p.sigma2 * v)
-            }
-        })
-    }
-
     /// Validates the parameters and builds the runtime model. Errors name the parameter
     /// relative to this section (`beta1`); [`crate::PlantParams::validate`] prefixes `friction`.
     pub fn build(&self) -> Result<FrictionModel, ConfigError> {
@@ -427,6 +403,21 @@ impl Friction for NoFriction {
     #[inline]
     fn eval(&self, _v: f64, _z: f64, _f_ext: f64) -> FrictionEval {
         FrictionEval::default()
+    }
+}
+
+impl FrictionModel {
+    /// The steady-state friction characteristic `F(v)` (mm/s^2) as it enters eq. (1), while
+    /// the mover slides at the constant velocity `v` (mm/s): eq. (2) with its sign for
+    /// `stribeck`, the slip branch (eq. (2), opposing) for `karnopp`, and the steady state
+    /// `-(Fmag(v) sign(v) + sigma2 v)` for `lugre`; 0 at rest and without friction.
+    pub fn steady(&self, v: f64) -> f64 {
+        match self {
+            Self::None => 0.0,
+            Self::Stribeck(m) => m.eval(v, 0.0, 0.0).force,
+            Self::Karnopp(m) => -m.curve.magnitude(v) * sign(v),
+            Self::LuGre(m) => m.eval(v, m.steady_state_z(v), 0.0).force,
+        }
     }
 }
 

@@ -6,7 +6,7 @@ use super::quadrature::Quadrature;
 use ismc_nn::JumpBasis;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
-use usm_plant::friction::{Friction, FrictionConfig, FrictionModel, FrictionSign, sign};
+use usm_plant::friction::{FrictionConfig, FrictionSign, sign};
 use usm_scenario::MAX_NODES;
 
 /// The weights the paper prints for Fig. 4: `W = [2, -2.68, 2.05]` (mm/s^2), 3 nodes.
@@ -291,18 +291,6 @@ pub fn search_vs(
         to,
         at_edge: i == 0 || i == points - 1,
     })
-}
-
-/// The steady-state friction characteristic `F(v)` (mm/s^2) of a built model, as it enters
-/// eq. (1): eq. (2) with its sign for `stribeck`, the slip branch (eq. (2), opposing) for
-/// `karnopp`, and the steady state `-(Fmag(v) sign(v) + sigma2 v)` for `lugre`.
-pub fn steady_friction(model: &FrictionModel, v: f64) -> f64 {
-    match model {
-        FrictionModel::None => 0.0,
-        FrictionModel::Stribeck(m) => m.eval(v, 0.0, 0.0).force,
-        FrictionModel::Karnopp(m) => -m.curve.magnitude(v) * sign(v),
-        FrictionModel::LuGre(m) => m.eval(v, m.steady_state_z(v), 0.0).force,
-    }
 }
 
 /// `+1` when the model's friction has the paper's sign (`F = +Fmag sign(v)`), `-1` when it

@@ -34,7 +34,7 @@ pub use error::FitError;
 pub use lsq::Network;
 pub use lsq::{
     Errors, PAPER_VS, PAPER_WEIGHTS, VS_GRID_PER_DECADE, VS_SEARCH_FROM, VS_SEARCH_TO, VsSearch,
-    errors, fit_weights, network, paper_direction, paper_friction, search_vs, steady_friction,
+    errors, fit_weights, network, paper_direction, paper_friction, search_vs,
 };
 pub use outcome::{FitOutcome, FitReport};
 pub use quadrature::{Domain, Quadrature, RANGE_MAX_SPEED, RANGE_MIN_WIDTH};

@@ -7,7 +7,7 @@ use super::input::{read_from, read_scenario};
 use super::lsq::Network;
 use super::lsq::{
     PAPER_VS, PAPER_WEIGHTS, RankedFit, basis, check_nodes, errors, fit_ranked, network,
-    paper_direction, paper_friction, search_vs, steady_friction,
+    paper_direction, paper_friction, search_vs,
 };
 use super::outcome::{FitOutcome, FitReport};
 use super::quadrature::{Domain, Quadrature};
@@ -80,7 +80,7 @@ pub fn run(args: &FitArgs) -> Result<FitOutcome, FitError> {
     let model = friction.build().map_err(|e| {
         FitError::usage(format!("{friction_source}: {}", e.within("plant.friction")))
     })?;
-    let f = |v: f64| steady_friction(&model, v);
+    let f = |v: f64| model.steady(v);
     let (domain, domain_text) = match (&from, args.range) {
         (Some(_), Some(_)) => {
             return Err(FitError::usage(
